@@ -1,0 +1,7 @@
+"""``python -m adroc``."""
+
+import sys
+
+from adroc.cli import main
+
+sys.exit(main())

@@ -1,0 +1,1 @@
+"""Benchmarks behind ``adroc bench``; each module has ``run(args) -> dict``."""

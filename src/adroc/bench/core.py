@@ -1,0 +1,58 @@
+"""Benchmark one full ADROC tick: DRP estimate + state machine + controller."""
+
+from __future__ import annotations
+
+import argparse
+import time
+from typing import Any
+
+from adroc.config import load_preset
+from adroc.core.adroc import Adroc
+from adroc.types import BoundingBox, Keypoint, PerceptionFrame, Shoulders
+
+
+def _frames(n: int, rate_hz: float) -> list[PerceptionFrame]:
+    frames = []
+    for k in range(n):
+        t = k / rate_hz
+        dx = 40.0 * ((k % 20) - 10) / 10.0
+        box = BoundingBox(280.0 + dx, 160.0, 380.0 + dx, 420.0, 0.9)
+        pose = Shoulders(Keypoint(300.0 + dx, 200.0, 0.9), Keypoint(360.0 + dx, 202.0, 0.9))
+        frames.append(PerceptionFrame(t, 640, 480, (box,), (pose,)))
+    return frames
+
+
+def run(args: argparse.Namespace) -> dict[str, Any]:
+    """Mean wall time of one tick at the highest component rate, in microseconds.
+
+    A tick is one ``observe`` of a frame with a box and a pose followed by one
+    ``step`` at 20 Hz, so every step runs a DRP estimate and, on alternate
+    steps, the state machine and the controller; the state machine is held in
+    APPROACH (stability tolerance made unreachable) so every part does its work.
+    """
+    cfg = load_preset("paper").replace(
+        **{
+            "state_machine.stability.tolerance_pd": 1e-9,
+            "state_machine.stability.tolerance_x": 1e-9,
+        }
+    )
+    n = 2_000 if getattr(args, "quick", False) else 20_000
+    frames = _frames(n, 20.0)
+    best = float("inf")
+    repeats = 2 if getattr(args, "quick", False) else 5
+    for _ in range(repeats):
+        adroc = Adroc(cfg)
+        start = time.perf_counter()
+        for f in frames:
+            adroc.observe(f)
+            adroc.step(f.timestamp_s)
+        elapsed = time.perf_counter() - start
+        best = min(best, elapsed)
+    return {
+        "benchmark": "core",
+        "tick_us": best / n * 1e6,
+        "ticks": n,
+        "repeats": repeats,
+        "statistic": "mean over ticks of the fastest repeat",
+        "target_tick_us": 50.0,
+    }

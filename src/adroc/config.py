@@ -1,0 +1,350 @@
+"""One typed, validated configuration tree, its presets and its loaders.
+
+The tree is frozen dataclasses.  :func:`config_from_dict` builds it from plain
+data (as read from TOML or YAML), rejecting unknown keys and out-of-range
+values with a :class:`~adroc.errors.ConfigError` that names the key path and
+the value.  Presets are data files in ``adroc/presets``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import tomllib
+import types
+import typing
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+from typing import Any, Literal, TypeVar
+
+from adroc._validate import (
+    check_finite,
+    check_in_range,
+    check_non_negative,
+    check_positive,
+)
+from adroc.errors import ConfigError
+
+TargetPointMode = Literal["mean", "pose_only"]
+StabilityPolicyName = Literal["mean_error", "window"]
+LabelMatch = Literal["contains", "exact", "any"]
+
+
+@dataclass(frozen=True)
+class DRPConfig:
+    """Diver-relative position estimator (paper §IV-B)."""
+
+    rate_hz: float = 20.0
+    """How often a DRP is estimated [Hz] (paper: 20)."""
+    observation_timeout_s: float = 1.0
+    """Perception inputs older than this are ignored [s]."""
+    box_target_ratio: float = 0.3
+    """target_shoulder_ratio for the box-width PD (paper: 0.3)."""
+    pose_target_ratio: float = 0.2
+    """target_shoulder_ratio for the shoulder-width PD (paper: 0.2)."""
+    target_point: TargetPointMode = "mean"
+    """'mean': box centroid and shoulder midpoint averaged when both exist (paper);
+    'pose_only': the shoulder midpoint alone whenever a pose exists (released code)."""
+    diver_label: str = "diver"
+    """Class label of divers in detector output."""
+    label_match: LabelMatch = "contains"
+    """How ``diver_label`` is matched: substring (released code), exact, or any label."""
+    min_box_confidence: float = 0.0
+    """Boxes under this confidence are ignored."""
+    min_shoulder_confidence: float = 0.1
+    """Shoulder joints under this confidence are treated as missing."""
+
+    def __post_init__(self) -> None:
+        check_positive(self.rate_hz, "drp.rate_hz")
+        check_positive(self.observation_timeout_s, "drp.observation_timeout_s")
+        check_in_range(self.box_target_ratio, "drp.box_target_ratio", 0.0, 1.0, low_open=True)
+        check_in_range(self.pose_target_ratio, "drp.pose_target_ratio", 0.0, 1.0, low_open=True)
+        check_in_range(self.min_box_confidence, "drp.min_box_confidence", 0.0, 1.0)
+        check_in_range(self.min_shoulder_confidence, "drp.min_shoulder_confidence", 0.0, 1.0)
+
+
+@dataclass(frozen=True)
+class PIDConfig:
+    """One PID axis of the approach controller."""
+
+    kp: float = 0.0
+    ki: float = 0.0
+    kd: float = 0.0
+    derivative_tau_s: float = 0.1
+    """Time constant of the first-order filter on the derivative term [s] (0 = unfiltered)."""
+    integral_limit: float = 1.0
+    """Anti-windup: |ki * integral| never exceeds this."""
+    deadzone: float = 0.0
+    """Errors with |error| below this are treated as zero."""
+    sign: float = 1.0
+    """Output sign, +1 or -1: maps the error's sign onto the vehicle's axis."""
+
+    def _check(self, name: str) -> None:
+        for gain in ("kp", "ki", "kd"):
+            check_non_negative(getattr(self, gain), f"{name}.{gain}")
+        check_non_negative(self.derivative_tau_s, f"{name}.derivative_tau_s")
+        check_non_negative(self.integral_limit, f"{name}.integral_limit")
+        check_non_negative(self.deadzone, f"{name}.deadzone")
+        if check_finite(self.sign, f"{name}.sign") not in (1.0, -1.0):
+            raise ConfigError(f"{name}.sign must be +1 or -1, got {self.sign!r}")
+
+
+@dataclass(frozen=True)
+class ControllerConfig:
+    """Approach controller (paper §IV-C)."""
+
+    rate_hz: float = 10.0
+    """Controller update rate [Hz] (paper: 10)."""
+    drp_timeout_s: float = 1.0
+    """A DRP older than this gives a zero command [s]."""
+    speed_cap: float = 0.6
+    """Every axis is clamped to [-speed_cap, speed_cap] (paper: 60 %)."""
+    min_samples: int = 1
+    """No output until this many DRPs have been seen since the last reset."""
+    reset_on_enable: bool = True
+    """Reset the PID states when APPROACH is entered, so no stale derivative kicks."""
+    surge: PIDConfig = field(default_factory=lambda: PIDConfig(kp=0.5))
+    yaw: PIDConfig = field(default_factory=lambda: PIDConfig(kp=0.8, kd=0.04))
+    pitch: PIDConfig = field(default_factory=lambda: PIDConfig(kp=0.7, kd=0.21, sign=-1.0))
+
+    def __post_init__(self) -> None:
+        check_positive(self.rate_hz, "controller.rate_hz")
+        check_positive(self.drp_timeout_s, "controller.drp_timeout_s")
+        check_in_range(self.speed_cap, "controller.speed_cap", 0.0, 1.0, low_open=True)
+        if isinstance(self.min_samples, bool) or not isinstance(self.min_samples, int):
+            raise ConfigError(
+                f"controller.min_samples must be an integer, got {self.min_samples!r}"
+            )
+        if self.min_samples < 1:
+            raise ConfigError(f"controller.min_samples must be >= 1, got {self.min_samples!r}")
+        self.surge._check("controller.surge")
+        self.yaw._check("controller.yaw")
+        self.pitch._check("controller.pitch")
+
+
+@dataclass(frozen=True)
+class StabilityConfig:
+    """When is the DRP "stable at the ideal position"? (paper §III-B)."""
+
+    policy: StabilityPolicyName = "window"
+    """'mean_error': |mean of signed errors| over the last ``samples`` DRPs under tolerance
+    (released code; lets an oscillation pass).  'window': every |error| over the last
+    ``window_s`` seconds under tolerance."""
+    samples: int = 5
+    """DRPs averaged by 'mean_error'; minimum DRPs in the window for 'window'."""
+    window_s: float = 1.0
+    """Length of the 'window' policy's window [s]."""
+    tolerance_x: float = 0.1
+    tolerance_y: float = 0.1
+    tolerance_pd: float = 0.1
+    clear_on_transition: bool = True
+    """Clear the error history on every state change (the released code did not)."""
+
+    def __post_init__(self) -> None:
+        if isinstance(self.samples, bool) or not isinstance(self.samples, int) or self.samples < 1:
+            raise ConfigError(
+                f"state_machine.stability.samples must be an integer >= 1, got {self.samples!r}"
+            )
+        check_positive(self.window_s, "state_machine.stability.window_s")
+        check_positive(self.tolerance_x, "state_machine.stability.tolerance_x")
+        check_positive(self.tolerance_y, "state_machine.stability.tolerance_y")
+        check_positive(self.tolerance_pd, "state_machine.stability.tolerance_pd")
+
+
+@dataclass(frozen=True)
+class SearchConfig:
+    """The SEARCH behaviour, chosen by name (see :mod:`adroc.core.search`)."""
+
+    behaviour: str = "pulsed_yaw"
+    """Name of a registered search behaviour: 'pulsed_yaw' or 'constant_yaw'."""
+    yaw: float = 0.2
+    """Yaw command while turning (sign chooses the direction)."""
+    on_s: float = 1.0
+    """'pulsed_yaw': turn for this long [s] ..."""
+    off_s: float = 1.0
+    """... then hold still for this long [s]."""
+
+    def __post_init__(self) -> None:
+        check_in_range(self.yaw, "state_machine.search.yaw", -1.0, 1.0)
+        check_positive(self.on_s, "state_machine.search.on_s")
+        check_non_negative(self.off_s, "state_machine.search.off_s")
+
+
+@dataclass(frozen=True)
+class StateMachineConfig:
+    """ADROC state machine (paper §III-B)."""
+
+    rate_hz: float = 10.0
+    """State machine update rate [Hz] (paper: 10)."""
+    visible_timeout_s: float = 1.0
+    """The diver is visible when a DRP is younger than this [s]."""
+    stability: StabilityConfig = field(default_factory=StabilityConfig)
+    search: SearchConfig = field(default_factory=SearchConfig)
+
+    def __post_init__(self) -> None:
+        check_positive(self.rate_hz, "state_machine.rate_hz")
+        check_positive(self.visible_timeout_s, "state_machine.visible_timeout_s")
+
+
+@dataclass(frozen=True)
+class AdrocConfig:
+    """The whole ADROC configuration tree."""
+
+    name: str = "custom"
+    description: str = ""
+    drp: DRPConfig = field(default_factory=DRPConfig)
+    controller: ControllerConfig = field(default_factory=ControllerConfig)
+    state_machine: StateMachineConfig = field(default_factory=StateMachineConfig)
+
+    def replace(self, **changes: Any) -> AdrocConfig:
+        """Return a copy with dotted-path overrides, e.g. ``{'drp.box_target_ratio': 0.25}``."""
+        data = config_to_dict(self)
+        for dotted, value in changes.items():
+            _set_dotted(data, dotted.replace("__", "."), value)
+        return config_from_dict(data)
+
+
+T = TypeVar("T")
+
+
+def _set_dotted(data: dict[str, Any], dotted: str, value: Any) -> None:
+    keys = dotted.split(".")
+    node = data
+    for key in keys[:-1]:
+        child = node.get(key)
+        if not isinstance(child, dict):
+            raise ConfigError(f"unknown configuration key {dotted!r}")
+        node = child
+    if keys[-1] not in node:
+        raise ConfigError(f"unknown configuration key {dotted!r}")
+    node[keys[-1]] = value
+
+
+def _build(cls: type[T], data: Mapping[str, Any], path: str) -> T:
+    if not isinstance(data, Mapping):
+        raise ConfigError(f"{path or 'configuration'} must be a table, got {data!r}")
+    hints = typing.get_type_hints(cls)
+    known = {f.name: f for f in dataclasses.fields(cls)}  # type: ignore[arg-type]
+    kwargs: dict[str, Any] = {}
+    for key, value in data.items():
+        where = f"{path}.{key}" if path else str(key)
+        if key not in known:
+            raise ConfigError(
+                f"unknown configuration key {where!r} (value {value!r}); "
+                f"known keys here: {', '.join(sorted(known))}"
+            )
+        kwargs[key] = _coerce(hints[key], value, where)
+    try:
+        return cls(**kwargs)
+    except TypeError as exc:  # pragma: no cover - guarded by the key check above
+        raise ConfigError(f"{path}: {exc}") from exc
+
+
+def _coerce(hint: Any, value: Any, where: str) -> Any:
+    if dataclasses.is_dataclass(hint):
+        return _build(hint, value, where)  # type: ignore[arg-type]
+    origin = typing.get_origin(hint)
+    if origin is Literal:
+        allowed = typing.get_args(hint)
+        if value not in allowed:
+            raise ConfigError(f"{where} must be one of {list(allowed)}, got {value!r}")
+        return value
+    if hint is float:
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise ConfigError(f"{where} must be a number, got {value!r}")
+        return float(value)
+    if hint is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ConfigError(f"{where} must be an integer, got {value!r}")
+        return value
+    if hint is bool:
+        if not isinstance(value, bool):
+            raise ConfigError(f"{where} must be true or false, got {value!r}")
+        return value
+    if hint is str:
+        if not isinstance(value, str):
+            raise ConfigError(f"{where} must be a string, got {value!r}")
+        return value
+    if origin in (typing.Union, types.UnionType):  # pragma: no cover - no optional keys yet
+        return value
+    return value  # pragma: no cover
+
+
+def config_from_dict(data: Mapping[str, Any]) -> AdrocConfig:
+    """Build and validate an :class:`AdrocConfig` from plain data."""
+    return _build(AdrocConfig, data, "")
+
+
+def config_to_dict(config: AdrocConfig) -> dict[str, Any]:
+    """Plain-data form of a configuration (round-trips through :func:`config_from_dict`)."""
+    return dataclasses.asdict(config)
+
+
+def _read_mapping(path: Path) -> Mapping[str, Any]:
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise ConfigError(f"cannot read configuration file {str(path)!r}: {exc}") from exc
+    suffix = path.suffix.lower()
+    try:
+        if suffix == ".toml":
+            return tomllib.loads(text)
+        if suffix in (".yaml", ".yml"):
+            import yaml
+
+            data = yaml.safe_load(text)
+            return data if data is not None else {}
+    except (tomllib.TOMLDecodeError, ValueError) as exc:
+        raise ConfigError(f"cannot parse {str(path)!r}: {exc}") from exc
+    except Exception as exc:  # yaml.YAMLError and friends
+        raise ConfigError(f"cannot parse {str(path)!r}: {exc}") from exc
+    raise ConfigError(f"configuration file {str(path)!r} must end in .toml, .yaml or .yml")
+
+
+def load_config(path: str | Path) -> AdrocConfig:
+    """Load and validate a configuration file (TOML or YAML).
+
+    A top-level ``preset = "paper"`` key starts from that preset and applies
+    the file's other keys on top of it.
+    """
+    data = dict(_read_mapping(Path(path)))
+    base = data.pop("preset", None)
+    if base is None:
+        return config_from_dict(data)
+    if not isinstance(base, str):
+        raise ConfigError(f"preset must be a preset name, got {base!r}")
+    merged = _deep_merge(config_to_dict(load_preset(base)), data)
+    return config_from_dict(merged)
+
+
+def _deep_merge(base: dict[str, Any], over: Mapping[str, Any]) -> dict[str, Any]:
+    out = dict(base)
+    for key, value in over.items():
+        if isinstance(value, Mapping) and isinstance(out.get(key), dict):
+            out[key] = _deep_merge(out[key], value)
+        else:
+            out[key] = value
+    return out
+
+
+def preset_names() -> list[str]:
+    """Names of the bundled presets."""
+    root = resources.files("adroc") / "presets"
+    return sorted(p.name[: -len(".toml")] for p in root.iterdir() if p.name.endswith(".toml"))
+
+
+def load_preset(name: str) -> AdrocConfig:
+    """Load a bundled preset by name (``paper``, ``released-code``)."""
+    names = preset_names()
+    if name not in names:
+        raise ConfigError(f"unknown preset {name!r}; available: {', '.join(names)}")
+    resource = resources.files("adroc") / "presets" / f"{name}.toml"
+    return config_from_dict(tomllib.loads(resource.read_text(encoding="utf-8")))
+
+
+def resolve_config(preset: str | None = None, config_path: str | Path | None = None) -> AdrocConfig:
+    """The configuration a command line asks for: a file, else a preset, else ``paper``."""
+    if config_path is not None:
+        return load_config(config_path)
+    return load_preset(preset or "paper")

@@ -1,0 +1,148 @@
+"""The ADROC runner: DRP estimator, state machine and controller at their own rates.
+
+Driven entirely by an injected clock: :meth:`Adroc.observe` takes perception
+frames with their timestamps, :meth:`Adroc.step` advances to a time and returns
+the command to send.  Each component runs on its own fixed schedule
+(``t0 + k / rate``), so the result depends only on the inputs and the times,
+never on how often ``step`` is called.  No threads, no wall clock.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from adroc.config import AdrocConfig
+from adroc.core.controller import ApproachController
+from adroc.core.drp import DRPEstimator
+from adroc.core.filters import DRPFilter, PassThrough
+from adroc.core.state_machine import StateMachine
+from adroc.types import DRP, Command, PerceptionFrame, State
+
+
+@dataclass(frozen=True, slots=True)
+class AdrocStatus:
+    """A snapshot of the runner after a step, for logs and overlays."""
+
+    time_s: float
+    state: State
+    command: Command
+    drp: DRP | None
+    search_entries_after_approach: int
+
+
+class Adroc:
+    """The ADROC algorithm as one deterministic object.
+
+    Parameters
+    ----------
+    config
+        The whole configuration tree.
+    drp_filter
+        Optional filter between the raw DRP and the controller/state machine.
+    """
+
+    def __init__(self, config: AdrocConfig, drp_filter: DRPFilter | None = None) -> None:
+        self.config = config
+        self.estimator = DRPEstimator(config.drp)
+        self.state_machine = StateMachine(config.state_machine)
+        self.controller = ApproachController(config.controller)
+        self.drp_filter: DRPFilter = drp_filter if drp_filter is not None else PassThrough()
+        self._cap = config.controller.speed_cap
+        self._periods = (
+            1.0 / config.drp.rate_hz,
+            1.0 / config.state_machine.rate_hz,
+            1.0 / config.controller.rate_hz,
+        )
+        self._t0: float | None = None
+        self._k = [0, 0, 0]
+        self._now = -math.inf
+        self.last_drp: DRP | None = None
+        self._command = Command.zero()
+        self.clock_rejections = 0
+
+    @property
+    def state(self) -> State:
+        """The state machine's current state."""
+        return self.state_machine.state
+
+    @property
+    def command(self) -> Command:
+        """The command as of the last step."""
+        return self._command
+
+    def observe(self, frame: PerceptionFrame) -> bool:
+        """Take a perception frame; False if it was rejected (see ``estimator.rejections``)."""
+        return self.estimator.observe(frame)
+
+    def _next_times(self) -> tuple[float, float, float]:
+        assert self._t0 is not None
+        p, k = self._periods, self._k
+        return (self._t0 + k[0] * p[0], self._t0 + k[1] * p[1], self._t0 + k[2] * p[2])
+
+    def step(self, t: float) -> Command:
+        """Run every component tick due up to time ``t`` [s]; return the command.
+
+        A non-finite time or one earlier than the previous step is rejected,
+        counted in ``clock_rejections``, and answered with a zero command.
+        """
+        if not math.isfinite(t) or t < self._now:
+            self.clock_rejections += 1
+            return Command.zero()
+        self._now = t
+        if self._t0 is None:
+            self._t0 = t
+        while True:
+            times = self._next_times()
+            due = min(range(3), key=lambda i: (times[i], i))
+            tick_t = times[due]
+            if tick_t > t:
+                break
+            self._k[due] += 1
+            if due == 0:
+                self._drp_tick(tick_t)
+            elif due == 1:
+                self._state_tick(tick_t)
+            else:
+                self._control_tick(tick_t)
+        return self._command
+
+    def _drp_tick(self, t: float) -> None:
+        raw = self.estimator.estimate(t)
+        if raw is None:
+            return
+        drp = self.drp_filter.update(raw)
+        self.last_drp = drp
+        self.state_machine.observe(drp)
+
+    def _state_tick(self, t: float) -> None:
+        sm = self.state_machine
+        before = sm.state
+        state = sm.tick(t)
+        if state is not before:
+            self.controller.enable(state is State.APPROACH)
+        self._emit(t)
+
+    def _control_tick(self, t: float) -> None:
+        self.controller.update(self.last_drp, t)
+        self._emit(t)
+
+    def _emit(self, t: float) -> None:
+        state = self.state_machine.state
+        if state is State.APPROACH:
+            cmd = self.controller.command
+        elif state is State.SEARCH:
+            cmd = self.state_machine.search_command(t)
+        else:
+            cmd = Command.zero()
+        self._command = cmd.capped(self._cap)
+
+    def status(self) -> AdrocStatus:
+        """A snapshot for logging."""
+        return AdrocStatus(
+            self._now,
+            self.state_machine.state,
+            self._command,
+            self.last_drp,
+            self.state_machine.search_entries_after_approach,
+        )

@@ -1,0 +1,120 @@
+"""Calibrating target_shoulder_ratio (paper §IV-B, steps 1-4) and inverting PD.
+
+Through a pinhole camera an object of width S at distance D spans
+``w_px = f * S / D * (W_px / sensor_width)`` pixels, so the ratio of apparent
+shoulder width to image width at the ideal distance is
+
+    target_shoulder_ratio = f * S / (D_ideal * sensor_width)
+
+(the image width cancels).  The inverse gives an approximate distance for a
+pseudo distance: ``D ≈ f * S / (PD * ratio * sensor_width)``.
+"""
+
+from __future__ import annotations
+
+from adroc._validate import check_positive
+
+DEFAULT_SHOULDER_WIDTH_MM = 400.0
+"""Population default biacromial breadth: adult men's median ≈ 40 cm
+(US NHANES 1988-94, McDowell et al. 2009; women's mean ≈ 36.7 cm)."""
+
+
+def apparent_width_px(
+    width_mm: float,
+    distance_mm: float,
+    *,
+    sensor_width_mm: float,
+    focal_length_mm: float,
+    image_width_px: float,
+) -> float:
+    """Pinhole projection: the width in pixels of an object ``width_mm`` wide at ``distance_mm``."""
+    check_positive(width_mm, "width_mm")
+    check_positive(distance_mm, "distance_mm")
+    check_positive(sensor_width_mm, "sensor_width_mm")
+    check_positive(focal_length_mm, "focal_length_mm")
+    check_positive(image_width_px, "image_width_px")
+    return focal_length_mm * width_mm / distance_mm * image_width_px / sensor_width_mm
+
+
+def target_shoulder_ratio(
+    *,
+    sensor_width_mm: float,
+    focal_length_mm: float,
+    image_width_px: float,
+    ideal_distance_mm: float,
+    shoulder_width_mm: float = DEFAULT_SHOULDER_WIDTH_MM,
+) -> float:
+    """target_shoulder_ratio from camera figures, shoulder width and the ideal distance.
+
+    Example: a 6.17 mm sensor, 4.0 mm lens, 1920 px image, 400 mm shoulders and
+    a 1.5 m ideal distance give 0.1729.
+    """
+    w = apparent_width_px(
+        shoulder_width_mm,
+        ideal_distance_mm,
+        sensor_width_mm=sensor_width_mm,
+        focal_length_mm=focal_length_mm,
+        image_width_px=image_width_px,
+    )
+    return w / image_width_px
+
+
+def target_shoulder_ratio_from_measurement(shoulder_width_px: float, image_width_px: float) -> float:
+    """Steps 3-4: the measured shoulder width [px] at the ideal distance over the image width."""
+    check_positive(shoulder_width_px, "shoulder_width_px")
+    check_positive(image_width_px, "image_width_px")
+    if shoulder_width_px > image_width_px:
+        from adroc.errors import ConfigError
+
+        raise ConfigError(
+            f"shoulder_width_px ({shoulder_width_px!r}) cannot exceed image_width_px "
+            f"({image_width_px!r})"
+        )
+    return shoulder_width_px / image_width_px
+
+
+def distance_from_pd_mm(
+    pd: float,
+    target_ratio: float,
+    *,
+    sensor_width_mm: float,
+    focal_length_mm: float,
+    shoulder_width_mm: float = DEFAULT_SHOULDER_WIDTH_MM,
+) -> float:
+    """Approximate metric distance [mm] for a PD, given the diver's real shoulder width."""
+    check_positive(pd, "pd")
+    check_positive(target_ratio, "target_ratio")
+    check_positive(sensor_width_mm, "sensor_width_mm")
+    check_positive(focal_length_mm, "focal_length_mm")
+    check_positive(shoulder_width_mm, "shoulder_width_mm")
+    return focal_length_mm * shoulder_width_mm / (pd * target_ratio * sensor_width_mm)
+
+
+def ideal_distance_mm(
+    target_ratio: float,
+    *,
+    sensor_width_mm: float,
+    focal_length_mm: float,
+    shoulder_width_mm: float = DEFAULT_SHOULDER_WIDTH_MM,
+) -> float:
+    """The distance [mm] at which a diver of ``shoulder_width_mm`` gives PD = 1."""
+    return distance_from_pd_mm(
+        1.0,
+        target_ratio,
+        sensor_width_mm=sensor_width_mm,
+        focal_length_mm=focal_length_mm,
+        shoulder_width_mm=shoulder_width_mm,
+    )
+
+
+def focal_length_px(horizontal_fov_rad: float, image_width_px: float) -> float:
+    """Focal length in pixels for a pinhole camera of horizontal FOV and width."""
+    import math
+
+    check_positive(horizontal_fov_rad, "horizontal_fov_rad")
+    if horizontal_fov_rad >= math.pi:
+        from adroc.errors import ConfigError
+
+        raise ConfigError(f"horizontal_fov_rad must be < pi, got {horizontal_fov_rad!r}")
+    check_positive(image_width_px, "image_width_px")
+    return 0.5 * image_width_px / math.tan(0.5 * horizontal_fov_rad)

@@ -1,0 +1,85 @@
+"""The approach controller: three PID axes on the errors of eqs. 2-4 (paper §IV-C)."""
+
+from __future__ import annotations
+
+import math
+
+from adroc.config import ControllerConfig
+from adroc.core.pid import PID
+from adroc.types import DRP, Command
+
+
+class ApproachController:
+    """Visual servoing on the DRP: surge on 1 - PD, yaw and pitch on the target point.
+
+    The controller computes on every update, enabled or not (as the paper
+    describes), but :attr:`command` is non-zero only while it is enabled.  A DRP
+    older than ``drp_timeout_s``, or none at all, gives a zero command and
+    resets the PID states.  Every axis is capped to ±``speed_cap`` in both
+    directions.
+
+    Parameters
+    ----------
+    config
+        The ``controller`` section of the configuration.
+    """
+
+    def __init__(self, config: ControllerConfig) -> None:
+        self.config = config
+        cap = config.speed_cap
+        self.surge = PID(config.surge, cap)
+        self.yaw = PID(config.yaw, cap)
+        self.pitch = PID(config.pitch, cap)
+        self.enabled = False
+        self._raw = Command.zero()
+        self._last_t: float | None = None
+        self._last_drp_t: float | None = None
+
+    def reset(self) -> None:
+        """Reset all three axes."""
+        self.surge.reset()
+        self.yaw.reset()
+        self.pitch.reset()
+        self._raw = Command.zero()
+        self._last_t = None
+        self._last_drp_t = None
+
+    def enable(self, enabled: bool) -> None:
+        """Switch motion on (APPROACH) or off (every other state)."""
+        if enabled and not self.enabled and self.config.reset_on_enable:
+            self.reset()
+        self.enabled = enabled
+
+    def update(self, drp: DRP | None, t: float) -> Command:
+        """Compute the command at time ``t`` [s] from the newest DRP (or None)."""
+        cfg = self.config
+        if drp is None or not (0.0 <= t - drp.timestamp_s <= cfg.drp_timeout_s):
+            self.reset()
+            return self.command
+        if self._last_drp_t is not None and drp.timestamp_s == self._last_drp_t:
+            return self.command  # nothing new to act on: hold the last output
+        dt = 0.0 if self._last_t is None else t - self._last_t
+        self._last_t = t
+        self._last_drp_t = drp.timestamp_s
+        e_fwd, e_yaw, e_pitch = drp.error_forward, drp.error_yaw, drp.error_pitch
+        if not (math.isfinite(e_fwd) and math.isfinite(e_yaw) and math.isfinite(e_pitch)):
+            self.reset()
+            return self.command
+        u_s = self.surge.update(e_fwd, dt)
+        u_y = self.yaw.update(e_yaw, dt)
+        u_p = self.pitch.update(e_pitch, dt)
+        if self.surge.samples < cfg.min_samples:
+            self._raw = Command.zero()
+        else:
+            self._raw = Command(u_s, u_y, u_p).capped(cfg.speed_cap)
+        return self.command
+
+    @property
+    def raw_command(self) -> Command:
+        """What the controller computes, whether enabled or not."""
+        return self._raw
+
+    @property
+    def command(self) -> Command:
+        """What the controller emits: the raw command while enabled, else zero."""
+        return self._raw if self.enabled else Command.zero()

@@ -1,0 +1,283 @@
+"""Diver-relative position estimation: target point and pseudo distance (paper §IV-B).
+
+The estimator keeps the newest accepted detector output and the newest
+accepted pose output, each with its own timestamp.  :meth:`DRPEstimator.estimate`
+combines whichever of the two is younger than the observation timeout.
+
+Untrusted input is checked here, once: invalid boxes (non-finite, inverted,
+zero-area, wholly outside the image) are rejected and counted; shoulders that
+are NaN, at (0, 0), under the confidence threshold, outside the image or
+coincident are treated as missing; whole frames with a non-finite timestamp,
+a bad image size or a timestamp older than the newest one already accepted
+are rejected and counted.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from adroc.config import DRPConfig
+from adroc.types import (
+    DRP,
+    BoundingBox,
+    DRPSource,
+    Keypoint,
+    PerceptionFrame,
+    RejectionCounter,
+    Shoulders,
+)
+
+
+def pseudo_distance(width_px: float, image_width_px: float, target_ratio: float) -> float:
+    """Eq. 1: PD = w_shoulder / (w_img * target_shoulder_ratio).
+
+    PD < 1 when the diver is farther than the ideal distance, 1 at it, > 1 closer.
+
+    Parameters
+    ----------
+    width_px
+        Apparent shoulder width (or box width) [px].
+    image_width_px
+        Image width [px].
+    target_ratio
+        The calibrated target_shoulder_ratio (apparent width / image width at the
+        ideal distance).
+    """
+    if image_width_px <= 0 or target_ratio <= 0:
+        raise ValueError(
+            f"image_width_px and target_ratio must be > 0, got {image_width_px!r}, {target_ratio!r}"
+        )
+    return width_px / (image_width_px * target_ratio)
+
+
+@dataclass(frozen=True, slots=True)
+class _BoxObservation:
+    timestamp_s: float
+    box: BoundingBox
+    image_width_px: int
+    image_height_px: int
+
+
+@dataclass(frozen=True, slots=True)
+class _PoseObservation:
+    timestamp_s: float
+    mid_x_px: float
+    mid_y_px: float
+    width_px: float
+    image_width_px: int
+    image_height_px: int
+    track_id: int | None
+
+
+def _valid_image_size(w: object, h: object) -> bool:
+    return (
+        isinstance(w, int | float)
+        and isinstance(h, int | float)
+        and not isinstance(w, bool)
+        and not isinstance(h, bool)
+        and math.isfinite(w)
+        and math.isfinite(h)
+        and w >= 1
+        and h >= 1
+        and w < 1e6
+        and h < 1e6
+    )
+
+
+class DRPEstimator:
+    """Turns perception frames into DRPs (paper §IV-B).
+
+    Parameters
+    ----------
+    config
+        The ``drp`` section of the configuration.
+    """
+
+    def __init__(self, config: DRPConfig) -> None:
+        self.config = config
+        self.rejections = RejectionCounter()
+        self._box: _BoxObservation | None = None
+        self._pose: _PoseObservation | None = None
+        self._newest_frame_s = -math.inf
+        self.frames_accepted = 0
+
+    def reset(self) -> None:
+        """Forget every observation (counters are kept)."""
+        self._box = None
+        self._pose = None
+        self._newest_frame_s = -math.inf
+
+    # -- input ---------------------------------------------------------------------------
+    def observe(self, frame: PerceptionFrame) -> bool:
+        """Take one perception frame; return False if it was rejected (and counted)."""
+        t = frame.timestamp_s
+        if not isinstance(t, int | float) or isinstance(t, bool) or not math.isfinite(t):
+            self.rejections.add("frame_timestamp_not_finite")
+            return False
+        if not _valid_image_size(frame.image_width_px, frame.image_height_px):
+            self.rejections.add("frame_image_size_invalid")
+            return False
+        if t < self._newest_frame_s:
+            self.rejections.add("frame_out_of_order")
+            return False
+        self._newest_frame_s = t
+        w = int(frame.image_width_px)
+        h = int(frame.image_height_px)
+        if frame.boxes is not None:
+            box = self._select_box(frame.boxes, w, h)
+            self._box = None if box is None else _BoxObservation(t, box, w, h)
+        if frame.shoulders is not None:
+            self._pose = self._select_pose(frame.shoulders, t, w, h)
+        self.frames_accepted += 1
+        return True
+
+    def _box_is_diver(self, label: object) -> bool:
+        cfg = self.config
+        if cfg.label_match == "any":
+            return True
+        if not isinstance(label, str):
+            return False
+        if cfg.label_match == "exact":
+            return label == cfg.diver_label
+        return cfg.diver_label in label
+
+    def _clean_box(self, box: object, w: int, h: int) -> BoundingBox | None:
+        """Return the box clipped to the image, or None (counted) when it is invalid."""
+        if not isinstance(box, BoundingBox):
+            self.rejections.add("box_not_a_box")
+            return None
+        x0, y0, x1, y1, conf = box.x_min, box.y_min, box.x_max, box.y_max, box.confidence
+        try:
+            finite = all(math.isfinite(v) for v in (x0, y0, x1, y1, conf))
+        except TypeError:
+            finite = False
+        if not finite:
+            self.rejections.add("box_not_finite")
+            return None
+        if not 0.0 <= conf <= 1.0:
+            self.rejections.add("box_confidence_out_of_range")
+            return None
+        if x1 <= x0 or y1 <= y0:
+            self.rejections.add("box_inverted_or_empty")
+            return None
+        cx0, cy0, cx1, cy1 = max(x0, 0.0), max(y0, 0.0), min(x1, float(w)), min(y1, float(h))
+        if cx1 <= cx0 or cy1 <= cy0:
+            self.rejections.add("box_outside_image")
+            return None
+        if (cx0, cy0, cx1, cy1) == (x0, y0, x1, y1):
+            return box
+        return BoundingBox(cx0, cy0, cx1, cy1, conf, box.label, box.track_id)
+
+    def _select_box(self, boxes: object, w: int, h: int) -> BoundingBox | None:
+        """The most confident valid diver box (assumption A3), or None."""
+        best: BoundingBox | None = None
+        try:
+            items = tuple(boxes)  # type: ignore[call-overload]
+        except TypeError:
+            self.rejections.add("boxes_not_a_sequence")
+            return None
+        for raw in items:
+            box = self._clean_box(raw, w, h)
+            if box is None:
+                continue
+            if not self._box_is_diver(box.label):
+                continue
+            if box.confidence < self.config.min_box_confidence:
+                continue
+            if best is None or box.confidence > best.confidence:
+                best = box
+        return best
+
+    def _joint_ok(self, kp: object, w: int, h: int) -> bool:
+        if not isinstance(kp, Keypoint):
+            return False
+        x, y, c = kp.x_px, kp.y_px, kp.confidence
+        try:
+            if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(c)):
+                return False
+        except TypeError:
+            return False
+        if x == 0.0 and y == 0.0:  # the released pose node's "missing" marker
+            return False
+        if c < self.config.min_shoulder_confidence:
+            return False
+        return 0.0 <= x <= w and 0.0 <= y <= h
+
+    def _select_pose(
+        self, poses: object, t: float, w: int, h: int
+    ) -> _PoseObservation | None:
+        """The most confident pose whose two shoulders are both usable, or None."""
+        best: _PoseObservation | None = None
+        best_conf = -math.inf
+        try:
+            items = tuple(poses)  # type: ignore[call-overload]
+        except TypeError:
+            self.rejections.add("shoulders_not_a_sequence")
+            return None
+        for pose in items:
+            if not isinstance(pose, Shoulders):
+                self.rejections.add("shoulders_not_shoulders")
+                continue
+            left, right = pose.left, pose.right
+            if not (self._joint_ok(left, w, h) and self._joint_ok(right, w, h)):
+                self.rejections.add("shoulders_missing")
+                continue
+            width = math.hypot(left.x_px - right.x_px, left.y_px - right.y_px)
+            if width <= 0.0:
+                self.rejections.add("shoulders_coincident")
+                continue
+            conf = min(left.confidence, right.confidence)
+            if conf > best_conf:
+                best_conf = conf
+                best = _PoseObservation(
+                    t,
+                    0.5 * (left.x_px + right.x_px),
+                    0.5 * (left.y_px + right.y_px),
+                    width,
+                    w,
+                    h,
+                    pose.track_id,
+                )
+        return best
+
+    # -- output --------------------------------------------------------------------------
+    def _fresh(self, obs_t: float, t: float) -> bool:
+        age = t - obs_t
+        return 0.0 <= age <= self.config.observation_timeout_s
+
+    def estimate(self, t: float) -> DRP | None:
+        """The DRP at time ``t`` [s] from inputs younger than the timeout, or None."""
+        box = self._box if self._box is not None and self._fresh(self._box.timestamp_s, t) else None
+        pose = (
+            self._pose if self._pose is not None and self._fresh(self._pose.timestamp_s, t) else None
+        )
+        cfg = self.config
+        if pose is not None:
+            w, h = pose.image_width_px, pose.image_height_px
+            pd = pose.width_px / (w * cfg.pose_target_ratio)
+            pd_source = DRPSource.POSE
+            if box is not None and cfg.target_point == "mean":
+                bx, by = box.box.center_px
+                # The two observations may come from images of different sizes only if the
+                # camera changed; use normalised coordinates to stay safe.
+                sx, sy = w / box.image_width_px, h / box.image_height_px
+                tx = 0.5 * (pose.mid_x_px + bx * sx)
+                ty = 0.5 * (pose.mid_y_px + by * sy)
+                target_source = DRPSource.BOTH
+            else:
+                tx, ty = pose.mid_x_px, pose.mid_y_px
+                target_source = DRPSource.POSE
+            observed = pose.timestamp_s if box is None else max(pose.timestamp_s, box.timestamp_s)
+            track = pose.track_id
+        elif box is not None:
+            w, h = box.image_width_px, box.image_height_px
+            pd = box.box.width_px / (w * cfg.box_target_ratio)
+            pd_source = DRPSource.BOX
+            tx, ty = box.box.center_px
+            target_source = DRPSource.BOX
+            observed = box.timestamp_s
+            track = box.box.track_id
+        else:
+            return None
+        return DRP(t, observed, tx, ty, pd, target_source, pd_source, w, h, track)

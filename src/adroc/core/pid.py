@@ -1,0 +1,86 @@
+"""One PID axis, in the manner of simple-pid: time is injected, state is explicit."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from adroc.config import PIDConfig
+
+
+@dataclass(frozen=True, slots=True)
+class PIDComponents:
+    """The three terms of the last update, for logging."""
+
+    p: float
+    i: float
+    d: float
+
+
+class PID:
+    """A PID controller on an error signal.
+
+    ``u = sign * (kp*e + ki*∫e dt + kd*de/dt)`` where the derivative is passed
+    through a first-order low-pass filter with time constant ``derivative_tau_s``
+    and the first update after a reset has no derivative term (no kick).
+    Anti-windup clamps ``|ki*∫e|`` to ``integral_limit``; errors inside the
+    deadzone count as zero.  Output is limited to ``[-output_limit, output_limit]``.
+
+    Parameters
+    ----------
+    config
+        Gains and filter settings.
+    output_limit
+        Symmetric output limit (the speed cap).
+    """
+
+    def __init__(self, config: PIDConfig, output_limit: float = 1.0) -> None:
+        self.config = config
+        self.output_limit = output_limit
+        self.reset()
+
+    def reset(self) -> None:
+        """Clear the integral, the derivative filter and the sample count."""
+        self._integral = 0.0
+        self._last_error: float | None = None
+        self._derivative = 0.0
+        self.samples = 0
+        self.components = PIDComponents(0.0, 0.0, 0.0)
+
+    def update(self, error: float, dt: float) -> float:
+        """Advance by ``dt`` [s] with the new ``error``; return the limited output.
+
+        A non-finite error or a non-positive/non-finite ``dt`` leaves the state
+        unchanged and returns 0.
+        """
+        if not (math.isfinite(error) and math.isfinite(dt)) or dt < 0.0:
+            return 0.0
+        cfg = self.config
+        if abs(error) < cfg.deadzone:
+            error = 0.0
+        p = cfg.kp * error
+        if cfg.ki > 0.0 and dt > 0.0:
+            self._integral += error * dt
+            bound = cfg.integral_limit / cfg.ki
+            self._integral = max(-bound, min(bound, self._integral))
+        i = cfg.ki * self._integral
+        if self._last_error is not None and dt > 0.0:
+            raw = (error - self._last_error) / dt
+            tau = cfg.derivative_tau_s
+            alpha = dt / (tau + dt) if tau > 0.0 else 1.0
+            self._derivative += alpha * (raw - self._derivative)
+        d = cfg.kd * self._derivative
+        self._last_error = error
+        self.samples += 1
+        self.components = PIDComponents(p, i, d)
+        out = cfg.sign * (p + i + d)
+        if not math.isfinite(out):
+            return 0.0
+        return max(-self.output_limit, min(self.output_limit, out))
+
+    def __repr__(self) -> str:
+        c = self.config
+        return (
+            f"PID(kp={c.kp}, ki={c.ki}, kd={c.kd}, sign={c.sign:+.0f}, "
+            f"limit={self.output_limit})"
+        )

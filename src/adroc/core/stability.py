@@ -1,0 +1,113 @@
+"""Policies for "the DRP is stable at the ideal position" (paper §III-B).
+
+Both policies judge the errors of eqs. 2-4 (forward = 1 - PD, yaw, pitch) of
+the DRPs seen while in APPROACH.
+
+* ``mean_error`` (the authors' released code): the absolute value of the *mean
+  of the signed errors* over the last N DRPs under tolerance.  An oscillation
+  symmetric about the setpoint averages to ~0 and passes as stable.
+* ``window``: *every* error over the last ``window_s`` seconds under
+  tolerance, with at least N DRPs in the window; an oscillation does not pass.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from collections.abc import Callable
+from typing import Protocol
+
+from adroc.config import StabilityConfig
+from adroc.types import DRP
+
+
+class StabilityPolicy(Protocol):
+    """Decides whether the recent DRPs are stable at the ideal position."""
+
+    def add(self, drp: DRP) -> None:
+        """Record one DRP."""
+        ...
+
+    def clear(self) -> None:
+        """Forget the history."""
+        ...
+
+    def is_stable(self, t: float) -> bool:
+        """Whether the history up to time ``t`` [s] is stable."""
+        ...
+
+
+def _errors(drp: DRP) -> tuple[float, float, float]:
+    return (drp.error_yaw, drp.error_pitch, drp.error_forward)
+
+
+class MeanErrorPolicy:
+    """|mean of signed errors| over the last ``samples`` DRPs under tolerance."""
+
+    def __init__(self, config: StabilityConfig) -> None:
+        self.config = config
+        self._history: deque[tuple[float, float, float]] = deque(maxlen=config.samples)
+
+    def add(self, drp: DRP) -> None:
+        """Record one DRP's errors."""
+        self._history.append(_errors(drp))
+
+    def clear(self) -> None:
+        """Forget the history."""
+        self._history.clear()
+
+    def is_stable(self, t: float) -> bool:
+        """True when the buffer is full and each axis' mean error is within tolerance."""
+        n = len(self._history)
+        if n < self.config.samples:
+            return False
+        mx = sum(e[0] for e in self._history) / n
+        my = sum(e[1] for e in self._history) / n
+        mpd = sum(e[2] for e in self._history) / n
+        c = self.config
+        return abs(mx) < c.tolerance_x and abs(my) < c.tolerance_y and abs(mpd) < c.tolerance_pd
+
+
+class WindowPolicy:
+    """Every |error| in the last ``window_s`` seconds under tolerance."""
+
+    def __init__(self, config: StabilityConfig) -> None:
+        self.config = config
+        self._history: deque[tuple[float, tuple[float, float, float]]] = deque()
+        self._first_t: float | None = None
+
+    def add(self, drp: DRP) -> None:
+        """Record one DRP's errors with its time."""
+        if self._first_t is None:
+            self._first_t = drp.timestamp_s
+        self._history.append((drp.timestamp_s, _errors(drp)))
+
+    def clear(self) -> None:
+        """Forget the history."""
+        self._history.clear()
+        self._first_t = None
+
+    def is_stable(self, t: float) -> bool:
+        """True when the window is covered and every error in it is within tolerance."""
+        c = self.config
+        start = t - c.window_s
+        while self._history and self._history[0][0] < start:
+            self._history.popleft()
+        if self._first_t is None or self._first_t > start:
+            return False  # history does not yet cover a whole window
+        if len(self._history) < c.samples:
+            return False
+        return all(
+            abs(ex) < c.tolerance_x and abs(ey) < c.tolerance_y and abs(epd) < c.tolerance_pd
+            for _, (ex, ey, epd) in self._history
+        )
+
+
+STABILITY_POLICIES: dict[str, Callable[[StabilityConfig], StabilityPolicy]] = {
+    "mean_error": MeanErrorPolicy,
+    "window": WindowPolicy,
+}
+
+
+def make_stability_policy(config: StabilityConfig) -> StabilityPolicy:
+    """Build the policy ``config.policy`` names."""
+    return STABILITY_POLICIES[config.policy](config)
