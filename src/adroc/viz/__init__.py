@@ -1,0 +1,1 @@
+"""Overlays, plots and animations (matplotlib and OpenCV are imported inside functions)."""
