@@ -18,7 +18,6 @@ from adroc import __version__
 from adroc.errors import AdrocError
 
 
-
 def _command_modules() -> list[str]:
     import adroc.commands
 

@@ -36,7 +36,7 @@ def register(sub: Any) -> None:
     p.add_argument(
         "--measured-shoulder-px",
         type=float,
-        help="shoulder width measured in an image at the ideal distance [px] (with --image-width-px)",
+        help="shoulder width measured at the ideal distance [px] (with --image-width-px)",
     )
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=run)
@@ -108,7 +108,8 @@ def run(args: argparse.Namespace) -> int:
             f"in a {out['image_width_px']:g} px wide image"
         )
     else:
-        note = " (population default; pass --shoulder-width-mm)" if out["shoulder_width_defaulted"] else ""
+        defaulted = out["shoulder_width_defaulted"]
+        note = " (population default; pass --shoulder-width-mm)" if defaulted else ""
         print("  assumed: pinhole camera, shoulders square to the camera, no lens distortion")
         print(f"  sensor width      {out['sensor_width_mm']:g} mm")
         print(f"  focal length      {out['focal_length_mm']:g} mm")

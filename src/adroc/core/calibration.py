@@ -12,7 +12,10 @@ pseudo distance: ``D ≈ f * S / (PD * ratio * sensor_width)``.
 
 from __future__ import annotations
 
+import math
+
 from adroc._validate import check_positive
+from adroc.errors import ConfigError
 
 DEFAULT_SHOULDER_WIDTH_MM = 400.0
 """Population default biacromial breadth: adult men's median ≈ 40 cm
@@ -49,6 +52,8 @@ def target_shoulder_ratio(
     Example: a 6.17 mm sensor, 4.0 mm lens, 1920 px image, 400 mm shoulders and
     a 1.5 m ideal distance give 0.1729.
     """
+    check_positive(ideal_distance_mm, "ideal_distance_mm")
+    check_positive(shoulder_width_mm, "shoulder_width_mm")
     w = apparent_width_px(
         shoulder_width_mm,
         ideal_distance_mm,
@@ -59,13 +64,13 @@ def target_shoulder_ratio(
     return w / image_width_px
 
 
-def target_shoulder_ratio_from_measurement(shoulder_width_px: float, image_width_px: float) -> float:
+def target_shoulder_ratio_from_measurement(
+    shoulder_width_px: float, image_width_px: float
+) -> float:
     """Steps 3-4: the measured shoulder width [px] at the ideal distance over the image width."""
     check_positive(shoulder_width_px, "shoulder_width_px")
     check_positive(image_width_px, "image_width_px")
     if shoulder_width_px > image_width_px:
-        from adroc.errors import ConfigError
-
         raise ConfigError(
             f"shoulder_width_px ({shoulder_width_px!r}) cannot exceed image_width_px "
             f"({image_width_px!r})"
@@ -109,12 +114,8 @@ def ideal_distance_mm(
 
 def focal_length_px(horizontal_fov_rad: float, image_width_px: float) -> float:
     """Focal length in pixels for a pinhole camera of horizontal FOV and width."""
-    import math
-
     check_positive(horizontal_fov_rad, "horizontal_fov_rad")
     if horizontal_fov_rad >= math.pi:
-        from adroc.errors import ConfigError
-
         raise ConfigError(f"horizontal_fov_rad must be < pi, got {horizontal_fov_rad!r}")
     check_positive(image_width_px, "image_width_px")
     return 0.5 * image_width_px / math.tan(0.5 * horizontal_fov_rad)

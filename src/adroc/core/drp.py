@@ -2,7 +2,10 @@
 
 The estimator keeps the newest accepted detector output and the newest
 accepted pose output, each with its own timestamp.  :meth:`DRPEstimator.estimate`
-combines whichever of the two is younger than the observation timeout.
+combines whichever of the two is younger than the observation timeout.  A frame
+takes effect at its own timestamp: an estimate at time t uses only frames
+stamped at or before t, however early they were handed in, so results do not
+depend on how a caller interleaves ``observe`` and ``estimate``.
 
 Untrusted input is checked here, once: invalid boxes (non-finite, inverted,
 zero-area, wholly outside the image) are rejected and counted; shoulders that
@@ -15,6 +18,7 @@ are rejected and counted.
 from __future__ import annotations
 
 import math
+from collections import deque
 from dataclasses import dataclass
 
 from adroc.config import DRPConfig
@@ -70,6 +74,10 @@ class _PoseObservation:
     track_id: int | None
 
 
+_UNCHANGED = object()
+"""Marker: this frame carried no output of that module."""
+
+
 def _valid_image_size(w: object, h: object) -> bool:
     return (
         isinstance(w, int | float)
@@ -100,6 +108,7 @@ class DRPEstimator:
         self._box: _BoxObservation | None = None
         self._pose: _PoseObservation | None = None
         self._newest_frame_s = -math.inf
+        self._pending: deque[tuple[float, object, object]] = deque()
         self.frames_accepted = 0
 
     def reset(self) -> None:
@@ -107,6 +116,7 @@ class DRPEstimator:
         self._box = None
         self._pose = None
         self._newest_frame_s = -math.inf
+        self._pending.clear()
 
     # -- input ---------------------------------------------------------------------------
     def observe(self, frame: PerceptionFrame) -> bool:
@@ -124,13 +134,25 @@ class DRPEstimator:
         self._newest_frame_s = t
         w = int(frame.image_width_px)
         h = int(frame.image_height_px)
+        box_obs: object = _UNCHANGED
+        pose_obs: object = _UNCHANGED
         if frame.boxes is not None:
             box = self._select_box(frame.boxes, w, h)
-            self._box = None if box is None else _BoxObservation(t, box, w, h)
+            box_obs = None if box is None else _BoxObservation(t, box, w, h)
         if frame.shoulders is not None:
-            self._pose = self._select_pose(frame.shoulders, t, w, h)
+            pose_obs = self._select_pose(frame.shoulders, t, w, h)
+        self._pending.append((t, box_obs, pose_obs))
         self.frames_accepted += 1
         return True
+
+    def _apply_pending(self, t: float) -> None:
+        pending = self._pending
+        while pending and pending[0][0] <= t:
+            _, box_obs, pose_obs = pending.popleft()
+            if box_obs is not _UNCHANGED:
+                self._box = box_obs  # type: ignore[assignment]
+            if pose_obs is not _UNCHANGED:
+                self._pose = pose_obs  # type: ignore[assignment]
 
     def _box_is_diver(self, label: object) -> bool:
         cfg = self.config
@@ -173,7 +195,7 @@ class DRPEstimator:
         """The most confident valid diver box (assumption A3), or None."""
         best: BoundingBox | None = None
         try:
-            items = tuple(boxes)  # type: ignore[call-overload]
+            items: tuple[object, ...] = tuple(boxes)  # type: ignore[arg-type]
         except TypeError:
             self.rejections.add("boxes_not_a_sequence")
             return None
@@ -211,7 +233,7 @@ class DRPEstimator:
         best: _PoseObservation | None = None
         best_conf = -math.inf
         try:
-            items = tuple(poses)  # type: ignore[call-overload]
+            items: tuple[object, ...] = tuple(poses)  # type: ignore[arg-type]
         except TypeError:
             self.rejections.add("shoulders_not_a_sequence")
             return None
@@ -248,10 +270,13 @@ class DRPEstimator:
 
     def estimate(self, t: float) -> DRP | None:
         """The DRP at time ``t`` [s] from inputs younger than the timeout, or None."""
-        box = self._box if self._box is not None and self._fresh(self._box.timestamp_s, t) else None
-        pose = (
-            self._pose if self._pose is not None and self._fresh(self._pose.timestamp_s, t) else None
-        )
+        if self._pending:
+            self._apply_pending(t)
+        box, pose = self._box, self._pose
+        if box is not None and not self._fresh(box.timestamp_s, t):
+            box = None
+        if pose is not None and not self._fresh(pose.timestamp_s, t):
+            pose = None
         cfg = self.config
         if pose is not None:
             w, h = pose.image_width_px, pose.image_height_px

@@ -1,0 +1,95 @@
+from __future__ import annotations
+
+import pytest
+from conftest import W, box, frame, shoulders
+
+from adroc.config import load_preset
+from adroc.core.adroc import Adroc
+from adroc.types import Command, State
+
+
+def centred_frame(t: float, pd: float = 0.5, dx: float = 0.0):
+    width = pd * 0.2 * W
+    cx = W / 2 + dx
+    return frame(t, boxes=[box(cx - width, 140, cx + width, 400)],
+                 poses=[shoulders(cx - width / 2, 240, cx + width / 2, 240)])
+
+
+def test_components_run_at_their_own_rates_whatever_the_step_size(paper):
+    a = Adroc(paper)
+    a.observe(centred_frame(0.0))
+    a.step(0.0)
+    a.step(1.0)  # one big step: 20 DRP ticks, 10 state ticks, 10 controller ticks
+    assert a.last_drp is not None and a.last_drp.timestamp_s == pytest.approx(1.0)
+    assert a.state is State.APPROACH
+
+
+def test_step_size_does_not_change_the_commands(paper):
+    frames = [centred_frame(0.05 * k, pd=0.4 + 0.01 * k, dx=5 * (k % 7)) for k in range(100)]
+    coarse, fine = Adroc(paper), Adroc(paper)
+    out_c, out_f = [], []
+    for f in frames:
+        coarse.observe(f)
+        fine.observe(f)
+        out_c.append(coarse.step(f.timestamp_s))
+        if f.timestamp_s > 0:  # same start time for both
+            for j in range(5):
+                fine.step(f.timestamp_s - 0.04 + 0.01 * j)
+        out_f.append(fine.step(f.timestamp_s))
+    assert out_c == out_f
+
+
+def test_the_same_inputs_give_the_same_commands(paper):
+    frames = [centred_frame(0.07 * k, pd=0.3 + 0.005 * k, dx=(-1) ** k * 30) for k in range(200)]
+    runs = []
+    for _ in range(2):
+        a = Adroc(paper)
+        runs.append([(a.observe(f), a.step(f.timestamp_s)) for f in frames])
+    assert runs[0] == runs[1]
+
+
+def test_a_visible_far_diver_gives_a_forward_capped_command(paper):
+    a = Adroc(paper)
+    a.observe(centred_frame(0.0, pd=0.2))
+    a.step(0.0)
+    cmd = a.step(0.1)
+    assert a.state is State.APPROACH
+    assert 0 < cmd.surge <= paper.controller.speed_cap
+
+
+def test_no_diver_searches_with_the_pulsed_yaw(paper):
+    a = Adroc(paper)
+    a.step(0.0)
+    assert a.state is State.SEARCH
+    assert a.step(0.5).yaw == pytest.approx(0.2)
+    assert a.step(1.5).yaw == 0.0
+
+
+def test_clock_going_backwards_or_nan_is_rejected_with_a_zero_command(paper):
+    a = Adroc(paper)
+    a.observe(centred_frame(0.0, pd=0.2))
+    a.step(1.0)
+    assert a.step(0.5) == Command.zero()
+    assert a.step(float("nan")) == Command.zero()
+    assert a.clock_rejections == 2
+    assert a.step(1.1).surge > 0
+
+
+def test_full_approach_with_a_kinematic_robot_concludes_near_the_ideal_distance(paper):
+    # A toy kinematic robot: PD = ideal / distance; surge command moves it at 1 m/s * cmd.
+    a = Adroc(paper)
+    distance, t = 6.0, 0.0
+    while t < 60.0 and a.state is not State.CONCLUDE:
+        a.observe(centred_frame(t, pd=1.2 / distance))
+        cmd = a.step(t)
+        distance -= cmd.surge * 1.0 * 0.05
+        t = round(t + 0.05, 6)
+    assert a.state is State.CONCLUDE
+    assert distance == pytest.approx(1.2, rel=0.15)
+
+
+def test_released_code_preset_runs(paper):
+    a = Adroc(load_preset("released-code"))
+    a.observe(centred_frame(0.0, pd=0.2))
+    a.step(0.0)
+    assert a.state is State.APPROACH
