@@ -1,0 +1,498 @@
+"""A simulated diver: a 3-D body of keypoints, a posture and a scripted motion.
+
+Frames
+------
+* World: NED [m].  The diver hovers upright (assumption: the paper's divers
+  face the robot in a pool, §V).  Its body frame is FRD with the origin at the
+  midpoint of the shoulders: x along the chest normal, y to the diver's own
+  right, z down towards the feet.  ``heading_rad`` is the yaw of the chest
+  normal in NED (0 = facing north, positive turning towards east).
+* ``position_ned`` is the shoulder midpoint, the point a pose estimator's
+  target point measures.
+
+Proportions scale with stature (joint heights as fractions of stature from
+Drillis & Contini 1966, as tabulated in Winter, *Biomechanics and Motor Control
+of Human Movement*).  The arms are sized so that the arm span equals the
+stature (FACTS.md, "Human body"), and the shoulders sit exactly at the given
+biacromial breadth in every posture.  Motion is a script of timed segments
+(:class:`Hover`, :class:`TurnTo`, :class:`SwimTo`) plus a slow, bounded
+Ornstein-Uhlenbeck drift in position and heading (:class:`DriftParams`).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from types import MappingProxyType
+from typing import Literal
+
+import numpy as np
+from numpy.typing import NDArray
+
+from adroc._validate import check_finite, check_non_negative, check_positive
+from adroc.errors import ConfigError, InputError
+
+FloatArray = NDArray[np.float64]
+Posture = Literal["arms_side", "arms_open", "finning"]
+POSTURES: tuple[Posture, ...] = ("arms_side", "arms_open", "finning")
+
+KEYPOINT_NAMES: tuple[str, ...] = (
+    "head", "neck", "left_shoulder", "right_shoulder", "left_elbow", "right_elbow",
+    "left_wrist", "right_wrist", "left_hip", "right_hip", "left_knee", "right_knee",
+    "left_ankle", "right_ankle", "left_fin_tip", "right_fin_tip",
+)  # fmt: skip
+"""Row order of :meth:`Diver.keypoints_ned` (and the first rows of the silhouette)."""
+KEYPOINT_INDEX = MappingProxyType({name: i for i, name in enumerate(KEYPOINT_NAMES)})
+LEFT_SHOULDER = KEYPOINT_INDEX["left_shoulder"]
+RIGHT_SHOULDER = KEYPOINT_INDEX["right_shoulder"]
+_LEFT_HIP, _RIGHT_HIP = KEYPOINT_INDEX["left_hip"], KEYPOINT_INDEX["right_hip"]
+
+# Joint heights above the soles as fractions of stature (Drillis & Contini).
+_SHOULDER, _HEAD_TOP, _HEAD, _NECK, _HIP, _KNEE, _ANKLE = (
+    0.818,
+    1.0,
+    0.936,
+    0.86,
+    0.53,
+    0.285,
+    0.039,
+)
+_HIP_BREADTH = 0.191  # hip breadth / stature (Drillis & Contini)
+_ARM_SPLIT = (0.426, 0.329, 0.245)  # upper arm, forearm, hand as shares of the arm (same source)
+# Assumptions (no public source): body depths and limb radii of a slim adult in swimwear.
+_DELTOID_M, _ARM_R_M, _CHEST_DEPTH_M, _KNEE_R_M = 0.05, 0.04, 0.12, 0.06
+_FIN_LENGTH_M, _FIN_HALF_WIDTH_M, _FIN_PITCH_RAD = 0.60, 0.10, math.radians(12.0)
+_GEAR_WIDEN_M = 0.12  # scuba: BCD and arms resting on it, extra half-width at the torso
+
+
+def _body_template(
+    height_m: float, shoulder_width_m: float, posture: Posture, scuba: bool
+) -> tuple[FloatArray, tuple[str, ...], list[int], list[int]]:
+    """Silhouette points in the diver's body frame, their names and the leg rows."""
+    h, s2 = height_m, 0.5 * shoulder_width_m
+    arm = 0.5 * (height_m - shoulder_width_m)  # arm span = stature
+    up, fore, hand = (arm * k for k in _ARM_SPLIT)
+
+    def z(frac: float) -> float:
+        return (_SHOULDER - frac) * h
+
+    hip_y, knee_y, ankle_y = 0.05 * h, 0.045 * h, 0.04 * h
+    fin = (_FIN_LENGTH_M * math.sin(_FIN_PITCH_RAD), _FIN_LENGTH_M * math.cos(_FIN_PITCH_RAD))
+    pts: dict[str, tuple[float, float, float]] = {"head": (0.02, 0.0, z(_HEAD))}
+    pts["neck"] = (0.0, 0.0, z(_NECK))
+    for side, sy in (("left", -1.0), ("right", 1.0)):
+        pts[f"{side}_shoulder"] = (0.0, sy * s2, 0.0)
+    for side, sy in (("left", -1.0), ("right", 1.0)):
+        if posture == "arms_open":  # abducted to the horizontal (T pose)
+            pts[f"{side}_elbow"] = (0.0, sy * (s2 + up), 0.0)
+            pts[f"{side}_wrist"] = (0.0, sy * (s2 + up + fore), 0.0)
+        else:  # hanging relaxed at the sides
+            pts[f"{side}_elbow"] = (0.0, sy * (s2 + 0.02), up)
+            pts[f"{side}_wrist"] = (0.02, sy * (s2 + 0.03), up + fore)
+    for joint, frac, y in (
+        ("hip", _HIP, hip_y),
+        ("knee", _KNEE, knee_y),
+        ("ankle", _ANKLE, ankle_y),
+    ):
+        for side, sy in (("left", -1.0), ("right", 1.0)):
+            pts[f"{side}_{joint}"] = (0.0, sy * y, z(frac))
+    for side, sy in (("left", -1.0), ("right", 1.0)):
+        pts[f"{side}_fin_tip"] = (fin[0], sy * ankle_y, z(_ANKLE) + fin[1])
+    # Outline points beyond the joints: these make the detector's box.
+    pts["head_top"] = (0.0, 0.0, z(_HEAD_TOP))
+    pts["chest_front"] = (_CHEST_DEPTH_M, 0.0, 0.15)
+    pts["back"] = (-_CHEST_DEPTH_M, 0.0, 0.15)
+    pts["belly_front"] = (0.10, 0.0, z(0.6))
+    pts["buttock_back"] = (-0.12, 0.0, z(_HIP))
+    for side, sy in (("left", -1.0), ("right", 1.0)):
+        ex, ey, ez = pts[f"{side}_elbow"]
+        wx, wy, wz = pts[f"{side}_wrist"]
+        pts[f"{side}_head_side"] = (0.02, sy * 0.08, z(_HEAD))
+        pts[f"{side}_deltoid"] = (0.0, sy * (s2 + _DELTOID_M), 0.06)
+        pts[f"{side}_hip_outer"] = (0.0, sy * 0.5 * _HIP_BREADTH * h, z(_HIP))
+        if posture == "arms_open":
+            pts[f"{side}_elbow_a"] = (ex, ey, ez - _ARM_R_M)
+            pts[f"{side}_elbow_b"] = (ex, ey, ez + _ARM_R_M)
+            pts[f"{side}_wrist_a"] = (wx, wy, wz - 0.03)
+            pts[f"{side}_wrist_b"] = (wx, wy, wz + 0.03)
+            pts[f"{side}_fingertip"] = (wx, sy * (s2 + arm), wz)
+        else:
+            pts[f"{side}_elbow_a"] = (ex, ey + sy * _ARM_R_M, ez)
+            pts[f"{side}_elbow_b"] = (ex - _ARM_R_M, ey, ez)
+            pts[f"{side}_wrist_a"] = (wx, wy + sy * 0.03, wz)
+            pts[f"{side}_wrist_b"] = (wx + 0.03, wy, wz)
+            pts[f"{side}_fingertip"] = (wx + 0.02, wy, wz + hand)
+        pts[f"{side}_knee_outer"] = (0.0, sy * (knee_y + _KNEE_R_M), z(_KNEE))
+        tx, ty, tz = pts[f"{side}_fin_tip"]
+        pts[f"{side}_fin_edge_in"] = (tx, ty - sy * _FIN_HALF_WIDTH_M, tz)
+        pts[f"{side}_fin_edge_out"] = (tx, ty + sy * _FIN_HALF_WIDTH_M, tz)
+        if scuba:  # BCD at chest and waist; tank behind the back
+            pts[f"{side}_bcd_chest"] = (0.0, sy * (s2 + _GEAR_WIDEN_M), 0.15)
+            pts[f"{side}_bcd_waist"] = (0.0, sy * (s2 + _GEAR_WIDEN_M), 0.40)
+            pts[f"{side}_tank_top"] = (-0.25, sy * 0.09, -0.12)
+            pts[f"{side}_tank_bottom"] = (-0.25, sy * 0.09, 0.55)
+    if scuba:
+        pts["tank_back"] = (-0.34, 0.0, 0.2)
+    names = tuple(pts)
+    legs: dict[str, list[int]] = {"left": [], "right": []}
+    for i, name in enumerate(names):
+        for side in legs:
+            if name.startswith(f"{side}_") and any(k in name for k in ("knee", "ankle", "fin_")):
+                legs[side].append(i)
+    return np.array([pts[n] for n in names], dtype=np.float64), names, legs["left"], legs["right"]
+
+
+def _leg_basis(tpl: FloatArray, left: list[int], right: list[int]) -> FloatArray:
+    """Rows [p | A | B | 1]; a leg swung by phi about its hip moves by (cos - 1) A + sin B.
+
+    A leg point at d = p - hip rotated about the lateral (y) axis goes to
+    (dx cos + dz sin, dy, -dx sin + dz cos); the right leg swings by -phi.
+    """
+    out = np.zeros((tpl.shape[0], 10))
+    out[:, :3] = tpl
+    out[:, 9] = 1.0
+    for rows, hip, sign in ((left, _LEFT_HIP, 1.0), (right, _RIGHT_HIP, -1.0)):
+        d = tpl[rows] - tpl[hip]
+        out[rows, 3], out[rows, 5] = d[:, 0], d[:, 2]
+        out[rows, 6], out[rows, 8] = sign * d[:, 2], -sign * d[:, 0]
+    return out
+
+
+@dataclass(frozen=True, slots=True)
+class DriftParams:
+    """Slow drift of a hovering diver: an Ornstein-Uhlenbeck offset on position and heading.
+
+    Assumption (no public figures): a diver holding station stays within about
+    +-0.3 m horizontally and +-0.1 m vertically (2 sigma) and +-10 deg in heading,
+    wandering on a ~8 s time scale.  Offsets are clipped at 3 sigma, so the walk
+    is bounded.
+    """
+
+    position_sigma_m: tuple[float, float, float] = (0.15, 0.15, 0.05)
+    """Stationary standard deviation of the (north, east, down) offset [m]."""
+    heading_sigma_rad: float = math.radians(5.0)
+    """Stationary standard deviation of the heading offset [rad]."""
+    time_constant_s: float = 8.0
+    """Correlation time of the drift [s]."""
+    step_s: float = 0.1
+    """Internal step; the drift is linearly interpolated between steps [s]."""
+
+    def __post_init__(self) -> None:
+        if len(self.position_sigma_m) != 3:
+            raise ConfigError(
+                f"drift.position_sigma_m needs 3 values, got {self.position_sigma_m!r}"
+            )
+        for i, v in enumerate(self.position_sigma_m):
+            check_non_negative(v, f"drift.position_sigma_m[{i}]")
+        check_non_negative(self.heading_sigma_rad, "drift.heading_sigma_rad")
+        check_positive(self.time_constant_s, "drift.time_constant_s")
+        check_positive(self.step_s, "drift.step_s")
+
+
+@dataclass(frozen=True, slots=True)
+class Hover:
+    """Hold position and heading for ``duration_s`` [s] (infinite by default)."""
+
+    duration_s: float = math.inf
+    posture: Posture | None = None
+    """Posture from the start of this segment on; None keeps the current one."""
+
+
+@dataclass(frozen=True, slots=True)
+class TurnTo:
+    """Turn in place, the shorter way, to ``heading_rad`` (NED yaw of the chest normal)."""
+
+    heading_rad: float
+    rate_rad_s: float = math.radians(30.0)
+    """Turn rate [rad/s] (assumption: an unhurried diver's turn)."""
+    posture: Posture | None = None
+
+
+@dataclass(frozen=True, slots=True)
+class SwimTo:
+    """Swim through NED waypoints [m] at ``speed_m_s`` (divers cruise at 0.2-0.5 m/s)."""
+
+    waypoints_ned: tuple[tuple[float, float, float], ...]
+    speed_m_s: float = 0.3
+    face_travel: bool = True
+    """Turn (at ``turn_rate_rad_s``) to face each leg's horizontal direction before swimming it."""
+    turn_rate_rad_s: float = math.radians(30.0)
+    posture: Posture | None = "finning"
+
+
+Segment = Hover | TurnTo | SwimTo
+
+
+def _wrap(angle_rad: float) -> float:
+    """Wrap to (-pi, pi]."""
+    a = math.fmod(angle_rad + math.pi, 2.0 * math.pi)
+    return a + math.pi if a <= 0.0 else a - math.pi
+
+
+@dataclass(frozen=True, slots=True)
+class _Leg:
+    t0: float
+    t1: float
+    p0: tuple[float, float, float]
+    p1: tuple[float, float, float]
+    psi0: float
+    psi1: float
+    posture: Posture
+
+
+def _plan(
+    script: Sequence[Segment], p: tuple[float, float, float], psi: float, posture: Posture
+) -> list[_Leg]:
+    """Lay the script out in time as linear legs in position and (unwrapped) heading."""
+    legs: list[_Leg] = []
+    t = 0.0
+
+    def add(duration_s: float, p1: tuple[float, float, float], psi1: float) -> None:
+        nonlocal t, p, psi
+        legs.append(_Leg(t, t + duration_s, p, p1, psi, psi1, posture))
+        t, p, psi = t + duration_s, p1, psi1
+
+    for i, seg in enumerate(script):
+        posture = seg.posture if seg.posture is not None else posture
+        if seg.posture is not None and seg.posture not in POSTURES:
+            raise ConfigError(f"script[{i}].posture must be one of {POSTURES}, got {seg.posture!r}")
+        if isinstance(seg, Hover):
+            if not seg.duration_s > 0.0:
+                raise ConfigError(f"script[{i}].duration_s must be > 0, got {seg.duration_s!r}")
+            add(seg.duration_s, p, psi)
+        elif isinstance(seg, TurnTo):
+            rate = check_positive(seg.rate_rad_s, f"script[{i}].rate_rad_s")
+            delta = _wrap(check_finite(seg.heading_rad, f"script[{i}].heading_rad") - psi)
+            add(abs(delta) / rate, p, psi + delta)
+        elif isinstance(seg, SwimTo):
+            speed = check_positive(seg.speed_m_s, f"script[{i}].speed_m_s")
+            rate = check_positive(seg.turn_rate_rad_s, f"script[{i}].turn_rate_rad_s")
+            for wp in seg.waypoints_ned:
+                if len(wp) != 3:
+                    raise ConfigError(f"script[{i}] waypoint must be (n, e, d), got {wp!r}")
+                n, e, d = (check_finite(v, f"script[{i}] waypoint {wp!r}") for v in wp)
+                q = (n, e, d)
+                dn, de, dd = q[0] - p[0], q[1] - p[1], q[2] - p[2]
+                if seg.face_travel and math.hypot(dn, de) > 1e-6:
+                    delta = _wrap(math.atan2(de, dn) - psi)
+                    if abs(delta) > 1e-9:
+                        add(abs(delta) / rate, p, psi + delta)
+                add(math.sqrt(dn * dn + de * de + dd * dd) / speed, q, psi)
+        else:
+            raise ConfigError(f"script[{i}] must be Hover, TurnTo or SwimTo, got {seg!r}")
+    legs.append(_Leg(t, math.inf, p, p, psi, psi, posture))
+    return legs
+
+
+class Diver:
+    """A diver with a body, a posture, scuba gear or not, and a scripted, drifting motion.
+
+    Call :meth:`reset` with a numpy Generator, then :meth:`update` with
+    non-decreasing times; read the body with :meth:`keypoints_ned` and
+    :meth:`silhouette_ned`.  State is evaluated lazily, so :meth:`update` is cheap.
+    """
+
+    def __init__(
+        self,
+        position_ned: Sequence[float] = (0.0, 0.0, 2.0),
+        heading_rad: float = 0.0,
+        *,
+        height_m: float = 1.75,
+        shoulder_width_m: float = 0.40,
+        posture: Posture = "arms_side",
+        scuba: bool = False,
+        drift: DriftParams | None = DriftParams(),  # noqa: B008 - frozen, immutable
+        script: Sequence[Segment] = (),
+        finning_frequency_hz: float = 0.8,
+        finning_amplitude_rad: float = math.radians(20.0),
+    ) -> None:
+        if len(position_ned) != 3:
+            raise ConfigError(f"diver.position_ned needs 3 values, got {position_ned!r}")
+        n, e, d = (check_finite(v, f"diver.position_ned {position_ned!r}") for v in position_ned)
+        self._p0 = (n, e, d)
+        self._psi0 = check_finite(heading_rad, "diver.heading_rad")
+        self.height_m = check_positive(height_m, "diver.height_m")
+        self.shoulder_width_m = check_positive(shoulder_width_m, "diver.shoulder_width_m")
+        if not 0.1 * height_m < shoulder_width_m < 0.5 * height_m:
+            raise ConfigError(
+                f"diver.shoulder_width_m implausible for height, got {shoulder_width_m!r}"
+            )
+        if posture not in POSTURES:
+            raise ConfigError(f"diver.posture must be one of {POSTURES}, got {posture!r}")
+        self.scuba = bool(scuba)
+        self.drift = drift
+        self._fin_hz = check_non_negative(finning_frequency_hz, "diver.finning_frequency_hz")
+        self._fin_amp = check_non_negative(finning_amplitude_rad, "diver.finning_amplitude_rad")
+        self._legs = _plan(tuple(script), self._p0, self._psi0, posture)
+        self._templates: dict[str, FloatArray] = {}
+        for name in POSTURES:
+            tpl, names, left, right = _body_template(height_m, shoulder_width_m, name, self.scuba)
+            self._templates[name] = _leg_basis(tpl, left, right)
+        self.silhouette_names: tuple[str, ...] = names
+        """Names of the rows of :meth:`silhouette_ned` (keypoints first)."""
+        self._rng: np.random.Generator | None = None
+        self._init_state()
+
+    def _init_state(self) -> None:
+        self._t = 0.0
+        self._leg_i = 0
+        self._ou_t = 0.0
+        self._ou_prev = (0.0, 0.0, 0.0, 0.0)
+        self._ou_next = (0.0, 0.0, 0.0, 0.0)
+        self._normals: list[float] = []
+        self._eval_t = math.nan
+        self._sil_t = math.nan
+        self._pos = self._p0
+        self._psi = self._psi0
+        self._posture: Posture = self._legs[0].posture
+        self._sil = np.empty((0, 3))
+        self._m = np.empty((10, 3))
+        self._m_t = math.nan
+        if self.drift is not None and self._rng is not None:
+            self._ou_step()
+
+    def reset(self, rng: np.random.Generator) -> None:
+        """Return to the start of the script at t = 0; ``rng`` drives the drift."""
+        # An own stream, so the drift does not depend on who else draws from ``rng``.
+        self._rng = np.random.default_rng(int(rng.integers(0, 2**63 - 1)))
+        self._init_state()
+
+    def update(self, t_s: float) -> None:
+        """Advance the motion to time ``t_s`` [s] (non-decreasing)."""
+        if not t_s >= self._t:
+            raise InputError(f"diver time must not go backwards: t_s={t_s!r} < {self._t!r}")
+        self._t = t_s
+
+    @property
+    def time_s(self) -> float:
+        """Time the diver was last updated to [s]."""
+        return self._t
+
+    def _ou_step(self) -> None:
+        d = self.drift
+        if d is None or self._rng is None:
+            raise InputError("a drifting diver needs reset(rng) before it moves")
+        a = math.exp(-d.step_s / d.time_constant_s)
+        b = math.sqrt(1.0 - a * a)
+        if len(self._normals) < 4:
+            self._normals = self._rng.standard_normal(1024).tolist()
+        z = self._normals
+        (sn, se, sd), sh = d.position_sigma_m, d.heading_sigma_rad
+        n, e, dn, h = self._ou_next
+        self._ou_prev = self._ou_next
+        self._ou_next = (
+            max(-3.0 * sn, min(3.0 * sn, a * n + b * sn * z.pop())),
+            max(-3.0 * se, min(3.0 * se, a * e + b * se * z.pop())),
+            max(-3.0 * sd, min(3.0 * sd, a * dn + b * sd * z.pop())),
+            max(-3.0 * sh, min(3.0 * sh, a * h + b * sh * z.pop())),
+        )
+
+    def _evaluate(self) -> None:
+        t = self._t
+        if t == self._eval_t:
+            return
+        self._eval_t = t
+        while t >= self._legs[self._leg_i].t1:
+            self._leg_i += 1
+        leg = self._legs[self._leg_i]
+        span = leg.t1 - leg.t0
+        f = 0.0 if not math.isfinite(span) or span <= 0.0 else (t - leg.t0) / span
+        (n0, e0, d0), (n1, e1, d1) = leg.p0, leg.p1
+        n, e, d = n0 + f * (n1 - n0), e0 + f * (e1 - e0), d0 + f * (d1 - d0)
+        psi = leg.psi0 + f * (leg.psi1 - leg.psi0)
+        if self.drift is not None:
+            if self._rng is None:
+                raise InputError("a drifting diver needs reset(rng) before it moves")
+            step = self.drift.step_s
+            while t > self._ou_t + step:
+                self._ou_t += step
+                self._ou_step()
+            w = (t - self._ou_t) / step
+            (pn, pe, pd, ph), (qn, qe, qd, qh) = self._ou_prev, self._ou_next
+            n, e, d = n + pn + w * (qn - pn), e + pe + w * (qe - pe), d + pd + w * (qd - pd)
+            psi += ph + w * (qh - ph)
+        self._pos = (n, e, d)
+        self._psi = psi
+        self._posture = leg.posture
+
+    @property
+    def position_ned(self) -> FloatArray:
+        """Shoulder midpoint in NED [m]."""
+        self._evaluate()
+        return np.array(self._pos)
+
+    @property
+    def heading_rad(self) -> float:
+        """NED yaw of the chest normal, wrapped to (-pi, pi] [rad]."""
+        self._evaluate()
+        return _wrap(self._psi)
+
+    @property
+    def posture(self) -> Posture:
+        """The current posture."""
+        self._evaluate()
+        return self._posture
+
+    def _matrix(self) -> FloatArray:
+        """(10, 3) map from template rows [local | A | B | 1] to NED, cached per time."""
+        self._evaluate()
+        if self._m_t != self._t:
+            # NED = R(psi) (local + (cos(phi) - 1) A + sin(phi) B) + position (see _leg_basis).
+            c, s = math.cos(self._psi), math.sin(self._psi)
+            cm, sn = 0.0, 0.0
+            if self._posture == "finning":
+                phi = self._fin_amp * math.sin(2.0 * math.pi * self._fin_hz * self._t)
+                cm, sn = math.cos(phi) - 1.0, math.sin(phi)
+            n, e, d = self._pos
+            self._m = np.array(
+                [
+                    c, s, 0.0, -s, c, 0.0, 0.0, 0.0, 1.0,
+                    cm * c, cm * s, 0.0, -cm * s, cm * c, 0.0, 0.0, 0.0, cm,
+                    sn * c, sn * s, 0.0, -sn * s, sn * c, 0.0, 0.0, 0.0, sn,
+                    n, e, d,
+                ]
+            ).reshape(10, 3)  # fmt: skip
+            self._m_t = self._t
+        return self._m
+
+    def silhouette_ned(self) -> FloatArray:
+        """Outline points (S, 3) in NED [m]: keypoints first, then limb, head and gear points.
+
+        The projected extent of these points is the detector's box.  The array
+        is read-only and shared until the next :meth:`update`.
+        """
+        m = self._matrix()
+        if self._sil_t != self._t:
+            self._sil = np.dot(self._templates[self._posture], m)
+            self._sil.setflags(write=False)
+            self._sil_t = self._t
+        return self._sil
+
+    def silhouette_in_frame(self, origin_ned: FloatArray, r_frame_to_ned: FloatArray) -> FloatArray:
+        """The silhouette (S, 3) expressed in another frame [m].
+
+        Same as ``(silhouette_ned() - origin_ned) @ r_frame_to_ned``, for example
+        for a camera at ``origin_ned`` whose axes ``r_frame_to_ned`` rotates into
+        NED, in one small product.
+        """
+        m = self._matrix().copy()
+        m[9] -= origin_ned
+        out: FloatArray = np.dot(self._templates[self._posture], np.dot(m, r_frame_to_ned))
+        return out
+
+    @property
+    def chest_normal_ned(self) -> FloatArray:
+        """Unit vector along the chest normal in NED (horizontal)."""
+        self._evaluate()
+        return np.array([math.cos(self._psi), math.sin(self._psi), 0.0])
+
+    @property
+    def script_duration_s(self) -> float:
+        """Time at which the script ends and the diver hovers for good [s]."""
+        return self._legs[-1].t0
+
+    def keypoints_ned(self) -> FloatArray:
+        """Body keypoints (K, 3) in NED [m], rows in :data:`KEYPOINT_NAMES` order (read-only)."""
+        kp: FloatArray = self.silhouette_ned()[: len(KEYPOINT_NAMES)]
+        return kp
