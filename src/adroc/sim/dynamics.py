@@ -1,0 +1,379 @@
+"""Fossen's 6-DOF model of an underwater vehicle, as a kernel on plain float arrays.
+
+Model (Fossen 2011, ch. 6-8)::
+
+    M nu_r' + C(nu_r) nu_r + D(nu_r) nu_r + g(eta) = tau,    eta' = J(eta) nu
+
+* ``eta = (x, y, z, phi, theta, psi)``: position in NED [m] (z down) and ZYX
+  Euler angles roll, pitch, yaw [rad].  Angles are not wrapped: psi is
+  continuous, so total rotation can be read off it.
+* ``nu = (u, v, w, p, q, r)``: velocity over ground in the body frame FRD
+  (x forward, y starboard, z down) [m/s] and body rates [rad/s].
+* ``M = M_RB + M_A``: rigid body about the body origin with CG offset ``r_g``
+  and diagonal inertia (about the body origin), plus diagonal added mass.
+* ``C = C_RB + C_A``: ``C_RB`` in its linear-velocity-independent form,
+  ``C_A`` the standard skew-symmetric form of a diagonal ``M_A``.
+* ``D = diag(d_lin) + diag(d_quad) |nu_r|``; all coefficients are positive
+  magnitudes (``d_lin[0] = -X_u``, ``d_quad[0] = -X_u|u|``, ...).
+* ``g(eta)``: restoring forces from weight W at ``r_g`` and buoyancy B at ``r_b``.
+* Ocean current: a constant, irrotational NED velocity ``v_c``; ``nu_c =
+  (R^T v_c, 0)`` and ``nu_r = nu - nu_c``.  Because ``C_RB`` is independent of
+  linear velocity, ``M_RB nu' + C_RB(nu) nu == M_RB nu_r' + C_RB(nu_r) nu_r``
+  (Fossen 2011, Property 8.1), so the whole model is written in ``nu_r`` and
+  ``nu' = nu_r' + nu_c'`` with ``nu_c' = -omega x nu_c`` (the current is fixed
+  in NED while the body turns).  A vehicle that drifts with the current while
+  turning therefore keeps drifting at ``v_c`` over ground.
+
+Integration: classical RK4 at a fixed step, the wrench held over the step.
+Pitch guard: ZYX angles are singular at theta = +-90 deg.  After every step
+theta is clamped to +-:data:`PITCH_LIMIT_RAD` (89 deg) and the step reports it;
+the vehicles here never pitch that far in an approach, and a looping manoeuvre
+is outside the model.
+
+Performance: :func:`step_kernel` (and the :func:`derivative` and
+:func:`rk4_step` it calls) use only indexing and scalar ``math``, so numba
+compiles them (``njit(cache=True)``, see :data:`step_kernel_jit`) when it is
+importable, and the very same functions run as plain Python on lists otherwise.
+"""
+
+from __future__ import annotations
+
+import importlib
+import math
+from collections.abc import Callable, MutableSequence, Sequence
+from typing import Any, TypeVar
+
+import numpy as np
+from numpy.typing import NDArray
+
+FloatArray = NDArray[np.float64]
+Buffer = MutableSequence[float] | FloatArray
+"""A 1-D float container: a numpy array (numba path) or a list (Python path)."""
+Rows = Sequence[MutableSequence[float]] | FloatArray
+"""A 2-D float container: a numpy array or a list of lists."""
+
+F = TypeVar("F", bound=Callable[..., Any])
+
+GRAVITY_M_S2 = 9.81
+PITCH_LIMIT_RAD = math.radians(89.0)
+"""Pitch is held within +-89 deg (ZYX Euler angles are singular at +-90 deg)."""
+_COS_GUARD = 1e-6
+
+# Layout of the flat parameter vector built by pack_parameters().
+P_MASS = 0
+P_RG = 1  # r_g x, y, z
+P_INERTIA = 4  # I_x, I_y, I_z about the body origin
+P_ADDED = 7  # added mass, 6 positive values
+P_DLIN = 13
+P_DQUAD = 19
+P_WEIGHT = 25
+P_BUOYANCY = 26
+P_RB = 27  # r_b x, y, z
+P_MINV = 30  # 36 values, row-major
+N_PARAMS = 66
+WORK_ROWS = 7
+"""Scratch rows: k1..k4, stage state, mean thrust, wrench (row 6 holds the last tau)."""
+WORK_COLS = 12
+
+
+def _load_numba() -> Any:
+    try:
+        return importlib.import_module("numba")
+    except ImportError:
+        return None
+
+
+_numba = _load_numba()
+NUMBA_AVAILABLE: bool = _numba is not None and not _numba.config.DISABLE_JIT
+"""True when numba is importable (and not disabled with NUMBA_DISABLE_JIT=1)."""
+
+
+def _jitable(fn: F) -> F:
+    """Let jitted callers compile ``fn``; ``fn`` itself stays plain Python."""
+    if _numba is not None:
+        importlib.import_module("numba.extending").register_jitable(fn)
+    return fn
+
+
+def mass_matrix(
+    mass_kg: float,
+    inertia_kg_m2: Sequence[float],
+    added_mass: Sequence[float],
+    cg_m: Sequence[float],
+) -> FloatArray:
+    """``M = M_RB + M_A`` (6, 6), body frame FRD about the body origin."""
+    xg, yg, zg = cg_m
+    s_rg = np.array([[0.0, -zg, yg], [zg, 0.0, -xg], [-yg, xg, 0.0]])
+    m = np.zeros((6, 6))
+    m[:3, :3] = mass_kg * np.eye(3)
+    m[:3, 3:] = -mass_kg * s_rg
+    m[3:, :3] = mass_kg * s_rg
+    m[3:, 3:] = np.diag(inertia_kg_m2)
+    return m + np.diag(added_mass)
+
+
+def pack_parameters(
+    *,
+    mass_kg: float,
+    inertia_kg_m2: Sequence[float],
+    added_mass: Sequence[float],
+    linear_damping: Sequence[float],
+    quadratic_damping: Sequence[float],
+    weight_n: float,
+    buoyancy_n: float,
+    cg_m: Sequence[float],
+    cb_m: Sequence[float],
+) -> FloatArray:
+    """The flat parameter vector of :func:`derivative`, with ``M^-1`` precomputed."""
+    p = np.zeros(N_PARAMS)
+    p[P_MASS] = mass_kg
+    p[P_RG : P_RG + 3] = cg_m
+    p[P_INERTIA : P_INERTIA + 3] = inertia_kg_m2
+    p[P_ADDED : P_ADDED + 6] = added_mass
+    p[P_DLIN : P_DLIN + 6] = linear_damping
+    p[P_DQUAD : P_DQUAD + 6] = quadratic_damping
+    p[P_WEIGHT] = weight_n
+    p[P_BUOYANCY] = buoyancy_n
+    p[P_RB : P_RB + 3] = cb_m
+    minv = np.linalg.inv(mass_matrix(mass_kg, inertia_kg_m2, added_mass, cg_m))
+    p[P_MINV:] = minv.ravel()
+    return p
+
+
+def rotation_body_to_ned(roll_rad: float, pitch_rad: float, yaw_rad: float) -> FloatArray:
+    """ZYX rotation ``Rz(yaw) Ry(pitch) Rx(roll)`` (3, 3): body FRD vectors to NED."""
+    cf, sf = math.cos(roll_rad), math.sin(roll_rad)
+    ct, st = math.cos(pitch_rad), math.sin(pitch_rad)
+    cp, sp = math.cos(yaw_rad), math.sin(yaw_rad)
+    return np.array(
+        [
+            [cp * ct, cp * st * sf - sp * cf, cp * st * cf + sp * sf],
+            [sp * ct, sp * st * sf + cp * cf, sp * st * cf - cp * sf],
+            [-st, ct * sf, ct * cf],
+        ]
+    )
+
+
+@_jitable
+def derivative(
+    x: Buffer, tau: Buffer, cur_n: float, cur_e: float, cur_d: float, p: Buffer, out: Buffer
+) -> None:
+    """Write ``d(eta, nu)/dt`` of state ``x`` (12,) under body wrench ``tau`` (6,) into ``out``.
+
+    ``cur_*`` is the current's velocity in NED [m/s]; ``p`` comes from
+    :func:`pack_parameters`.
+    """
+    m = p[0]
+    xg = p[1]
+    yg = p[2]
+    zg = p[3]
+    phi = x[3]
+    th = x[4]
+    u = x[6]
+    v = x[7]
+    w = x[8]
+    pr = x[9]
+    q = x[10]
+    r = x[11]
+    cf = math.cos(phi)
+    sf = math.sin(phi)
+    ct = math.cos(th)
+    st = math.sin(th)
+    cp = math.cos(x[5])
+    sp = math.sin(x[5])
+    # Rotation body -> NED, R = Rz(psi) Ry(theta) Rx(phi).
+    r11 = cp * ct
+    r12 = cp * st * sf - sp * cf
+    r13 = cp * st * cf + sp * sf
+    r21 = sp * ct
+    r22 = sp * st * sf + cp * cf
+    r23 = sp * st * cf - cp * sf
+    r31 = -st
+    r32 = ct * sf
+    r33 = ct * cf
+    out[0] = r11 * u + r12 * v + r13 * w
+    out[1] = r21 * u + r22 * v + r23 * w
+    out[2] = r31 * u + r32 * v + r33 * w
+    ctg = ct if abs(ct) > _COS_GUARD else math.copysign(_COS_GUARD, ct)
+    qr = sf * q + cf * r
+    out[3] = pr + qr * st / ctg
+    out[4] = cf * q - sf * r
+    out[5] = qr / ctg
+    # Current in the body frame, and velocity relative to the water.
+    uc = r11 * cur_n + r21 * cur_e + r31 * cur_d
+    vc = r12 * cur_n + r22 * cur_e + r32 * cur_d
+    wc = r13 * cur_n + r23 * cur_e + r33 * cur_d
+    ur = u - uc
+    vr = v - vc
+    wr = w - wc
+    # C_RB(nu_r) nu_r: force m [w x v_r + w x (w x r_g)], moment m r_g x (w x v_r) + w x (I w).
+    ovx = q * wr - r * vr
+    ovy = r * ur - pr * wr
+    ovz = pr * vr - q * ur
+    ogx = q * zg - r * yg
+    ogy = r * xg - pr * zg
+    ogz = pr * yg - q * xg
+    fx = m * (ovx + q * ogz - r * ogy)
+    fy = m * (ovy + r * ogx - pr * ogz)
+    fz = m * (ovz + pr * ogy - q * ogx)
+    iwx = p[4] * pr
+    iwy = p[5] * q
+    iwz = p[6] * r
+    mx = m * (yg * ovz - zg * ovy) + q * iwz - r * iwy
+    my = m * (zg * ovx - xg * ovz) + r * iwx - pr * iwz
+    mz = m * (xg * ovy - yg * ovx) + pr * iwy - q * iwx
+    # C_A(nu_r) nu_r: force w x (A1 v_r), moment v_r x (A1 v_r) + w x (A2 w).
+    avx = p[7] * ur
+    avy = p[8] * vr
+    avz = p[9] * wr
+    awx = p[10] * pr
+    awy = p[11] * q
+    awz = p[12] * r
+    fx += q * avz - r * avy
+    fy += r * avx - pr * avz
+    fz += pr * avy - q * avx
+    mx += vr * avz - wr * avy + q * awz - r * awy
+    my += wr * avx - ur * avz + r * awx - pr * awz
+    mz += ur * avy - vr * avx + pr * awy - q * awx
+    # D(nu_r) nu_r.
+    fx += (p[13] + p[19] * abs(ur)) * ur
+    fy += (p[14] + p[20] * abs(vr)) * vr
+    fz += (p[15] + p[21] * abs(wr)) * wr
+    mx += (p[16] + p[22] * abs(pr)) * pr
+    my += (p[17] + p[23] * abs(q)) * q
+    mz += (p[18] + p[24] * abs(r)) * r
+    # g(eta) (Fossen 2011, eq. 4.6).
+    wt = p[25]
+    bu = p[26]
+    wb = wt - bu
+    gx = xg * wt - p[27] * bu
+    gy = yg * wt - p[28] * bu
+    gz = zg * wt - p[29] * bu
+    fx += wb * st
+    fy -= wb * ct * sf
+    fz -= wb * ct * cf
+    mx += -gy * ct * cf + gz * ct * sf
+    my += gz * st + gx * ct * cf
+    mz += -gx * ct * sf - gy * st
+    b0 = tau[0] - fx
+    b1 = tau[1] - fy
+    b2 = tau[2] - fz
+    b3 = tau[3] - mx
+    b4 = tau[4] - my
+    b5 = tau[5] - mz
+    # nu_r' = M^-1 (tau - C nu_r - D nu_r - g);  nu' = nu_r' - w x nu_c.
+    for i in range(6):
+        k = 30 + 6 * i
+        force_part = p[k] * b0 + p[k + 1] * b1 + p[k + 2] * b2
+        out[6 + i] = force_part + p[k + 3] * b3 + p[k + 4] * b4 + p[k + 5] * b5
+    out[6] -= q * wc - r * vc
+    out[7] -= r * uc - pr * wc
+    out[8] -= pr * vc - q * uc
+
+
+@_jitable
+def rk4_step(
+    state: Buffer,
+    tau: Buffer,
+    cur_n: float,
+    cur_e: float,
+    cur_d: float,
+    dt: float,
+    p: Buffer,
+    work: Rows,
+) -> None:
+    """Advance ``state`` (12,) in place by one classical RK4 step of ``dt`` [s].
+
+    ``work`` needs at least 5 rows of 12 scratch values.
+    """
+    k1 = work[0]
+    k2 = work[1]
+    k3 = work[2]
+    k4 = work[3]
+    xt = work[4]
+    h2 = 0.5 * dt
+    derivative(state, tau, cur_n, cur_e, cur_d, p, k1)
+    for i in range(12):
+        xt[i] = state[i] + h2 * k1[i]
+    derivative(xt, tau, cur_n, cur_e, cur_d, p, k2)
+    for i in range(12):
+        xt[i] = state[i] + h2 * k2[i]
+    derivative(xt, tau, cur_n, cur_e, cur_d, p, k3)
+    for i in range(12):
+        xt[i] = state[i] + dt * k3[i]
+    derivative(xt, tau, cur_n, cur_e, cur_d, p, k4)
+    h6 = dt / 6.0
+    for i in range(12):
+        state[i] += h6 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+
+
+def step_kernel(
+    state: Buffer,
+    thr: Rows,
+    alloc: Rows,
+    ext: Buffer,
+    cur_n: float,
+    cur_e: float,
+    cur_d: float,
+    dt: float,
+    p: Buffer,
+    work: Rows,
+) -> int:
+    """One vehicle step: thruster lag, allocation, RK4 and the pitch guard.
+
+    Parameters
+    ----------
+    state
+        ``(eta, nu)`` (12,), advanced in place.
+    thr
+        (4, n) rows: thrust [N] (advanced in place), thrust setpoint [N], lag
+        ``keep`` and lag ``mean_weight`` (see :func:`adroc.sim.thrusters.lag_coefficients`).
+    alloc
+        (6, n) thrust allocation matrix.
+    ext
+        External body wrench (6,) [N, N·m] added to the thrust, held over the step.
+    cur_n, cur_e, cur_d
+        Current velocity, NED [m/s].
+    dt
+        Step [s].
+    p
+        Parameters from :func:`pack_parameters`.
+    work
+        (:data:`WORK_ROWS`, 12) scratch; row 6 holds the wrench applied in this step.
+
+    Returns
+    -------
+    int
+        1 when the pitch guard clamped theta in this step, else 0.
+    """
+    thrust = thr[0]
+    setpoint = thr[1]
+    keep = thr[2]
+    mean_w = thr[3]
+    mean_thrust = work[5]
+    tau = work[6]
+    n = len(thrust)
+    for i in range(n):
+        gap = thrust[i] - setpoint[i]
+        mean_thrust[i] = setpoint[i] + gap * mean_w[i]
+        thrust[i] = setpoint[i] + gap * keep[i]
+    for j in range(6):
+        acc = ext[j]
+        row = alloc[j]
+        for i in range(n):
+            acc += row[i] * mean_thrust[i]
+        tau[j] = acc
+    rk4_step(state, tau, cur_n, cur_e, cur_d, dt, p, work)
+    if state[4] > PITCH_LIMIT_RAD:
+        state[4] = PITCH_LIMIT_RAD
+        return 1
+    if state[4] < -PITCH_LIMIT_RAD:
+        state[4] = -PITCH_LIMIT_RAD
+        return 1
+    return 0
+
+
+step_kernel_jit: Callable[..., int] | None = (
+    _numba.njit(cache=True)(step_kernel) if NUMBA_AVAILABLE else None
+)
+""":func:`step_kernel` compiled by numba (lazily, on first call), or None without numba."""
