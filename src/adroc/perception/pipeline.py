@@ -1,0 +1,162 @@
+"""Images in, DRPs (and, in replay, ADROC's commands) out.
+
+The detector and the pose estimator each run at their configured rate in the
+*video's* time (the paper's 15 Hz and 10 Hz modules): a module runs on a frame
+when that frame's timestamp has reached its next slot ``t0 + k / rate``, so a
+replay gives the same result on any machine, however fast.  Their outputs go
+into the core as :class:`~adroc.types.PerceptionFrame` s: into a
+:class:`~adroc.core.drp.DRPEstimator`, or in replay mode into
+:class:`~adroc.core.adroc.Adroc`, whose state machine and controller then say
+what ADROC would have commanded.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+from adroc.config import AdrocConfig
+from adroc.core.adroc import Adroc
+from adroc.core.drp import DRPEstimator
+from adroc.perception.base import Detector, Image, PoseEstimator
+from adroc.types import DRP, BoundingBox, Command, PerceptionFrame, Shoulders, State
+
+
+@dataclass(frozen=True, slots=True)
+class FrameResult:
+    """What the pipeline made of one frame."""
+
+    timestamp_s: float
+    width_px: int
+    height_px: int
+    boxes: tuple[BoundingBox, ...] | None
+    """Detector output on this frame, None if the detector did not run on it."""
+    shoulders: tuple[Shoulders, ...] | None
+    """Pose output on this frame, None if the pose estimator did not run on it."""
+    drp: DRP | None
+    state: State | None
+    """Replay only: the state machine's state after this frame."""
+    command: Command | None
+    """Replay only: the command ADROC would send after this frame."""
+    detector_ms: float
+    pose_ms: float
+    last_box: BoundingBox | None
+    """The newest diver box still in use (for drawing), whichever frame it came from."""
+    last_shoulders: Shoulders | None
+
+
+class _Schedule:
+    """Slots ``t0 + k / rate``: due when a frame's time reaches the next slot."""
+
+    def __init__(self, rate_hz: float) -> None:
+        self.period_s = 1.0 / rate_hz
+        self._t0: float | None = None
+        self._next_k = 0
+
+    def due(self, t: float) -> bool:
+        if self._t0 is None:
+            self._t0 = t
+        # A small tolerance so frames at exactly k / rate are not missed to rounding.
+        slot = self._t0 + self._next_k * self.period_s - 1e-9
+        if t < slot:
+            return False
+        self._next_k = math.floor((t - self._t0) / self.period_s + 1e-9) + 1
+        return True
+
+
+class Pipeline:
+    """Detector and pose at their rates -> the core.
+
+    Parameters
+    ----------
+    config
+        The ADROC configuration (its ``drp`` section, and in replay everything).
+    detector, pose
+        Backends after ``setup()``; either may be None, not both.
+    detector_rate_hz, pose_rate_hz
+        How often each runs, in video time.
+    replay
+        Run the whole algorithm (state machine and controller) on the DRPs.
+    """
+
+    def __init__(
+        self,
+        config: AdrocConfig,
+        detector: Detector | None,
+        pose: PoseEstimator | None,
+        *,
+        detector_rate_hz: float = 15.0,
+        pose_rate_hz: float = 10.0,
+        replay: bool = False,
+    ) -> None:
+        if detector is None and pose is None:
+            raise ValueError("the pipeline needs a detector, a pose estimator, or both")
+        self.config = config
+        self.detector = detector
+        self.pose = pose
+        self._det_schedule = _Schedule(detector_rate_hz)
+        self._pose_schedule = _Schedule(pose_rate_hz)
+        self.adroc: Adroc | None = Adroc(config) if replay else None
+        self.estimator: DRPEstimator = (
+            self.adroc.estimator if self.adroc is not None else DRPEstimator(config.drp)
+        )
+        self._last_box: tuple[float, BoundingBox] | None = None
+        self._last_shoulders: tuple[float, Shoulders] | None = None
+        self.detector_runs = 0
+        self.pose_runs = 0
+        self.detector_s = 0.0
+        self.pose_s = 0.0
+
+    def _fresh(self, item: tuple[float, object] | None, t: float) -> bool:
+        return item is not None and 0.0 <= t - item[0] <= self.config.drp.observation_timeout_s
+
+    def _best_diver_box(self, boxes: tuple[BoundingBox, ...]) -> BoundingBox | None:
+        cfg = self.config.drp
+        matching = [b for b in boxes if cfg.label_match == "any" or cfg.diver_label in b.label]
+        return max(matching, key=lambda b: b.confidence, default=None)
+
+    def process(self, timestamp_s: float, image: Image) -> FrameResult:
+        """Run whatever is due on ``image`` (RGB) taken at ``timestamp_s`` [s]."""
+        t = timestamp_s
+        h, w = image.shape[:2]
+        boxes: tuple[BoundingBox, ...] | None = None
+        shoulders: tuple[Shoulders, ...] | None = None
+        det_ms = pose_ms = 0.0
+        if self.detector is not None and self._det_schedule.due(t):
+            start = time.perf_counter()
+            boxes = self.detector.detect(image)
+            elapsed = time.perf_counter() - start
+            det_ms = 1e3 * elapsed
+            self.detector_s += elapsed
+            self.detector_runs += 1
+            best = self._best_diver_box(boxes)
+            self._last_box = None if best is None else (t, best)
+        if self.pose is not None and self._pose_schedule.due(t):
+            hint = self._last_box[1] if self._last_box and self._fresh(self._last_box, t) else None
+            start = time.perf_counter()
+            shoulders = self.pose.estimate(image, hint)
+            elapsed = time.perf_counter() - start
+            pose_ms = 1e3 * elapsed
+            self.pose_s += elapsed
+            self.pose_runs += 1
+            self._last_shoulders = (t, shoulders[0]) if shoulders else None
+        frame = PerceptionFrame(t, w, h, boxes, shoulders)
+        state: State | None = None
+        command: Command | None = None
+        if self.adroc is not None:
+            self.adroc.observe(frame)
+            command = self.adroc.step(t)
+            state = self.adroc.state
+            drp = self.adroc.estimator.estimate(t)
+        else:
+            self.estimator.observe(frame)
+            drp = self.estimator.estimate(t)
+        last_box = self._last_box[1] if self._fresh(self._last_box, t) and self._last_box else None
+        last_sh = (
+            self._last_shoulders[1]
+            if self._last_shoulders and self._fresh(self._last_shoulders, t)
+            else None
+        )
+        return FrameResult(t, w, h, boxes, shoulders, drp, state, command, det_ms, pose_ms,
+                           last_box, last_sh)  # fmt: skip

@@ -1,0 +1,119 @@
+"""OpenCV renderer of the paper's DRP visualisation, and an MP4 writer.
+
+Draws on a frame: the reference circle (image centre, radius at PD = 1), the
+DRP circle (centre at the target point, radius showing PD, from
+:func:`adroc.viz.overlay.drp_circle`), the detector's box, the shoulders, and a
+text panel with PD, state and command.  OpenCV is imported only here.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from adroc.errors import DependencyNotInstalled, InputError
+from adroc.types import DRP, BoundingBox, Command, Shoulders, State
+from adroc.viz.overlay import drp_circle, ideal_circle
+
+
+def import_cv2() -> Any:
+    """OpenCV, or DependencyNotInstalled naming the extra."""
+    try:
+        import cv2
+    except ImportError as exc:
+        raise DependencyNotInstalled(f"OpenCV (cv2: {exc})", "perception") from exc
+    return cv2
+
+
+# Colours in BGR.
+_BOX = (0, 200, 255)
+_SHOULDER = (255, 0, 255)
+_DRP = (0, 255, 0)
+_IDEAL = (200, 200, 200)
+_TEXT = (255, 255, 255)
+
+
+def draw_overlay(
+    image_bgr: np.ndarray,
+    *,
+    drp: DRP | None,
+    box: BoundingBox | None = None,
+    shoulders: Shoulders | None = None,
+    state: State | None = None,
+    command: Command | None = None,
+    timestamp_s: float | None = None,
+) -> np.ndarray:
+    """Return a copy of ``image_bgr`` with the DRP visualisation drawn on it."""
+    cv2 = import_cv2()
+    out = np.ascontiguousarray(image_bgr.copy())
+    h, w = out.shape[:2]
+    thick = max(1, round(w / 320))
+    font = max(0.35, w / 1400)
+    ideal = ideal_circle(w, h)
+    cv2.circle(out, (round(ideal.x_px), round(ideal.y_px)), max(1, round(ideal.radius_px)),
+               _IDEAL, 1, cv2.LINE_AA)  # fmt: skip
+    if box is not None:
+        cv2.rectangle(out, (round(box.x_min), round(box.y_min)), (round(box.x_max),
+                      round(box.y_max)), _BOX, thick)  # fmt: skip
+        cv2.putText(out, f"{box.label} {box.confidence:.2f}", (round(box.x_min),
+                    max(12, round(box.y_min) - 4)), cv2.FONT_HERSHEY_SIMPLEX, font, _BOX, 1,
+                    cv2.LINE_AA)  # fmt: skip
+    if shoulders is not None:
+        pts = [(round(k.x_px), round(k.y_px)) for k in (shoulders.left, shoulders.right)]
+        cv2.line(out, pts[0], pts[1], _SHOULDER, thick, cv2.LINE_AA)
+        for p in pts:
+            cv2.circle(out, p, 2 * thick + 1, _SHOULDER, -1, cv2.LINE_AA)
+    lines = []
+    if timestamp_s is not None:
+        lines.append(f"t {timestamp_s:7.2f} s")
+    if drp is not None:
+        c = drp_circle(drp)
+        centre = (round(c.x_px), round(c.y_px))
+        cv2.circle(out, centre, max(1, round(c.radius_px)), _DRP, thick, cv2.LINE_AA)
+        cv2.drawMarker(out, centre, _DRP, cv2.MARKER_CROSS, 4 * thick + 6, thick)
+        lines.append(f"PD {drp.pseudo_distance:.2f} ({drp.pd_source.value})")
+    else:
+        lines.append("PD -")
+    if state is not None:
+        lines.append(f"state {state.value}")
+    if command is not None:
+        cmd = command
+        lines.append(f"surge {cmd.surge:+.2f} yaw {cmd.yaw:+.2f} pitch {cmd.pitch:+.2f}")
+    step = round(22 * font / 0.5)
+    for i, text in enumerate(lines):
+        org = (6, 6 + step * (i + 1))
+        cv2.putText(out, text, org, cv2.FONT_HERSHEY_SIMPLEX, font, (0, 0, 0), thick + 2,
+                    cv2.LINE_AA)  # fmt: skip
+        cv2.putText(out, text, org, cv2.FONT_HERSHEY_SIMPLEX, font, _TEXT, 1, cv2.LINE_AA)
+    return out
+
+
+class VideoWriter:
+    """MP4 (``mp4v``) writer with a fixed frame size; frames of other sizes are resized."""
+
+    def __init__(self, path: str | Path, fps: float, width_px: int, height_px: int) -> None:
+        cv2 = import_cv2()
+        self.path = Path(path)
+        self.size = (int(width_px), int(height_px))
+        self._writer: Any = cv2.VideoWriter(str(self.path), cv2.VideoWriter_fourcc(*"mp4v"),
+                                            float(fps), self.size)  # fmt: skip
+        if not self._writer.isOpened():
+            raise InputError(f"cannot write video {str(self.path)!r} ({width_px}x{height_px} at "
+                             f"{fps:g} fps)")  # fmt: skip
+        self.frames = 0
+
+    def write(self, image_bgr: np.ndarray) -> None:
+        """Append one BGR frame."""
+        cv2 = import_cv2()
+        if (image_bgr.shape[1], image_bgr.shape[0]) != self.size:
+            image_bgr = cv2.resize(image_bgr, self.size, interpolation=cv2.INTER_AREA)
+        self._writer.write(np.ascontiguousarray(image_bgr))
+        self.frames += 1
+
+    def close(self) -> None:
+        """Finish the file."""
+        if self._writer is not None:
+            self._writer.release()
+            self._writer = None
