@@ -56,6 +56,8 @@ class Adroc:
         )
         self._t0: float | None = None
         self._k = [0, 0, 0]
+        self._due = [math.inf, math.inf, math.inf]
+        self._next_due = -math.inf
         self._now = -math.inf
         self.last_drp: DRP | None = None
         self._command = Command.zero()
@@ -75,10 +77,14 @@ class Adroc:
         """Take a perception frame; False if it was rejected (see ``estimator.rejections``)."""
         return self.estimator.observe(frame)
 
-    def _next_times(self) -> tuple[float, float, float]:
-        assert self._t0 is not None
-        p, k = self._periods, self._k
-        return (self._t0 + k[0] * p[0], self._t0 + k[1] * p[1], self._t0 + k[2] * p[2])
+    @property
+    def next_tick_s(self) -> float:
+        """When the next component tick is due [s] (``-inf`` before the first step).
+
+        Between ticks the command cannot change, so a caller may skip ``step``
+        until this time unless it has new frames to hand in.
+        """
+        return self._next_due
 
     def step(self, t: float) -> Command:
         """Run every component tick due up to time ``t`` [s]; return the command.
@@ -92,19 +98,26 @@ class Adroc:
         self._now = t
         if self._t0 is None:
             self._t0 = t
+            self._due = [t, t, t]
+            self._next_due = t
+        if t < self._next_due:
+            return self._command
+        due, k, t0, periods = self._due, self._k, self._t0, self._periods
+        ticks = (self._drp_tick, self._state_tick, self._control_tick)
         while True:
-            times = self._next_times()
-            due = min(range(3), key=lambda i: (times[i], i))
-            tick_t = times[due]
+            # Lowest time first; at equal times DRP, then state machine, then controller.
+            i = 0
+            if due[1] < due[i]:
+                i = 1
+            if due[2] < due[i]:
+                i = 2
+            tick_t = due[i]
             if tick_t > t:
                 break
-            self._k[due] += 1
-            if due == 0:
-                self._drp_tick(tick_t)
-            elif due == 1:
-                self._state_tick(tick_t)
-            else:
-                self._control_tick(tick_t)
+            k[i] += 1
+            due[i] = t0 + k[i] * periods[i]
+            ticks[i](tick_t)
+        self._next_due = min(due)
         return self._command
 
     def _drp_tick(self, t: float) -> None:

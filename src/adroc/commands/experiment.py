@@ -1,0 +1,67 @@
+"""``adroc experiment``: the paper's protocols in simulation (issue: pool reproduction)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+from typing import Any
+
+
+def register(sub: Any) -> None:
+    """Add the ``experiment`` parser."""
+    p: argparse.ArgumentParser = sub.add_parser(
+        "experiment",
+        help="run the paper's pool protocol (162 trials) or its limitation experiments",
+        description=(
+            "Run a protocol of simulated trials in parallel, resumably: re-running with the "
+            "same arguments skips finished trials. Writes trials.csv, summary.json, table.md "
+            "and figures to --out."
+        ),
+    )
+    p.add_argument("name", choices=["pool", "limits"], help="which experiment")
+    p.add_argument("--preset", default="paper", help="ADROC preset (paper, released-code, ...)")
+    p.add_argument("--config", type=Path, default=None, help="ADROC configuration file")
+    p.add_argument("--out", type=Path, required=True, help="output folder")
+    p.add_argument("--seed", type=int, default=0, help="experiment seed (default 0)")
+    p.add_argument("--workers", type=int, default=None, help="worker processes (default: cores)")
+    p.add_argument("--repeats", type=int, default=2, help="trials per condition (paper: 2)")
+    p.add_argument("--vehicle", default="loco", help="vehicle profile (loco, bluerov2, path)")
+    p.add_argument("--scheduler", default=None,
+                   help="dask.distributed scheduler address (needs adroc[dask])")
+    p.add_argument("--no-figures", action="store_true", help="skip the figures")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the experiment and print where its outputs are."""
+    from adroc.config import resolve_config
+    from adroc.errors import ConfigError
+    from adroc.experiments.experiment import run_experiment
+
+    if args.repeats < 1:
+        raise ConfigError(f"--repeats must be >= 1, got {args.repeats}")
+    if args.workers is not None and args.workers < 1:
+        raise ConfigError(f"--workers must be >= 1, got {args.workers}")
+    config = resolve_config(args.preset, args.config)
+    outcome = run_experiment(
+        args.name, config, args.out, seed=args.seed, workers=args.workers,
+        repeats=args.repeats, scheduler=args.scheduler, progress=not args.quiet,
+        figures=not args.no_figures, vehicle=args.vehicle,
+    )  # fmt: skip
+    if not outcome.complete or outcome.summary is None:
+        print(f"incomplete: {len(outcome.rows)} trials recorded in {args.out}", file=sys.stderr)
+        return 1
+    s = outcome.summary
+    o = s["overall"]
+    lo, hi = o["ci95"]
+    print(f"{args.name}: {o['successes']}/{o['n']} successes = {100 * o['success_rate']:.1f} % "
+          f"(95 % CI {100 * lo:.1f}-{100 * hi:.1f} %), mean time {o['mean_time_s']:.1f} s, "
+          f"wall {outcome.wall_s:.1f} s")
+    if args.name == "pool":
+        print("failures: " + json.dumps(s["failures"]))
+    print(f"outputs in {args.out}: trials.csv summary.json table.md"
+          + ("" if args.no_figures else " *.png"))
+    return 0

@@ -1,0 +1,113 @@
+"""``adroc simulate``: one closed-loop run in the simulator, with logs and pictures."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+from typing import Any
+
+
+def register(sub: Any) -> None:
+    """Add the ``simulate`` parser."""
+    p: argparse.ArgumentParser = sub.add_parser(
+        "simulate",
+        help="run ADROC once in the simulator and write logs, figures and an animation",
+        description=(
+            "Simulate one approach: the vehicle starts --distance metres from a hovering "
+            "diver, turned --angle degrees away from them. Writes summary.json, log.csv, "
+            "timeline.png, trajectory.png and camera_view.gif to --out."
+        ),
+    )
+    p.add_argument("--distance", type=float, default=6.0, help="initial distance [m]")
+    p.add_argument("--angle", type=float, default=0.0, help="initial heading offset [deg]")
+    p.add_argument("--pool", default="clear", help="water profile (clear, cloudy, or a path)")
+    p.add_argument("--shoulder-width", type=float, default=0.40, help="diver shoulders [m]")
+    p.add_argument("--scuba", action="store_true", help="diver in scuba gear")
+    p.add_argument("--motion", default="hover", choices=["hover", "static", "swim"],
+                   help="diver motion")
+    p.add_argument("--push", type=float, default=0.0,
+                   help="yaw push during APPROACH [deg, positive to port]")
+    p.add_argument("--current", type=float, nargs=3, default=(0.0, 0.0, 0.0),
+                   metavar=("N", "E", "D"), help="ocean current, NED [m/s]")
+    p.add_argument("--fail-thruster", type=int, default=None, metavar="INDEX",
+                   help="a thruster that fails at --fail-time")
+    p.add_argument("--fail-time", type=float, default=0.0, help="failure time [s]")
+    p.add_argument("--vehicle", default="loco", help="vehicle profile (loco, bluerov2, path)")
+    p.add_argument("--time-limit", type=float, default=120.0, help="time limit [s]")
+    p.add_argument("--preset", default="paper", help="ADROC preset")
+    p.add_argument("--config", type=Path, default=None, help="ADROC configuration file")
+    p.add_argument("--seed", type=int, default=0, help="random seed")
+    p.add_argument("--out", type=Path, required=True, help="output folder")
+    p.add_argument("--no-animation", action="store_true", help="skip camera_view.gif")
+    p.add_argument("--no-figures", action="store_true", help="skip all figures")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run one simulation and write its outputs."""
+    from adroc.config import resolve_config
+    from adroc.experiments.rules import DEFAULT_TOLERANCE_M, classify_trial
+    from adroc.sim.diver import KEYPOINT_NAMES
+    from adroc.sim.scenario import Scenario
+    from adroc.sim.world import run_adroc
+
+    config = resolve_config(args.preset, args.config)
+    scenario = Scenario(
+        distance_m=args.distance, angle_deg=args.angle, pool=args.pool,
+        shoulder_width_m=args.shoulder_width, scuba=args.scuba, diver_motion=args.motion,
+        push_deg=args.push, current_ned_m_s=tuple(args.current), vehicle=args.vehicle,
+        thruster_failure=args.fail_thruster, thruster_failure_time_s=args.fail_time,
+        time_limit_s=args.time_limit,
+    )  # fmt: skip
+    animate = not (args.no_animation or args.no_figures)
+    result = run_adroc(scenario, config, seed=args.seed, log=True,
+                       view_every_s=0.1 if animate else None)
+    outcome = classify_trial(
+        result.transitions, end_time_s=result.end_time_s,
+        distance_at_conclude_m=result.distance_at_conclude_m,
+        ideal_distance_m=result.ideal_distance_m,
+    )  # fmt: skip
+    out: Path = args.out
+    out.mkdir(parents=True, exist_ok=True)
+    summary = {
+        "success": outcome.success,
+        "failure": outcome.failure,
+        "time_s": outcome.time_s,
+        "final_distance_m": result.final_distance_m,
+        "distance_at_conclude_m": result.distance_at_conclude_m,
+        "ideal_distance_m": result.ideal_distance_m,
+        "tolerance_m": DEFAULT_TOLERANCE_M,
+        "final_state": result.final_state.value,
+        "end_reason": result.end_reason,
+        "search_entries": result.search_entries,
+        "transitions": [
+            {"time_s": t.time_s, "from": t.from_state.value, "to": t.to_state.value,
+             "reason": t.reason} for t in result.transitions
+        ],
+        "rejected_inputs": result.rejections,
+        "seed": args.seed,
+        "preset": config.name,
+        "scenario": {k: getattr(scenario, k) for k in scenario.__dataclass_fields__},
+    }
+    (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")
+    assert result.log is not None
+    result.log.write_csv(out / "log.csv")
+    if not args.no_figures:
+        from adroc.viz.sim_plots import camera_animation, timeline_figure, trajectory_figure
+
+        title = (f"{args.distance:g} m, {args.angle:g}°, {args.pool}, "
+                 f"{100 * args.shoulder_width:.0f} cm, preset {config.name}, seed {args.seed}")
+        timeline_figure(result.log, out / "timeline.png", width_px=640, height_px=480,
+                        title=title)
+        trajectory_figure(result.log, out / "trajectory.png",
+                          ideal_distance_m=result.ideal_distance_m, title=title)
+        if animate:
+            camera_animation(result.log.view, out / "camera_view.gif", width_px=640,
+                             height_px=480, keypoint_names=KEYPOINT_NAMES)
+    verdict = "success" if outcome.success else f"failure ({outcome.failure})"
+    print(f"{verdict}: {result.final_state.value} at {outcome.time_s:.1f} s, "
+          f"distance {result.final_distance_m:.2f} m (ideal {result.ideal_distance_m:.2f} m), "
+          f"{result.search_entries} SEARCH entries after the first APPROACH")
+    print(f"outputs in {out}")
+    return 0

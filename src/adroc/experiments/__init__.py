@@ -1,0 +1,1 @@
+"""Experiments: the paper's protocols, trial rules, a parallel resumable runner, tables, figures."""

@@ -1,0 +1,201 @@
+"""Run a named experiment end to end and write its outputs.
+
+``pool``: the paper's 162-trial protocol (§V-B) → trials.csv, summary.json,
+table.md, success.png, times.png, timeline_success.png, timeline_failure.png.
+``limits``: the §V-D limitation experiments → the same files for each part.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from functools import partial
+from pathlib import Path
+from typing import Any
+
+from adroc.config import AdrocConfig, config_to_dict
+from adroc.errors import ConfigError
+from adroc.experiments.protocol import TrialSpec, limits_protocol, pool_protocol
+from adroc.experiments.rules import DEFAULT_TOLERANCE_M, MAX_SEARCH_ENTRIES
+from adroc.experiments.runner import run_trials
+from adroc.experiments.summary import aggregate, summarize, table_markdown
+from adroc.experiments.trials import TIME_LIMIT_S, TRIAL_COLUMNS, run_trial, scenario_for
+
+PROTOCOLS: dict[str, Callable[[int], list[TrialSpec]]] = {
+    "pool": pool_protocol,
+    "limits": limits_protocol,
+}
+
+LIMITS_PAPER = {
+    "scuba": "no reduction in accuracy compared to non-scuba trials",
+    "push": "no significant reduction in accuracy; the robot reacquired its path",
+    "long_range": "generally still functions to 15 m; yaw overshoot on SEARCH→APPROACH",
+}
+
+
+@dataclass(frozen=True)
+class ExperimentOutcome:
+    """Where the outputs went and how long it took."""
+
+    out_dir: Path
+    rows: list[dict[str, str]]
+    summary: dict[str, Any] | None
+    wall_s: float
+    complete: bool
+
+
+def run_experiment(
+    name: str,
+    config: AdrocConfig,
+    out_dir: Path,
+    *,
+    seed: int = 0,
+    workers: int | None = None,
+    repeats: int = 2,
+    scheduler: str | None = None,
+    progress: bool = True,
+    limit: int | None = None,
+    figures: bool = True,
+    vehicle: str = "loco",
+    specs: Sequence[TrialSpec] | None = None,
+) -> ExperimentOutcome:
+    """Run (or resume) experiment ``name`` into ``out_dir`` and write its outputs."""
+    if name not in PROTOCOLS:
+        raise ConfigError(f"unknown experiment {name!r}; available: {', '.join(PROTOCOLS)}")
+    protocol = list(specs) if specs is not None else PROTOCOLS[name](repeats)
+    manifest = {
+        "experiment": name,
+        "seed": seed,
+        "repeats": repeats,
+        "vehicle": vehicle,
+        "trials": len(protocol),
+        "config": config_to_dict(config),
+        "time_limit_s": TIME_LIMIT_S,
+        "tolerance_m": DEFAULT_TOLERANCE_M,
+        "max_search_entries": MAX_SEARCH_ENTRIES,
+    }
+    start = time.perf_counter()
+    fn = partial(run_trial, config=config, vehicle=vehicle)
+    rows = run_trials(
+        protocol, fn, out_dir, columns=TRIAL_COLUMNS, experiment_seed=seed, manifest=manifest,
+        workers=workers, scheduler=scheduler, progress=progress, limit=limit,
+    )  # fmt: skip
+    wall = time.perf_counter() - start
+    complete = len(rows) == len(protocol)
+    summary = None
+    if complete:
+        summary = _write_outputs(name, config, out_dir, rows, protocol, seed, figures, vehicle)
+        summary["wall_s"] = wall
+        _write_json(out_dir / "summary.json", summary)
+    return ExperimentOutcome(out_dir, rows, summary, wall, complete)
+
+
+def _write_json(path: Path, data: Any) -> None:
+    tmp = path.with_suffix(path.suffix + ".tmp")
+    tmp.write_text(json.dumps(data, indent=2, sort_keys=False, default=float) + "\n",
+                   encoding="utf-8")
+    os.replace(tmp, path)
+
+
+def _seeds_text(seed: int, rows: Sequence[dict[str, str]]) -> str:
+    return f"experiment seed {seed}; per-trial seeds in trials.csv ({len(rows)} trials)"
+
+
+def _write_outputs(name: str, config: AdrocConfig, out_dir: Path, rows: list[dict[str, str]],
+                   protocol: Sequence[TrialSpec], seed: int, figures: bool, vehicle: str
+                   ) -> dict[str, Any]:
+    meta = {"experiment": name, "preset": config.name, "seed": seed, "vehicle": vehicle,
+            "tolerance_m": DEFAULT_TOLERANCE_M, "time_limit_s": TIME_LIMIT_S}
+    if name == "pool":
+        summary = {"meta": meta, **summarize(rows)}
+        title = f"Pool experiment (simulated, preset '{config.name}') beside the paper's Table II"
+        (out_dir / "table.md").write_text(
+            table_markdown(summary, title=title, seeds=_seeds_text(seed, rows)), encoding="utf-8"
+        )
+    else:
+        parts = {}
+        for part in sorted({r["experiment"] for r in rows}):
+            sub = [r for r in rows if r["experiment"] == part]
+            parts[part] = {**summarize(sub), "paper": LIMITS_PAPER.get(part, "")}
+        summary = {"meta": meta, "overall": aggregate(rows), "parts": parts}
+        (out_dir / "table.md").write_text(_limits_table(summary, seed, rows), encoding="utf-8")
+    if figures:
+        from adroc.experiments.figures import success_figure, time_figure
+
+        if name == "pool":
+            success_figure(summary, out_dir / "success.png", label=f"sim ({config.name})")
+        time_figure(rows, out_dir / "times.png")
+        _example_timelines(config, out_dir, rows, protocol)
+    return summary
+
+
+def _limits_table(summary: dict[str, Any], seed: int, rows: Sequence[dict[str, str]]) -> str:
+    lines = [
+        "# Limitation experiments (simulated) beside the paper's §V-D",
+        "",
+        f"Seeds: {_seeds_text(seed, rows)}. Wilson 95 % intervals.",
+        "",
+        "| part | condition | success (95 % CI) | n | mean time | paper says |",
+        "|---|---|---|---|---|---|",
+    ]
+    for part, s in summary["parts"].items():
+        groups = s["by_distance"] if part != "push" else {}
+        if part == "push":
+            by_push: dict[str, list[dict[str, str]]] = {}
+            for r in rows:
+                if r["experiment"] == "push":
+                    by_push.setdefault(f"{float(r['push_deg']):g}°", []).append(r)
+            groups = {k: aggregate(v) for k, v in sorted(by_push.items())}
+        for cond, agg in [("all", s["overall"]), *sorted(groups.items())]:
+            lo, hi = agg["ci95"]
+            label = cond if cond == "all" or part == "push" else f"{cond} m"
+            t = agg["mean_time_s"]
+            lines.append(
+                f"| {part} | {label} | {100 * agg['success_rate']:.1f} % "
+                f"({100 * lo:.0f}–{100 * hi:.0f} %) | {agg['n']} | "
+                f"{'—' if t is None else f'{t:.0f} s'} | {s['paper'] if cond == 'all' else ''} |"
+            )
+    lines += ["", "| part | search | early conclusion | no conclusion | too close |",
+              "|---|---|---|---|---|"]
+    for part, s in summary["parts"].items():
+        f = s["failures"]
+        lines.append(f"| {part} | {f['search']} | {f['early_conclusion']} | "
+                     f"{f['no_conclusion']} | {f['conclusion_too_close']} |")
+    return "\n".join(lines) + "\n"
+
+
+def _example_timelines(config: AdrocConfig, out_dir: Path, rows: Sequence[dict[str, str]],
+                       protocol: Sequence[TrialSpec]) -> None:
+    """Re-run one success and one failure with logging and draw their timelines."""
+    from adroc.sim.world import run_adroc
+    from adroc.viz.sim_plots import timeline_figure
+
+    by_key = {s.key: s for s in protocol}
+    # Prefer the paper's Fig. 4 cases: a 9 m, 90° success and a 9 m, 0° failure.
+    picks = {
+        "success": _pick(rows, success=True, distance=9.0, angle=90.0),
+        "failure": _pick(rows, success=False, distance=9.0, angle=0.0),
+    }
+    for label, row in picks.items():
+        if row is None:
+            continue
+        spec = by_key[row["key"]]
+        result = run_adroc(scenario_for(spec), config, seed=int(row["seed"]), log=True)
+        assert result.log is not None
+        failure = row["failure"] or "success"
+        title = (f"{label}: {spec.diver_id} ({100 * spec.shoulder_width_m:.1f} cm), "
+                 f"{spec.pool}, {spec.distance_m:g} m, {spec.angle_deg:g}°: {failure}")
+        timeline_figure(result.log, out_dir / f"timeline_{label}.png", width_px=640,
+                        height_px=480, title=title)
+
+
+def _pick(rows: Sequence[dict[str, str]], *, success: bool, distance: float, angle: float
+          ) -> dict[str, str] | None:
+    want = [r for r in rows if bool(int(r["success"])) == success]
+    exact = [r for r in want if float(r["distance_m"]) == distance
+             and float(r["angle_deg"]) == angle]
+    pool = exact or want
+    return pool[0] if pool else None

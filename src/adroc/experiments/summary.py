@@ -1,0 +1,143 @@
+"""Aggregates, Wilson intervals and the paper's Table II beside ours."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Iterable, Sequence
+from typing import Any
+
+from adroc.experiments.rules import FAILURE_TYPES
+
+# Table II of the paper (success rate, mean time in s), §V-C.
+PAPER_TABLE: dict[str, dict[str, tuple[float, float]]] = {
+    "by_pool": {"clear": (0.889, 25.0), "cloudy": (0.667, 28.0)},
+    "by_distance": {"3": (0.926, 21.0), "6": (0.833, 28.0), "9": (0.685, 29.0)},
+    "by_angle": {"0": (0.778, 22.0), "45": (0.833, 24.0), "90": (0.833, 33.0)},
+    "overall": {"all": (0.815, 26.0)},
+}
+PAPER_FAILURES = {"search": 12, "early_conclusion": 11, "no_conclusion": 7}
+PAPER_N = {"overall": 162, "clear": 108, "cloudy": 54, "distance": 54, "angle": 54}
+
+
+def wilson_interval(successes: int, n: int, z: float = 1.959963984540054) -> tuple[float, float]:
+    """The Wilson score interval for a binomial proportion (95 % by default)."""
+    if n <= 0:
+        return (0.0, 1.0)
+    p = successes / n
+    denom = 1.0 + z * z / n
+    centre = (p + z * z / (2 * n)) / denom
+    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / denom
+    return (max(0.0, centre - half), min(1.0, centre + half))
+
+
+def _truthy(v: Any) -> bool:
+    return str(v).strip().lower() in ("1", "true", "yes")
+
+
+def _num(v: Any) -> float:
+    try:
+        return float(v)
+    except (TypeError, ValueError):
+        return math.nan
+
+
+def _mean(values: Iterable[float]) -> float | None:
+    vals = [v for v in values if math.isfinite(v)]
+    return sum(vals) / len(vals) if vals else None
+
+
+def aggregate(rows: Sequence[dict[str, Any]]) -> dict[str, Any]:
+    """n, success rate, Wilson 95 % interval, mean time and mean time/bound of ``rows``."""
+    n = len(rows)
+    k = sum(_truthy(r["success"]) for r in rows)
+    lo, hi = wilson_interval(k, n)
+    return {
+        "n": n,
+        "successes": k,
+        "success_rate": k / n if n else None,
+        "ci95": [lo, hi],
+        "mean_time_s": _mean(_num(r["time_s"]) for r in rows),
+        "mean_time_success_s": _mean(_num(r["time_s"]) for r in rows if _truthy(r["success"])),
+        "mean_time_ratio_to_bound": _mean(_num(r["time_ratio_to_bound"]) for r in rows),
+    }
+
+
+def _group(rows: Sequence[dict[str, Any]], key: Callable[[dict[str, Any]], str]
+           ) -> dict[str, dict[str, Any]]:
+    groups: dict[str, list[dict[str, Any]]] = {}
+    for r in rows:
+        groups.setdefault(key(r), []).append(r)
+    return {k: aggregate(v) for k, v in groups.items()}
+
+
+def _g(v: Any) -> str:
+    return f"{_num(v):g}"
+
+
+def summarize(rows: Sequence[dict[str, Any]]) -> dict[str, Any]:
+    """The summary.json structure: overall, by pool, distance, angle, diver; failures."""
+    failures = {f: sum(r["failure"] == f for r in rows) for f in FAILURE_TYPES}
+    early_widths = [_num(r["shoulder_width_m"]) for r in rows if r["failure"] == "early_conclusion"]
+    return {
+        "overall": aggregate(rows),
+        "by_pool": _group(rows, lambda r: str(r["pool"])),
+        "by_distance": _group(rows, lambda r: _g(r["distance_m"])),
+        "by_angle": _group(rows, lambda r: _g(r["angle_deg"])),
+        "by_diver": _group(rows, lambda r: f"{r['diver']} ({_num(r['shoulder_width_m']) * 100:.1f} cm)"),
+        "failures": failures,
+        "early_conclusion_shoulder_widths_m": sorted(early_widths),
+    }
+
+
+def _pct(x: float | None) -> str:
+    return "—" if x is None else f"{100 * x:.1f} %"
+
+
+def _sec(x: float | None) -> str:
+    return "—" if x is None else f"{x:.0f} s"
+
+
+def table_markdown(summary: dict[str, Any], *, title: str, seeds: str) -> str:
+    """The paper's Table II with the paper's figures beside ours."""
+    lines = [
+        f"# {title}",
+        "",
+        f"Seeds: {seeds}. Intervals are Wilson 95 % intervals on our success rates.",
+        "",
+        "| group | paper success | ours success (95 % CI) | n | paper time | ours time "
+        "| ours time / lower bound |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    sections = [
+        ("by_pool", [("clear", "Exp. 1 (clear pool)"), ("cloudy", "Exp. 2 (cloudy pool)")]),
+        ("by_distance", [("3", "3 m"), ("6", "6 m"), ("9", "9 m")]),
+        ("by_angle", [("0", "0°"), ("45", "45°"), ("90", "90°")]),
+        ("overall", [("all", "**Overall**")]),
+    ]
+    for section, items in sections:
+        for key, label in items:
+            ours = summary["overall"] if section == "overall" else summary[section].get(key)
+            paper_sr, paper_t = PAPER_TABLE[section][key]
+            if ours is None:
+                lines.append(f"| {label} | {_pct(paper_sr)} | — | 0 | {paper_t:.0f} s | — | — |")
+                continue
+            lo, hi = ours["ci95"]
+            ratio = ours["mean_time_ratio_to_bound"]
+            lines.append(
+                f"| {label} | {_pct(paper_sr)} | {_pct(ours['success_rate'])} "
+                f"({100 * lo:.0f}–{100 * hi:.0f} %) | {ours['n']} | {paper_t:.0f} s "
+                f"| {_sec(ours['mean_time_s'])} | {'—' if ratio is None else f'{ratio:.1f}×'} |"
+            )
+    lines += ["", "| failure type | paper | ours |", "|---|---|---|"]
+    for f in FAILURE_TYPES:
+        lines.append(f"| {f} | {PAPER_FAILURES.get(f, '—')} | {summary['failures'][f]} |")
+    widths = summary["early_conclusion_shoulder_widths_m"]
+    if widths:
+        lines += ["", "Early conclusions by shoulder width: "
+                  + ", ".join(f"{100 * w:.1f} cm" for w in widths) + "."]
+    lines += ["", "| diver | success (95 % CI) | n |", "|---|---|---|"]
+    for name, agg in sorted(summary["by_diver"].items()):
+        lo, hi = agg["ci95"]
+        lines.append(f"| {name} | {_pct(agg['success_rate'])} ({100 * lo:.0f}–{100 * hi:.0f} %) "
+                     f"| {agg['n']} |")
+    return "\n".join(lines) + "\n"

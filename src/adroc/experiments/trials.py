@@ -1,0 +1,105 @@
+"""One simulated trial of a protocol: spec → scenario → closed loop → rules → CSV row."""
+
+from __future__ import annotations
+
+import math
+from functools import lru_cache
+from typing import Any
+
+from adroc.config import AdrocConfig
+from adroc.experiments.protocol import TrialSpec
+from adroc.experiments.rules import (
+    DEFAULT_TOLERANCE_M,
+    approach_time_lower_bound_s,
+    classify_trial,
+)
+from adroc.sim.scenario import Scenario
+from adroc.sim.vehicle import (
+    load_vehicle_profile,
+    steady_surge_speed_m_s,
+    steady_yaw_rate_rad_s,
+)
+from adroc.sim.world import SimResult, run_adroc
+
+TRIAL_COLUMNS: tuple[str, ...] = (
+    "key", "experiment", "diver", "shoulder_width_m", "pool", "distance_m", "angle_deg",
+    "repeat", "scuba", "push_deg", "seed", "success", "failure", "time_s",
+    "time_lower_bound_s", "time_ratio_to_bound", "search_entries", "final_distance_m",
+    "distance_at_conclude_m", "ideal_distance_m", "final_state", "end_reason",
+)
+
+TIME_LIMIT_S = 120.0
+"""Trial time limit [s] (our choice: the paper gives none; its longest mean was 33 s)."""
+
+
+@lru_cache(maxsize=8)
+def _capped_rates(vehicle: str, cap: float) -> tuple[float, float]:
+    profile = load_vehicle_profile(vehicle)
+    return steady_surge_speed_m_s(profile, cap), steady_yaw_rate_rad_s(profile, cap)
+
+
+def scenario_for(spec: TrialSpec, vehicle: str = "loco") -> Scenario:
+    """The simulated setting of a protocol trial."""
+    return Scenario(
+        distance_m=spec.distance_m,
+        angle_deg=spec.angle_deg,
+        pool=spec.pool,
+        shoulder_width_m=spec.shoulder_width_m,
+        scuba=spec.scuba,
+        push_deg=spec.push_deg,
+        vehicle=vehicle,
+        time_limit_s=TIME_LIMIT_S,
+    )
+
+
+def result_row(spec: TrialSpec, seed: int, result: SimResult, cap: float,
+               tolerance_m: float = DEFAULT_TOLERANCE_M) -> dict[str, Any]:
+    """Apply the trial rules to a result and lay it out as a CSV row."""
+    outcome = classify_trial(
+        result.transitions,
+        end_time_s=result.end_time_s,
+        distance_at_conclude_m=result.distance_at_conclude_m,
+        ideal_distance_m=result.ideal_distance_m,
+        tolerance_m=tolerance_m,
+    )
+    speed, rate = _capped_rates(result.scenario.vehicle, cap)
+    bound = approach_time_lower_bound_s(
+        initial_distance_m=spec.distance_m,
+        ideal_distance_m=result.ideal_distance_m,
+        turn_angle_rad=math.radians(spec.angle_deg),
+        yaw_rate_rad_s=rate,
+        surge_speed_m_s=speed,
+    )
+    return {
+        "key": spec.key,
+        "experiment": spec.experiment,
+        "diver": spec.diver_id,
+        "shoulder_width_m": spec.shoulder_width_m,
+        "pool": spec.pool,
+        "distance_m": spec.distance_m,
+        "angle_deg": spec.angle_deg,
+        "repeat": spec.repeat,
+        "scuba": int(spec.scuba),
+        "push_deg": spec.push_deg,
+        "seed": seed,
+        "success": int(outcome.success),
+        "failure": outcome.failure or "",
+        "time_s": outcome.time_s,
+        "time_lower_bound_s": bound,
+        "time_ratio_to_bound": outcome.time_s / bound if bound > 0 else math.nan,
+        "search_entries": outcome.search_entries,
+        "final_distance_m": result.final_distance_m,
+        "distance_at_conclude_m": (
+            "" if result.distance_at_conclude_m is None else result.distance_at_conclude_m
+        ),
+        "ideal_distance_m": result.ideal_distance_m,
+        "final_state": result.final_state.value,
+        "end_reason": result.end_reason,
+    }
+
+
+def run_trial(spec: TrialSpec, seed: int, *, config: AdrocConfig, vehicle: str = "loco"
+              ) -> dict[str, Any]:
+    """Run one protocol trial in the simulator and return its row."""
+    result = run_adroc(scenario_for(spec, vehicle), config, seed=seed, log=False)
+    return result_row(spec, seed, result, config.controller.speed_cap)

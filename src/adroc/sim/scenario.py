@@ -1,0 +1,96 @@
+"""A simulated trial's setting: geometry, diver, water, vehicle, disturbances."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from adroc._validate import check_finite, check_in_range, check_non_negative, check_positive
+from adroc.errors import ConfigError
+
+DIVER_MOTIONS = ("hover", "static", "swim")
+
+
+@dataclass(frozen=True, slots=True)
+class Scenario:
+    """Where a trial starts and what happens in it.
+
+    Geometry: the diver hovers at the NED origin (at ``depth_m``), facing the
+    vehicle's start; the vehicle starts ``distance_m`` due south of the diver,
+    level, with its heading turned ``angle_deg`` away from the line to the
+    diver.  The turn is to port, so the diver lies to starboard, the way the
+    default search behaviour turns (the paper does not say which way its
+    robot was turned; see the README).
+    """
+
+    distance_m: float = 6.0
+    angle_deg: float = 0.0
+    pool: str = "clear"
+    """Water/perception profile: a bundled name or a TOML path."""
+    shoulder_width_m: float = 0.40
+    diver_height_m: float = 1.75
+    scuba: bool = False
+    diver_motion: str = "hover"
+    """'hover' (slow drift and posture changes), 'static' (no drift, arms at the sides),
+    'swim' (swims across the vehicle's view at ``diver_speed_m_s``)."""
+    diver_speed_m_s: float = 0.3
+    posture_changes: bool = True
+    """While hovering, the diver now and then opens the arms or fins (see :mod:`adroc.sim.world`)."""
+    vehicle: str = "loco"
+    """Vehicle profile: a bundled name or a TOML path."""
+    depth_m: float = 2.0
+    time_limit_s: float = 120.0
+    physics_dt_s: float = 0.02
+    current_ned_m_s: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    push_deg: float = 0.0
+    """Yaw push during APPROACH [deg]: positive to port ("to the left", as in the paper)."""
+    push_delay_s: float = 3.0
+    """Seconds after the first APPROACH at which the push starts."""
+    push_duration_s: float = 1.0
+    thruster_failure: int | None = None
+    """Index of a thruster that fails at ``thruster_failure_time_s``."""
+    thruster_failure_time_s: float = 0.0
+    max_search_entries: int | None = 2
+    """Stop once SEARCH has been entered more than this many times after the first APPROACH
+    (the paper's trial rule); None runs to CONCLUDE or the time limit."""
+
+    def __post_init__(self) -> None:
+        check_positive(self.distance_m, "scenario.distance_m")
+        check_in_range(self.angle_deg, "scenario.angle_deg", -180.0, 180.0)
+        check_in_range(self.shoulder_width_m, "scenario.shoulder_width_m", 0.2, 0.7)
+        check_in_range(self.diver_height_m, "scenario.diver_height_m", 1.0, 2.3)
+        if self.diver_motion not in DIVER_MOTIONS:
+            raise ConfigError(
+                f"scenario.diver_motion must be one of {DIVER_MOTIONS}, got {self.diver_motion!r}"
+            )
+        check_in_range(self.diver_speed_m_s, "scenario.diver_speed_m_s", 0.0, 2.0)
+        check_non_negative(self.depth_m, "scenario.depth_m")
+        check_positive(self.time_limit_s, "scenario.time_limit_s")
+        check_in_range(self.physics_dt_s, "scenario.physics_dt_s", 0.0, 0.02, low_open=True)
+        if len(self.current_ned_m_s) != 3:
+            raise ConfigError(
+                f"scenario.current_ned_m_s needs 3 values, got {self.current_ned_m_s!r}"
+            )
+        for i, c in enumerate(self.current_ned_m_s):
+            check_in_range(c, f"scenario.current_ned_m_s[{i}]", -3.0, 3.0)
+        check_in_range(self.push_deg, "scenario.push_deg", -180.0, 180.0)
+        check_non_negative(self.push_delay_s, "scenario.push_delay_s")
+        check_positive(self.push_duration_s, "scenario.push_duration_s")
+        if self.thruster_failure is not None and (
+            isinstance(self.thruster_failure, bool) or not isinstance(self.thruster_failure, int)
+            or self.thruster_failure < 0
+        ):
+            raise ConfigError(
+                f"scenario.thruster_failure must be a thruster index, got {self.thruster_failure!r}"
+            )
+        check_non_negative(self.thruster_failure_time_s, "scenario.thruster_failure_time_s")
+        if self.max_search_entries is not None and self.max_search_entries < 0:
+            raise ConfigError(
+                f"scenario.max_search_entries must be >= 0, got {self.max_search_entries!r}"
+            )
+        check_finite(self.diver_speed_m_s, "scenario.diver_speed_m_s")
+
+    @property
+    def start_heading_rad(self) -> float:
+        """Initial vehicle heading (NED yaw): north (towards the diver) minus the angle."""
+        return -math.radians(self.angle_deg)

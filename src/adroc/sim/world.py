@@ -1,0 +1,347 @@
+"""The closed-loop world: vehicle, diver, camera, water and simulated perception.
+
+:class:`DiverApproachEnv` is a Gymnasium-style environment: ``reset(seed=...)``
+and ``step(command)`` advance the physics one fixed step, and the observation
+holds the perception frames that arrived in that step (with their capture
+timestamps).  :func:`run_adroc` closes the loop with the ADROC core and logs
+every tick.  Everything random draws from one ``numpy.random.Generator`` made
+from the seed, so one seed gives one byte-identical log.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from adroc.config import AdrocConfig
+from adroc.core.adroc import Adroc
+from adroc.sim.camera import Camera, camera_to_ned
+from adroc.sim.diver import (
+    KEYPOINT_NAMES,
+    LEFT_SHOULDER,
+    RIGHT_SHOULDER,
+    Diver,
+    DriftParams,
+    Hover,
+    SwimTo,
+)
+from adroc.sim.log import RunLog, ViewFrame
+from adroc.sim.perception import SimPerception
+from adroc.sim.scenario import Scenario
+from adroc.sim.vehicle import Vehicle, load_vehicle_profile
+from adroc.sim.water import load_water_profile
+from adroc.types import DRP, Command, PerceptionFrame, State, Transition
+
+POSTURE_HOLD_S = (6.0, 14.0)
+"""While hovering, the diver holds "arms at the sides" for a uniform 6-14 s ... (assumption)"""
+POSTURE_OTHER_S = (1.5, 4.0)
+"""... then opens the arms or fins for 1.5-4 s (assumption: divers gesture and scull to
+hold station; the paper names open arms as the reason box PD is unreliable, §IV-B)."""
+
+
+@dataclass(slots=True)
+class Observation:
+    """What the robot gets in one step: the time and the perception frames that arrived."""
+
+    time_s: float
+    frames: list[PerceptionFrame] = field(default_factory=list)
+
+
+def _diver_script(s: Scenario, rng: np.random.Generator) -> tuple[Any, ...]:
+    if s.diver_motion == "swim":
+        # Cross the vehicle's line of sight from west to east, 4 m each way.
+        return (SwimTo(((0.0, 4.0, s.depth_m),), speed_m_s=max(s.diver_speed_m_s, 0.05)),
+                Hover(posture="arms_side"))
+    if s.diver_motion == "static" or not s.posture_changes:
+        return (Hover(posture="arms_side"),)
+    segments: list[Any] = []
+    t = 0.0
+    while t < s.time_limit_s + 10.0:
+        hold = float(rng.uniform(*POSTURE_HOLD_S))
+        other = float(rng.uniform(*POSTURE_OTHER_S))
+        posture = "arms_open" if rng.random() < 0.5 else "finning"
+        segments += [Hover(hold, "arms_side"), Hover(other, posture)]
+        t += hold + other
+    segments.append(Hover(posture="arms_side"))
+    return tuple(segments)
+
+
+def ideal_distance_m(camera: Camera, shoulder_width_m: float, pose_target_ratio: float) -> float:
+    """Distance at which this diver's shoulders give pose PD = 1 with this camera."""
+    return camera.focal_length_px * shoulder_width_m / (pose_target_ratio * camera.width_px)
+
+
+class DiverApproachEnv:
+    """A Gymnasium-style environment of one vehicle and one diver.
+
+    The action is a :class:`~adroc.types.Command`; one ``step`` is one physics
+    step (``scenario.physics_dt_s``).  ``truncated`` becomes True at the
+    scenario's time limit; ``terminated`` is never set by the world (success
+    is the algorithm's business and the trial rules').
+    """
+
+    def __init__(
+        self, scenario: Scenario, *, camera: Camera | None = None, truth_in_info: bool = True
+    ) -> None:
+        self.scenario = scenario
+        self.truth_in_info = truth_in_info
+        """Put the true distance and bearing in every step's ``info`` (costs ~15 µs a step)."""
+        self.camera = camera if camera is not None else Camera.from_hfov()
+        self.profile = load_vehicle_profile(scenario.vehicle)
+        self.water = load_water_profile(scenario.pool)
+        self.vehicle = Vehicle(self.profile, scenario.physics_dt_s)
+        self.diver: Diver | None = None
+        self.perception: SimPerception | None = None
+        self.rng = np.random.default_rng(0)
+        self._failed = False
+        self._pushed = False
+
+    # -- Gymnasium-style API -------------------------------------------------------------
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[Observation, dict[str, Any]]:
+        """Start a new episode; ``seed`` makes it reproducible."""
+        s = self.scenario
+        self.rng = np.random.default_rng(seed)
+        self.vehicle.reset([-s.distance_m, 0.0, s.depth_m, 0.0, 0.0, s.start_heading_rad])
+        self.diver = Diver(
+            (0.0, 0.0, s.depth_m),
+            math.pi,  # facing south, towards the vehicle's start
+            height_m=s.diver_height_m,
+            shoulder_width_m=s.shoulder_width_m,
+            scuba=s.scuba,
+            drift=None if s.diver_motion == "static" else DriftParams(),
+            script=_diver_script(s, self.rng),
+        )
+        self.diver.reset(self.rng)
+        self.perception = SimPerception(self.camera, self.water, self.rng)
+        self.perception.reset()
+        self._failed = False
+        self._pushed = False
+        self._capture(0.0)
+        return Observation(0.0, self._poll(0.0)), self.info()
+
+    def step(self, action: Command) -> tuple[Observation, bool, bool, dict[str, Any]]:
+        """Apply ``action`` for one physics step; return (obs, terminated, truncated, info)."""
+        s = self.scenario
+        v = self.vehicle
+        if s.thruster_failure is not None and not self._failed and (
+            v.time_s >= s.thruster_failure_time_s
+        ):
+            v.fail_thruster(s.thruster_failure)
+            self._failed = True
+        v.set_command(action)
+        v.step(s.current_ned_m_s)
+        t = v.time_s
+        self._capture(t)
+        obs = Observation(t, self._poll(t))
+        return obs, False, t >= s.time_limit_s - 1e-9, self.info()
+
+    def push(self) -> None:
+        """Start the scenario's yaw push now (positive ``push_deg``: to port)."""
+        s = self.scenario
+        self.vehicle.push_yaw(-math.radians(s.push_deg), s.push_duration_s)
+        self._pushed = True
+
+    # -- internals ----------------------------------------------------------------------
+    def _camera_pose(self) -> tuple[np.ndarray, np.ndarray]:
+        pos, r_mount = self.vehicle.camera_pose()
+        return pos, camera_to_ned(r_mount)
+
+    def _capture(self, t: float) -> None:
+        assert self.diver is not None and self.perception is not None
+        self.diver.update(t)
+        pos, r = self._camera_pose()
+        self.perception.capture(t, pos, r, self.diver)
+
+    def _poll(self, t: float) -> list[PerceptionFrame]:
+        assert self.perception is not None
+        return self.perception.poll(t)
+
+    def truth(self) -> tuple[float, float]:
+        """True camera-to-shoulder-midpoint distance [m] and bearing [deg] (+: to starboard)."""
+        assert self.diver is not None
+        kp = self.diver.keypoints_ned()
+        mid = 0.5 * (kp[LEFT_SHOULDER] + kp[RIGHT_SHOULDER])
+        pos, r = self._camera_pose()
+        rel = r.T @ (mid - pos)  # camera frame: x right, z forward
+        return float(np.linalg.norm(rel)), math.degrees(math.atan2(rel[0], rel[2]))
+
+    def info(self) -> dict[str, Any]:
+        """Ground truth for logging (distance and bearing only with ``truth_in_info``)."""
+        if not self.truth_in_info:
+            return {"time_s": self.vehicle.time_s}
+        d, b = self.truth()
+        return {"distance_m": d, "bearing_deg": b, "time_s": self.vehicle.time_s}
+
+    def view(self) -> np.ndarray:
+        """Projected diver keypoints (K, 2) [px], NaN where behind the camera."""
+        assert self.diver is not None
+        pos, r = self._camera_pose()
+        uv, depth = self.camera.project(self.diver.keypoints_ned(), pos, r)
+        out = np.array(uv, dtype=float)
+        out[self.camera.is_behind(depth)] = np.nan
+        return out
+
+
+@dataclass(slots=True)
+class SimResult:
+    """The outcome of one closed-loop run."""
+
+    scenario: Scenario
+    seed: int | None
+    transitions: list[Transition]
+    end_time_s: float
+    end_reason: str
+    """'concluded', 'search_limit' or 'time_limit'."""
+    final_state: State
+    final_distance_m: float
+    distance_at_conclude_m: float | None
+    ideal_distance_m: float
+    search_entries: int
+    log: RunLog | None
+    rejections: dict[str, int]
+
+
+def run_adroc(
+    scenario: Scenario,
+    config: AdrocConfig,
+    *,
+    seed: int | None = None,
+    log: bool = True,
+    view_every_s: float | None = None,
+    camera: Camera | None = None,
+) -> SimResult:
+    """Run ADROC in the simulated world until CONCLUDE, the search limit or the time limit.
+
+    Parameters
+    ----------
+    scenario
+        The trial's setting.
+    config
+        The ADROC configuration.
+    seed
+        Seed of the run's random generator.
+    log
+        Record every physics tick (:data:`adroc.sim.log.LOG_COLUMNS`).
+    view_every_s
+        Also record the camera view this often (for the animation); None: never.
+    camera
+        The camera (default: 80° HFOV, 640×480).
+    """
+    env = DiverApproachEnv(scenario, camera=camera, truth_in_info=log)
+    adroc = Adroc(config)
+    sm = adroc.state_machine
+    obs, info = env.reset(seed=seed)
+    rl = RunLog() if log else None
+    next_view = 0.0
+    approach_t: float | None = None
+    conclude_distance: float | None = None
+    reason = "time_limit"
+    last_box: tuple[float, ...] = (math.nan,) * 5
+    last_sh: tuple[float, ...] = (math.nan,) * 4
+    prev_drp: DRP | None = None
+    while True:
+        box_cells: tuple[float, ...] = (math.nan,) * 5
+        sh_cells: tuple[float, ...] = (math.nan,) * 4
+        for f in obs.frames:
+            adroc.observe(f)
+            if f.boxes:
+                b = max(f.boxes, key=lambda bb: bb.confidence)
+                box_cells = (b.x_min, b.y_min, b.x_max, b.y_max, b.confidence)
+                last_box = box_cells
+            elif f.boxes is not None:
+                last_box = (math.nan,) * 5
+            if f.shoulders:
+                p = f.shoulders[0]
+                sh_cells = (p.left.x_px, p.left.y_px, p.right.x_px, p.right.y_px)
+                last_sh = sh_cells
+            elif f.shoulders is not None:
+                last_sh = (math.nan,) * 4
+        t = obs.time_s
+        cmd = adroc.step(t)
+        state = sm.state
+        if state is State.APPROACH and approach_t is None:
+            approach_t = t
+        if (scenario.push_deg and approach_t is not None and not env._pushed
+                and t >= approach_t + scenario.push_delay_s):
+            env.push()
+        if rl is not None:
+            new_drp = adroc.last_drp if adroc.last_drp is not prev_drp else None
+            prev_drp = adroc.last_drp
+            _log_tick(rl, env, info, box_cells, sh_cells, new_drp, adroc, cmd)
+            if view_every_s is not None and t + 1e-9 >= next_view:
+                rl.view.append(_view_frame(env, t, last_box, last_sh, adroc, cmd))
+                next_view += view_every_s
+        if state is State.CONCLUDE:
+            conclude_distance = env.truth()[0]
+            reason = "concluded"
+            break
+        if (scenario.max_search_entries is not None
+                and sm.search_entries_after_approach > scenario.max_search_entries):
+            reason = "search_limit"
+            break
+        obs, _, truncated, info = env.step(cmd)
+        if truncated:
+            break
+    assert env.diver is not None
+    return SimResult(
+        scenario=scenario,
+        seed=seed,
+        transitions=list(sm.transitions),
+        end_time_s=obs.time_s,
+        end_reason=reason,
+        final_state=sm.state,
+        final_distance_m=env.truth()[0],
+        distance_at_conclude_m=conclude_distance,
+        ideal_distance_m=ideal_distance_m(env.camera, scenario.shoulder_width_m,
+                                          config.drp.pose_target_ratio),
+        search_entries=sm.search_entries_after_approach,
+        log=rl,
+        rejections=dict(adroc.estimator.rejections.counts),
+    )
+
+
+def _log_tick(rl: RunLog, env: DiverApproachEnv, info: dict[str, Any],
+              box_cells: tuple[float, ...], sh_cells: tuple[float, ...], d: DRP | None,
+              adroc: Adroc, cmd: Command) -> None:
+    """One log row; ``d`` is the DRP made in this tick, if any."""
+    assert env.diver is not None
+    v = env.vehicle
+    eta, nu = v.eta, v.nu
+    dp = env.diver.position_ned
+    if d is not None:
+        drp_cells: tuple[float | str, ...] = (d.target_x_px, d.target_y_px, d.pseudo_distance,
+                                              d.target_source.value, d.pd_source.value)
+    else:
+        drp_cells = (math.nan, math.nan, math.nan, "", "")
+    rl.append((
+        info["time_s"], *eta.tolist(), *nu.tolist(),
+        float(dp[0]), float(dp[1]), float(dp[2]), env.diver.heading_rad,
+        info["distance_m"], info["bearing_deg"],
+        *box_cells, *sh_cells, *drp_cells,
+        adroc.state.value, cmd.surge, cmd.yaw, cmd.pitch,
+    ))
+
+
+def _view_frame(env: DiverApproachEnv, t: float, box: tuple[float, ...], sh: tuple[float, ...],
+                adroc: Adroc, cmd: Command) -> ViewFrame:
+    d = adroc.last_drp
+    drp = None
+    if d is not None and t - d.timestamp_s <= adroc.config.state_machine.visible_timeout_s:
+        drp = (d.target_x_px, d.target_y_px, d.pseudo_distance)
+    return ViewFrame(
+        time_s=t,
+        keypoints_uv=env.view(),
+        box=None if math.isnan(box[0]) else (box[0], box[1], box[2], box[3]),
+        shoulders=None if math.isnan(sh[0]) else (sh[0], sh[1], sh[2], sh[3]),
+        drp=drp,
+        state=adroc.state.value,
+        command=(cmd.surge, cmd.yaw, cmd.pitch),
+    )
+
+
+__all__ = ["KEYPOINT_NAMES", "DiverApproachEnv", "Observation", "SimResult", "run_adroc"]
