@@ -326,9 +326,20 @@ class Diver:
         self._fin_amp = check_non_negative(finning_amplitude_rad, "diver.finning_amplitude_rad")
         self._legs = _plan(tuple(script), self._p0, self._psi0, posture)
         self._templates: dict[str, FloatArray] = {}
+        self._columns: dict[str, FloatArray] = {}  # the same, transposed and contiguous
+        radius = 0.0
         for name in POSTURES:
             tpl, names, left, right = _body_template(height_m, shoulder_width_m, name, self.scuba)
             self._templates[name] = _leg_basis(tpl, left, right)
+            self._columns[name] = np.ascontiguousarray(self._templates[name].T)
+            reach = np.linalg.norm(tpl, axis=1)
+            for rows, hip in ((left, _LEFT_HIP), (right, _RIGHT_HIP)):  # legs swing about hips
+                reach[rows] = np.linalg.norm(tpl[hip]) + np.linalg.norm(
+                    tpl[rows] - tpl[hip], axis=1
+                )
+            radius = max(radius, float(reach.max()))
+        self.bounding_radius_m = radius
+        """No silhouette point is ever farther than this from ``position_ned`` [m]."""
         self.silhouette_names: tuple[str, ...] = names
         """Names of the rows of :meth:`silhouette_ned` (keypoints first)."""
         self._rng: np.random.Generator | None = None
@@ -469,17 +480,29 @@ class Diver:
             self._sil_t = self._t
         return self._sil
 
-    def silhouette_in_frame(self, origin_ned: FloatArray, r_frame_to_ned: FloatArray) -> FloatArray:
-        """The silhouette (S, 3) expressed in another frame [m].
+    def silhouette_columns_in_frame(
+        self, origin_ned: FloatArray, r_frame_to_ned: FloatArray
+    ) -> FloatArray:
+        """The silhouette expressed in another frame, as columns: shape (k, S) [m].
 
-        Same as ``(silhouette_ned() - origin_ned) @ r_frame_to_ned``, for example
-        for a camera at ``origin_ned`` whose axes ``r_frame_to_ned`` rotates into
-        NED, in one small product.
+        Equals ``((silhouette_ned() - origin_ned) @ r_frame_to_ned).T``, for example
+        for a camera at ``origin_ned`` whose axes the (3, 3) ``r_frame_to_ned``
+        rotates into NED, in two small products.  A (3, k) matrix may follow the
+        rotation with any linear map (a camera's intrinsics, say).
         """
         m = self._matrix().copy()
         m[9] -= origin_ned
-        out: FloatArray = np.dot(self._templates[self._posture], np.dot(m, r_frame_to_ned))
+        out: FloatArray = np.dot(np.dot(m, r_frame_to_ned).T, self._columns[self._posture])
         return out
+
+    def state(self) -> tuple[float, float, float, float]:
+        """(north, east, down, heading) of the shoulder midpoint [m, m, m, rad] as floats.
+
+        The heading here is not wrapped (it is continuous through a script).
+        """
+        self._evaluate()
+        n, e, d = self._pos
+        return n, e, d, self._psi
 
     @property
     def chest_normal_ned(self) -> FloatArray:
