@@ -24,7 +24,8 @@ Model (Fossen 2011, ch. 6-8)::
   in NED while the body turns).  A vehicle that drifts with the current while
   turning therefore keeps drifting at ``v_c`` over ground.
 
-Integration: classical RK4 at a fixed step, the wrench held over the step.
+Integration: classical RK4 at a fixed step; the lagged thrust is evaluated
+exactly at the RK4 stage times, an external wrench is held over the step.
 Pitch guard: ZYX angles are singular at theta = +-90 deg.  After every step
 theta is clamped to +-:data:`PITCH_LIMIT_RAD` (89 deg) and the step reports it;
 the vehicles here never pitch that far in an approach, and a looping manoeuvre
@@ -71,8 +72,8 @@ P_BUOYANCY = 26
 P_RB = 27  # r_b x, y, z
 P_MINV = 30  # 36 values, row-major
 N_PARAMS = 66
-WORK_ROWS = 7
-"""Scratch rows: k1..k4, stage state, mean thrust, wrench (row 6 holds the last tau)."""
+WORK_ROWS = 8
+"""Scratch rows: k1..k4, stage state, and the wrench at the start, midpoint and end of a step."""
 WORK_COLS = 12
 
 
@@ -274,7 +275,9 @@ def derivative(
 @_jitable
 def rk4_step(
     state: Buffer,
-    tau: Buffer,
+    tau0: Buffer,
+    tau_mid: Buffer,
+    tau1: Buffer,
     cur_n: float,
     cur_e: float,
     cur_d: float,
@@ -284,7 +287,10 @@ def rk4_step(
 ) -> None:
     """Advance ``state`` (12,) in place by one classical RK4 step of ``dt`` [s].
 
-    ``work`` needs at least 5 rows of 12 scratch values.
+    The body wrench is given at the stage times: ``tau0`` at the start,
+    ``tau_mid`` at the midpoint and ``tau1`` at the end of the step (pass the
+    same buffer three times for a wrench held constant).  ``work`` needs at
+    least 5 rows of 12 scratch values.
     """
     k1 = work[0]
     k2 = work[1]
@@ -292,16 +298,16 @@ def rk4_step(
     k4 = work[3]
     xt = work[4]
     h2 = 0.5 * dt
-    derivative(state, tau, cur_n, cur_e, cur_d, p, k1)
+    derivative(state, tau0, cur_n, cur_e, cur_d, p, k1)
     for i in range(12):
         xt[i] = state[i] + h2 * k1[i]
-    derivative(xt, tau, cur_n, cur_e, cur_d, p, k2)
+    derivative(xt, tau_mid, cur_n, cur_e, cur_d, p, k2)
     for i in range(12):
         xt[i] = state[i] + h2 * k2[i]
-    derivative(xt, tau, cur_n, cur_e, cur_d, p, k3)
+    derivative(xt, tau_mid, cur_n, cur_e, cur_d, p, k3)
     for i in range(12):
         xt[i] = state[i] + dt * k3[i]
-    derivative(xt, tau, cur_n, cur_e, cur_d, p, k4)
+    derivative(xt, tau1, cur_n, cur_e, cur_d, p, k4)
     h6 = dt / 6.0
     for i in range(12):
         state[i] += h6 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
@@ -321,13 +327,18 @@ def step_kernel(
 ) -> int:
     """One vehicle step: thruster lag, allocation, RK4 and the pitch guard.
 
+    Each thruster's force follows its first-order lag exactly, and RK4 sees
+    it at its own stage times (start, midpoint, end), so the lag costs the
+    integrator no order of accuracy.
+
     Parameters
     ----------
     state
         ``(eta, nu)`` (12,), advanced in place.
     thr
-        (4, n) rows: thrust [N] (advanced in place), thrust setpoint [N], lag
-        ``keep`` and lag ``mean_weight`` (see :func:`adroc.sim.thrusters.lag_coefficients`).
+        (4, n) rows: thrust [N] (advanced in place), thrust setpoint [N], and
+        the lag factors over half a step and a whole step (see
+        :func:`adroc.sim.thrusters.lag_coefficients`).
     alloc
         (6, n) thrust allocation matrix.
     ext
@@ -339,7 +350,8 @@ def step_kernel(
     p
         Parameters from :func:`pack_parameters`.
     work
-        (:data:`WORK_ROWS`, 12) scratch; row 6 holds the wrench applied in this step.
+        (:data:`WORK_ROWS`, 12) scratch; rows 5, 6, 7 hold the wrench at the
+        start, midpoint and end of the step.
 
     Returns
     -------
@@ -348,22 +360,28 @@ def step_kernel(
     """
     thrust = thr[0]
     setpoint = thr[1]
-    keep = thr[2]
-    mean_w = thr[3]
-    mean_thrust = work[5]
-    tau = work[6]
+    keep_half = thr[2]
+    keep = thr[3]
+    tau0 = work[5]
+    tau_mid = work[6]
+    tau1 = work[7]
     n = len(thrust)
-    for i in range(n):
-        gap = thrust[i] - setpoint[i]
-        mean_thrust[i] = setpoint[i] + gap * mean_w[i]
-        thrust[i] = setpoint[i] + gap * keep[i]
     for j in range(6):
-        acc = ext[j]
         row = alloc[j]
+        a0 = ext[j]
+        am = ext[j]
+        a1 = ext[j]
         for i in range(n):
-            acc += row[i] * mean_thrust[i]
-        tau[j] = acc
-    rk4_step(state, tau, cur_n, cur_e, cur_d, dt, p, work)
+            gap = thrust[i] - setpoint[i]
+            a0 += row[i] * thrust[i]
+            am += row[i] * (setpoint[i] + gap * keep_half[i])
+            a1 += row[i] * (setpoint[i] + gap * keep[i])
+        tau0[j] = a0
+        tau_mid[j] = am
+        tau1[j] = a1
+    for i in range(n):
+        thrust[i] = setpoint[i] + (thrust[i] - setpoint[i]) * keep[i]
+    rk4_step(state, tau0, tau_mid, tau1, cur_n, cur_e, cur_d, dt, p, work)
     if state[4] > PITCH_LIMIT_RAD:
         state[4] = PITCH_LIMIT_RAD
         return 1

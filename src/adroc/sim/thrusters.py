@@ -13,7 +13,7 @@ the hull is
 2. **setpoint to force** -- ``s * max_forward_n`` for ``s >= 0``,
    ``s * max_reverse_n`` for ``s < 0``; a failed thruster gives 0;
 3. **lag** -- each thruster's force follows its setpoint through a first-order
-   lag with time constant ``time_constant_s`` (integrated exactly, see
+   lag with time constant ``time_constant_s`` (solved exactly, see
    :func:`lag_coefficients`);
 4. **allocation** -- ``tau = B @ thrust``, with column ``i`` of ``B`` equal to
    ``[d_i; r_i x d_i]`` (:func:`allocation_matrix`).
@@ -119,22 +119,21 @@ def allocation_matrix(thrusters: Sequence[ThrusterSpec]) -> FloatArray:
 
 
 def lag_coefficients(time_constant_s: float, dt_s: float) -> tuple[float, float]:
-    """Exact zero-order-hold coefficients of a first-order lag over one step.
+    """Exact factors of a first-order lag over half a step and over a whole step.
 
-    With a setpoint ``u`` held for ``dt_s`` and thrust ``T0`` at the start,
-    the thrust at the end of the step is ``u + (T0 - u) * keep`` and its mean
-    over the step is ``u + (T0 - u) * mean_weight``.  The mean is what the
-    dynamics integrate, so the impulse delivered per step is exact.
+    With a setpoint ``u`` held from a thrust ``T0``, the thrust after a time
+    ``s`` is ``u + (T0 - u) * exp(-s / tau)``; the dynamics kernel evaluates it
+    at the RK4 stage times ``s = dt/2`` and ``s = dt``.
 
     Returns
     -------
-    keep, mean_weight
-        ``exp(-dt/tau)`` and ``tau/dt * (1 - exp(-dt/tau))``; both 0 for tau = 0.
+    keep_half, keep
+        ``exp(-dt / (2 tau))`` and ``exp(-dt / tau)``; both 0 for tau = 0
+        (the thrust jumps to its setpoint).
     """
     if time_constant_s <= 0.0:
         return 0.0, 0.0
-    keep = math.exp(-dt_s / time_constant_s)
-    return keep, time_constant_s / dt_s * (1.0 - keep)
+    return math.exp(-0.5 * dt_s / time_constant_s), math.exp(-dt_s / time_constant_s)
 
 
 class Mixer:
@@ -163,7 +162,7 @@ class Mixer:
         """Normalised setpoint of each thruster, in [-1, 1]."""
         su, ya, pi = cmd.surge, cmd.yaw, cmd.pitch
         raw = [a * su + b * ya + c * pi for a, b, c in self._rows]
-        peak = max(map(abs, raw))
+        peak = max(map(abs, raw), default=0.0)
         if peak <= 1.0:
             return raw
         if self.saturation == "scale":

@@ -105,6 +105,11 @@ class VehicleProfile:
         check_positive(self.weight_n, "weight_n")
         check_non_negative(self.buoyancy_n, "buoyancy_n")
         Mixer([], self.mixer_saturation)  # validates the saturation mode
+        if np.linalg.eigvalsh(self.mass_matrix).min() <= 0.0:
+            raise ConfigError(
+                f"inertia_kg_m2 {inertia} is too small for cg_m {self.cg_m} and mass_kg "
+                f"{self.mass_kg}: the inertia about the centre of gravity must be positive"
+            )
         if not 1 <= len(self.thrusters) <= MAX_THRUSTERS:
             raise ConfigError(
                 f"thrusters must list 1 to {MAX_THRUSTERS} thrusters, got {len(self.thrusters)}"
@@ -383,8 +388,8 @@ class Vehicle:
 
     @property
     def wrench_n(self) -> FloatArray:
-        """Body wrench (6,) applied over the last step, thrust plus push [N, N·m]."""
-        return np.array(self._work[6][:6], dtype=float)
+        """Body wrench (6,) at the end of the last step, thrust plus push [N, N·m], FRD."""
+        return np.array(self._work[7][:6], dtype=float)
 
     @property
     def time_s(self) -> float:
