@@ -188,6 +188,7 @@ def run_trials(
     out_dir.mkdir(parents=True, exist_ok=True)
     check_run_manifest(out_dir, manifest)
     partial = out_dir / "trials.partial.csv"
+    _drop_torn_tail(partial)
     done_rows = read_rows(partial, columns)
     done = {r["key"] for r in done_rows}
     keys = [s.key for s in specs]
@@ -215,6 +216,16 @@ def run_trials(
     if len(ordered) == len(specs):
         _write_final(out_dir / "trials.csv", ordered, columns)
     return ordered
+
+
+def _drop_torn_tail(path: Path) -> None:
+    """Cut a last line that a crash left without its newline, so appends start clean."""
+    if not path.exists():
+        return
+    data = path.read_bytes()
+    if data and not data.endswith(b"\n"):
+        with path.open("r+b") as fh:
+            fh.truncate(data.rfind(b"\n") + 1)
 
 
 def _write_final(path: Path, rows: Sequence[dict[str, str]], columns: Sequence[str]) -> None:
