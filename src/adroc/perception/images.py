@@ -35,7 +35,7 @@ def to_rgb(frame: object, *, order: str = "bgr") -> Image:
     if order not in ("bgr", "rgb"):
         raise ValueError(f"order must be 'bgr' or 'rgb', got {order!r}")
     if frame is None:
-        raise FrameError("empty", "no image was decoded")
+        raise FrameError("undecodable", "no image was decoded")
     if not isinstance(frame, np.ndarray):
         raise FrameError("not_an_array", f"expected a numpy array, got {type(frame).__name__}")
     a: NDArray[np.generic] = frame
