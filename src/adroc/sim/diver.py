@@ -134,7 +134,7 @@ def _body_template(
             pts[f"{side}_tank_bottom"] = (-0.25, sy * 0.09, 0.55)
     if scuba:
         pts["tank_back"] = (-0.34, 0.0, 0.2)
-    names = tuple(pts)
+    names = KEYPOINT_NAMES + tuple(n for n in pts if n not in KEYPOINT_INDEX)
     legs: dict[str, list[int]] = {"left": [], "right": []}
     for i, name in enumerate(names):
         for side in legs:
