@@ -302,12 +302,13 @@ class Vehicle:
             self._apply_command()
 
     def _apply_command(self) -> None:
-        setpoint = self._thr[1]
-        for i, s in enumerate(self._mixer.setpoints(self._command)):
-            if self._failed[i]:
-                setpoint[i] = 0.0
-            else:
-                setpoint[i] = s * (self._max_fwd[i] if s >= 0.0 else self._max_rev[i])
+        setpoints = self._mixer.setpoints(self._command)
+        self._thr[1][:] = [
+            0.0 if failed else s * (fwd if s >= 0.0 else rev)
+            for s, fwd, rev, failed in zip(
+                setpoints, self._max_fwd, self._max_rev, self._failed, strict=True
+            )
+        ]
 
     def step(self, current_ned_m_s: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> None:
         """Advance one ``dt_s`` in a constant ocean current (NED velocity [m/s])."""
