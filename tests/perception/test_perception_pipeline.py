@@ -113,3 +113,13 @@ def test_any_array_either_becomes_an_rgb_image_or_is_refused_as_a_frame_error(ar
         return
     assert out.dtype == np.uint8 and out.ndim == 3 and out.shape[2] == 3
     assert out.shape[:2] == array.shape[:2]
+
+
+def test_parallel_mode_gives_the_same_drps_as_running_the_modules_one_after_the_other():
+    runs = []
+    for parallel in (False, True):
+        pipe = Pipeline(load_preset("paper"), FakeDetector(), FakePose(), parallel=parallel)
+        runs.append([(r.boxes, r.shoulders, r.drp) for r in _run(pipe, 30, 30.0)])
+        assert pipe.detector_runs == 15 and pipe.pose_runs == 10
+        pipe.close()
+    assert runs[0] == runs[1]

@@ -11,7 +11,11 @@ frame, as if the camera approached the person.
 15 Hz and pose at 10 Hz of video time, as the paper's modules, plus DRP)
 processes per second of wall time, without drawing or encoding the video.  The
 pipeline keeps up with a live camera only if it is at least the camera's rate;
-``every_frame_fps`` is the rate with both modules on every frame.
+``pipeline_fps_at_15fps_input`` is the same with a 15-fps input (so the detector
+runs on every frame); ``every_frame_fps`` is the rate with both modules on every
+frame of the 30-fps input.  The ``parallel_`` figures run the detector in a worker
+thread while the pose estimator runs, when both are due on one frame
+(``Pipeline(parallel=True)``, ``adroc video --parallel``).
 """
 
 from __future__ import annotations
@@ -60,17 +64,25 @@ def _latency(fn: Any, frames: list[np.ndarray], warmup: int = 3) -> dict[str, fl
     }
 
 
-def _pipeline_fps(detector: Any, pose: Any, frames: list[np.ndarray], det_hz: float,
-                  pose_hz: float) -> tuple[float, int, int]:  # fmt: skip
+def _pipeline_fps(
+    detector: Any,
+    pose: Any,
+    frames: list[np.ndarray],
+    det_hz: float,
+    pose_hz: float,
+    input_fps: float = INPUT_FPS,
+    parallel: bool = False,
+) -> tuple[float, int, int]:
     from adroc.config import load_preset
     from adroc.perception.pipeline import Pipeline
 
     pipe = Pipeline(load_preset("paper"), detector, pose, detector_rate_hz=det_hz,
-                    pose_rate_hz=pose_hz)  # fmt: skip
+                    pose_rate_hz=pose_hz, parallel=parallel)  # fmt: skip
     start = time.perf_counter()
     for k, f in enumerate(frames):
-        pipe.process(k / INPUT_FPS, f)
+        pipe.process(k / input_fps, f)
     wall = time.perf_counter() - start
+    pipe.close()
     return len(frames) / wall, pipe.detector_runs, pipe.pose_runs
 
 
@@ -100,6 +112,10 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
             pose_lat = _latency(pose.estimate, frames)
             fps, det_runs, pose_runs = _pipeline_fps(detector, pose, frames, 15.0, 10.0)
             every_fps, _, _ = _pipeline_fps(detector, pose, frames, INPUT_FPS, INPUT_FPS)
+            fps_15, _, _ = _pipeline_fps(detector, pose, frames[: n // 2], 15.0, 10.0, 15.0)
+            par_fps, _, _ = _pipeline_fps(detector, pose, frames, 15.0, 10.0, parallel=True)
+            par_15, _, _ = _pipeline_fps(detector, pose, frames[: n // 2], 15.0, 10.0, 15.0,
+                                         parallel=True)  # fmt: skip
             pose_only_fps, _, _ = _pipeline_fps(None, pose, frames, 15.0, 10.0)
         finally:
             detector.shutdown()
@@ -126,6 +142,9 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
             "includes": "frame -> detector (at its rate) -> pose (at its rate) -> DRP; "
             "no drawing or video encoding",
         },
+        "pipeline_fps_at_15fps_input": round(fps_15, 2),
+        "parallel_pipeline_fps": round(par_fps, 2),
+        "parallel_pipeline_fps_at_15fps_input": round(par_15, 2),
         "every_frame_fps": round(every_fps, 2),
         "pose_only_fps": round(pose_only_fps, 2),
         "target_pipeline_fps": 15.0,

@@ -45,6 +45,8 @@ def register(sub: Any) -> None:
     p.add_argument("--pose-rate-hz", type=float, default=None, help="default 10 (paper)")
     p.add_argument("--crop-to-box", action="store_true", help="run pose on the detector's box")
     p.add_argument("--threads", type=int, default=None, help="CPU threads per backend")
+    p.add_argument("--parallel", action="store_true",
+                   help="run detector and pose concurrently when both are due (two cores)")
     p.add_argument("--replay", action="store_true",
                    help="also run the state machine and controller; show their commands")
     p.add_argument("--preset", default=None, help="ADROC preset (paper, released-code)")
@@ -156,9 +158,12 @@ def run(args: argparse.Namespace) -> int:
             config, detector, pose,
             detector_rate_hz=det_cfg.rate_hz if det_cfg else 15.0,
             pose_rate_hz=pose_cfg.rate_hz if pose_cfg else 10.0,
-            replay=args.replay,
+            replay=args.replay, parallel=args.parallel,
         )  # fmt: skip
-        summary = run_video(source, pipeline, args.out, write_video=not args.no_video)
+        try:
+            summary = run_video(source, pipeline, args.out, write_video=not args.no_video)
+        finally:
+            pipeline.close()
     finally:
         source.close()
         for backend in backends:

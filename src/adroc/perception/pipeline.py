@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import math
 import time
+from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass
 
 from adroc.config import AdrocConfig
@@ -78,6 +79,11 @@ class Pipeline:
         How often each runs, in video time.
     replay
         Run the whole algorithm (state machine and controller) on the DRPs.
+    parallel
+        When both modules are due on one frame, run the detector in a worker thread
+        while the pose estimator runs (both release the GIL, so two cores are used).
+        The pose estimator is then handed the previous detector box, not this
+        frame's, so results stay independent of timing.  Call :meth:`close` after.
     """
 
     def __init__(
@@ -89,6 +95,7 @@ class Pipeline:
         detector_rate_hz: float = 15.0,
         pose_rate_hz: float = 10.0,
         replay: bool = False,
+        parallel: bool = False,
     ) -> None:
         if detector is None and pose is None:
             raise ValueError("the pipeline needs a detector, a pose estimator, or both")
@@ -107,6 +114,20 @@ class Pipeline:
         self.pose_runs = 0
         self.detector_s = 0.0
         self.pose_s = 0.0
+        self.parallel = parallel
+        self._executor: ThreadPoolExecutor | None = None
+
+    def close(self) -> None:
+        """Stop the worker thread of ``parallel`` mode (backends are not shut down)."""
+        if self._executor is not None:
+            self._executor.shutdown(wait=True)
+            self._executor = None
+
+    def _timed_detect(self, image: Image) -> tuple[tuple[BoundingBox, ...], float]:
+        assert self.detector is not None
+        start = time.perf_counter()
+        boxes = self.detector.detect(image)
+        return boxes, time.perf_counter() - start
 
     def _fresh(self, item: tuple[float, object] | None, t: float) -> bool:
         return item is not None and 0.0 <= t - item[0] <= self.config.drp.observation_timeout_s
@@ -116,6 +137,13 @@ class Pipeline:
         matching = [b for b in boxes if cfg.label_match == "any" or cfg.diver_label in b.label]
         return max(matching, key=lambda b: b.confidence, default=None)
 
+    def _took_detector(self, boxes: tuple[BoundingBox, ...], elapsed: float, t: float) -> float:
+        self.detector_s += elapsed
+        self.detector_runs += 1
+        best = self._best_diver_box(boxes)
+        self._last_box = None if best is None else (t, best)
+        return 1e3 * elapsed
+
     def process(self, timestamp_s: float, image: Image) -> FrameResult:
         """Run whatever is due on ``image`` (RGB) taken at ``timestamp_s`` [s]."""
         t = timestamp_s
@@ -123,16 +151,17 @@ class Pipeline:
         boxes: tuple[BoundingBox, ...] | None = None
         shoulders: tuple[Shoulders, ...] | None = None
         det_ms = pose_ms = 0.0
-        if self.detector is not None and self._det_schedule.due(t):
-            start = time.perf_counter()
-            boxes = self.detector.detect(image)
-            elapsed = time.perf_counter() - start
-            det_ms = 1e3 * elapsed
-            self.detector_s += elapsed
-            self.detector_runs += 1
-            best = self._best_diver_box(boxes)
-            self._last_box = None if best is None else (t, best)
-        if self.pose is not None and self._pose_schedule.due(t):
+        det_due = self.detector is not None and self._det_schedule.due(t)
+        pose_due = self.pose is not None and self._pose_schedule.due(t)
+        pending: Future[tuple[tuple[BoundingBox, ...], float]] | None = None
+        if det_due and pose_due and self.parallel:
+            if self._executor is None:
+                self._executor = ThreadPoolExecutor(1, thread_name_prefix="adroc-detector")
+            pending = self._executor.submit(self._timed_detect, image)
+        elif det_due:
+            boxes, elapsed = self._timed_detect(image)
+            det_ms = self._took_detector(boxes, elapsed, t)
+        if pose_due and self.pose is not None:
             hint = self._last_box[1] if self._last_box and self._fresh(self._last_box, t) else None
             start = time.perf_counter()
             shoulders = self.pose.estimate(image, hint)
@@ -141,6 +170,9 @@ class Pipeline:
             self.pose_s += elapsed
             self.pose_runs += 1
             self._last_shoulders = (t, shoulders[0]) if shoulders else None
+        if pending is not None:
+            boxes, elapsed = pending.result()
+            det_ms = self._took_detector(boxes, elapsed, t)
         frame = PerceptionFrame(t, w, h, boxes, shoulders)
         state: State | None = None
         command: Command | None = None
