@@ -18,6 +18,7 @@ from adroc.sim.diver import (
     Diver,
     DriftParams,
     Hover,
+    Posture,
     SwimTo,
     TurnTo,
 )
@@ -50,7 +51,7 @@ def test_keypoints_follow_the_fixed_index_map() -> None:
 @pytest.mark.parametrize("scuba", [False, True])
 @pytest.mark.parametrize("width_m", [0.33, 0.40, 0.48])
 def test_shoulders_sit_at_the_biacromial_breadth_in_every_posture(
-    posture: str, scuba: bool, width_m: float
+    posture: Posture, scuba: bool, width_m: float
 ) -> None:
     diver = Diver((3.0, -1.0, 4.0), 0.7, shoulder_width_m=width_m, posture=posture, scuba=scuba)
     diver.reset(np.random.default_rng(3))
@@ -154,12 +155,12 @@ def test_a_script_hovers_turns_and_swims_on_schedule() -> None:
     assert diver.heading_rad == pytest.approx(math.pi / 4)
     diver.update(5.0 + 3.0)  # 3 s into a 6 s swim (the turn already faces east)
     assert diver.position_ned == pytest.approx([0.0, 1.5, 2.0])
-    assert diver.posture == "finning"
+    assert str(diver.posture) == "finning"
     assert diver.script_duration_s == math.inf  # the last Hover never ends
     assert Diver(drift=None, script=script[:3]).script_duration_s == pytest.approx(11.0)
     diver.update(20.0)
     assert diver.position_ned == pytest.approx([0.0, 3.0, 2.0])
-    assert diver.posture == "arms_open"
+    assert str(diver.posture) == "arms_open"
     assert diver.heading_rad == pytest.approx(math.pi / 2)
 
 

@@ -39,6 +39,7 @@ from adroc.types import BoundingBox, Keypoint, PerceptionFrame, Shoulders
 
 FloatArray = NDArray[np.float64]
 _max_cols = np.maximum.reduce
+_SLOT_TOLERANCE_S = 1e-9
 
 
 class _Stream:
@@ -112,22 +113,28 @@ class PoseRecord:
 class _Module:
     """Rate, latency, drops and the in-order delivery queue of one perception module."""
 
-    __slots__ = ("params", "period_s", "next_s", "last_ready_s", "queue")
+    __slots__ = ("params", "period_s", "start_s", "slot", "next_s", "last_ready_s", "queue")
 
     def __init__(self, params: ModuleParams) -> None:
         self.params = params
         self.period_s = 1.0 / params.rate_hz
+        self.start_s = math.nan
+        self.slot = 0
         self.next_s = -math.inf
         self.last_ready_s = -math.inf
         self.queue: deque[tuple[float, float, PerceptionFrame]] = deque()
 
     def due(self, t_s: float) -> bool:
+        """Whether the module processes the image at ``t_s``; slots are start + k period."""
         if t_s < self.next_s:
             return False
-        # Keep the phase; skip slots a coarse world step missed.
-        self.next_s = t_s + self.period_s if self.next_s == -math.inf else self.next_s
-        while self.next_s <= t_s:
-            self.next_s += self.period_s
+        if self.start_s != self.start_s:  # the first capture sets the phase
+            self.start_s = t_s
+        # Skip the slots a coarse world step missed; a nanosecond of tolerance keeps
+        # a world stepping at the module's own period from slipping a step.
+        while self.start_s + self.slot * self.period_s <= t_s + _SLOT_TOLERANCE_S:
+            self.slot += 1
+        self.next_s = self.start_s + self.slot * self.period_s - _SLOT_TOLERANCE_S
         return True
 
 
