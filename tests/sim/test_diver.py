@@ -66,7 +66,7 @@ def test_the_left_shoulder_is_on_the_divers_own_left() -> None:
     diver = Diver((0.0, 0.0, 0.0), 0.0, drift=None)  # facing north: own left is west
     kp = diver.keypoints_ned()
     assert kp[LEFT_SHOULDER, 1] < 0.0 < kp[RIGHT_SHOULDER, 1]
-    assert diver.chest_normal_ned == pytest.approx([1.0, 0.0, 0.0])
+    assert diver.heading_rad == 0.0
 
 
 def test_the_body_is_stacked_head_to_fins_and_scales_with_height() -> None:

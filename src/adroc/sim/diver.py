@@ -49,15 +49,8 @@ RIGHT_SHOULDER = KEYPOINT_INDEX["right_shoulder"]
 _LEFT_HIP, _RIGHT_HIP = KEYPOINT_INDEX["left_hip"], KEYPOINT_INDEX["right_hip"]
 
 # Joint heights above the soles as fractions of stature (Drillis & Contini).
-_SHOULDER, _HEAD_TOP, _HEAD, _NECK, _HIP, _KNEE, _ANKLE = (
-    0.818,
-    1.0,
-    0.936,
-    0.86,
-    0.53,
-    0.285,
-    0.039,
-)
+_SHOULDER, _HEAD_TOP, _HEAD, _NECK = 0.818, 1.0, 0.936, 0.86
+_HIP, _KNEE, _ANKLE = 0.53, 0.285, 0.039
 _HIP_BREADTH = 0.191  # hip breadth / stature (Drillis & Contini)
 _ARM_SPLIT = (0.426, 0.329, 0.245)  # upper arm, forearm, hand as shares of the arm (same source)
 # Assumptions (no public source): body depths and limb radii of a slim adult in swimwear.
@@ -67,79 +60,58 @@ _GEAR_WIDEN_M = 0.12  # scuba: BCD and arms resting on it, extra half-width at t
 
 
 def _body_template(
-    height_m: float, shoulder_width_m: float, posture: Posture, scuba: bool
+    h: float, width_m: float, posture: Posture, scuba: bool
 ) -> tuple[FloatArray, tuple[str, ...], list[int], list[int]]:
-    """Silhouette points in the diver's body frame, their names and the leg rows."""
-    h, s2 = height_m, 0.5 * shoulder_width_m
-    arm = 0.5 * (height_m - shoulder_width_m)  # arm span = stature
+    """Silhouette points in the diver's body frame, their names and the rows of each leg."""
+    s2, arm = 0.5 * width_m, 0.5 * (h - width_m)  # arm span = stature
     up, fore, hand = (arm * k for k in _ARM_SPLIT)
 
     def z(frac: float) -> float:
         return (_SHOULDER - frac) * h
 
-    hip_y, knee_y, ankle_y = 0.05 * h, 0.045 * h, 0.04 * h
-    fin = (_FIN_LENGTH_M * math.sin(_FIN_PITCH_RAD), _FIN_LENGTH_M * math.cos(_FIN_PITCH_RAD))
-    pts: dict[str, tuple[float, float, float]] = {"head": (0.02, 0.0, z(_HEAD))}
-    pts["neck"] = (0.0, 0.0, z(_NECK))
-    for side, sy in (("left", -1.0), ("right", 1.0)):
-        pts[f"{side}_shoulder"] = (0.0, sy * s2, 0.0)
-    for side, sy in (("left", -1.0), ("right", 1.0)):
-        if posture == "arms_open":  # abducted to the horizontal (T pose)
-            pts[f"{side}_elbow"] = (0.0, sy * (s2 + up), 0.0)
-            pts[f"{side}_wrist"] = (0.0, sy * (s2 + up + fore), 0.0)
-        else:  # hanging relaxed at the sides
-            pts[f"{side}_elbow"] = (0.0, sy * (s2 + 0.02), up)
-            pts[f"{side}_wrist"] = (0.02, sy * (s2 + 0.03), up + fore)
-    for joint, frac, y in (
-        ("hip", _HIP, hip_y),
-        ("knee", _KNEE, knee_y),
-        ("ankle", _ANKLE, ankle_y),
-    ):
-        for side, sy in (("left", -1.0), ("right", 1.0)):
-            pts[f"{side}_{joint}"] = (0.0, sy * y, z(frac))
-    for side, sy in (("left", -1.0), ("right", 1.0)):
-        pts[f"{side}_fin_tip"] = (fin[0], sy * ankle_y, z(_ANKLE) + fin[1])
+    fin_x = _FIN_LENGTH_M * math.sin(_FIN_PITCH_RAD)
+    fin_z = _FIN_LENGTH_M * math.cos(_FIN_PITCH_RAD)
+    pts = {"head": (0.02, 0.0, z(_HEAD)), "neck": (0.0, 0.0, z(_NECK))}
     # Outline points beyond the joints: these make the detector's box.
-    pts["head_top"] = (0.0, 0.0, z(_HEAD_TOP))
-    pts["chest_front"] = (_CHEST_DEPTH_M, 0.0, 0.15)
-    pts["back"] = (-_CHEST_DEPTH_M, 0.0, 0.15)
-    pts["belly_front"] = (0.10, 0.0, z(0.6))
-    pts["buttock_back"] = (-0.12, 0.0, z(_HIP))
-    for side, sy in (("left", -1.0), ("right", 1.0)):
-        ex, ey, ez = pts[f"{side}_elbow"]
-        wx, wy, wz = pts[f"{side}_wrist"]
-        pts[f"{side}_head_side"] = (0.02, sy * 0.08, z(_HEAD))
-        pts[f"{side}_deltoid"] = (0.0, sy * (s2 + _DELTOID_M), 0.06)
-        pts[f"{side}_hip_outer"] = (0.0, sy * 0.5 * _HIP_BREADTH * h, z(_HIP))
-        if posture == "arms_open":
-            pts[f"{side}_elbow_a"] = (ex, ey, ez - _ARM_R_M)
-            pts[f"{side}_elbow_b"] = (ex, ey, ez + _ARM_R_M)
-            pts[f"{side}_wrist_a"] = (wx, wy, wz - 0.03)
-            pts[f"{side}_wrist_b"] = (wx, wy, wz + 0.03)
-            pts[f"{side}_fingertip"] = (wx, sy * (s2 + arm), wz)
-        else:
-            pts[f"{side}_elbow_a"] = (ex, ey + sy * _ARM_R_M, ez)
-            pts[f"{side}_elbow_b"] = (ex - _ARM_R_M, ey, ez)
-            pts[f"{side}_wrist_a"] = (wx, wy + sy * 0.03, wz)
-            pts[f"{side}_wrist_b"] = (wx + 0.03, wy, wz)
-            pts[f"{side}_fingertip"] = (wx + 0.02, wy, wz + hand)
-        pts[f"{side}_knee_outer"] = (0.0, sy * (knee_y + _KNEE_R_M), z(_KNEE))
-        tx, ty, tz = pts[f"{side}_fin_tip"]
-        pts[f"{side}_fin_edge_in"] = (tx, ty - sy * _FIN_HALF_WIDTH_M, tz)
-        pts[f"{side}_fin_edge_out"] = (tx, ty + sy * _FIN_HALF_WIDTH_M, tz)
-        if scuba:  # BCD at chest and waist; tank behind the back
-            pts[f"{side}_bcd_chest"] = (0.0, sy * (s2 + _GEAR_WIDEN_M), 0.15)
-            pts[f"{side}_bcd_waist"] = (0.0, sy * (s2 + _GEAR_WIDEN_M), 0.40)
-            pts[f"{side}_tank_top"] = (-0.25, sy * 0.09, -0.12)
-            pts[f"{side}_tank_bottom"] = (-0.25, sy * 0.09, 0.55)
+    pts |= {"head_top": (0.0, 0.0, z(_HEAD_TOP)), "chest_front": (_CHEST_DEPTH_M, 0.0, 0.15)}
+    pts |= {"back": (-_CHEST_DEPTH_M, 0.0, 0.15), "belly_front": (0.10, 0.0, z(0.6))}
+    pts |= {"buttock_back": (-0.12, 0.0, z(_HIP))}
     if scuba:
         pts["tank_back"] = (-0.34, 0.0, 0.2)
+    for side, sy in (("left", -1.0), ("right", 1.0)):
+        if posture == "arms_open":  # abducted to the horizontal (T pose)
+            ex, ey, ez = 0.0, sy * (s2 + up), 0.0
+            wx, wy, wz = 0.0, sy * (s2 + up + fore), 0.0
+            arm_pts = {"elbow_a": (ex, ey, -_ARM_R_M), "elbow_b": (ex, ey, _ARM_R_M)}
+            arm_pts |= {"wrist_a": (wx, wy, -0.03), "wrist_b": (wx, wy, 0.03)}
+            arm_pts |= {"fingertip": (wx, sy * (s2 + arm), wz)}
+        else:  # hanging relaxed at the sides
+            ex, ey, ez = 0.0, sy * (s2 + 0.02), up
+            wx, wy, wz = 0.02, sy * (s2 + 0.03), up + fore
+            arm_pts = {"elbow_a": (ex, ey + sy * _ARM_R_M, ez), "elbow_b": (ex - _ARM_R_M, ey, ez)}
+            arm_pts |= {"wrist_a": (wx, wy + sy * 0.03, wz), "wrist_b": (wx + 0.03, wy, wz)}
+            arm_pts |= {"fingertip": (wx + 0.02, wy, wz + hand)}
+        ay, ky, fy = sy * 0.04 * h, sy * 0.045 * h, sy * _FIN_HALF_WIDTH_M  # ankle, knee y
+        part = {"shoulder": (0.0, sy * s2, 0.0), "elbow": (ex, ey, ez), "wrist": (wx, wy, wz)}
+        part |= {"hip": (0.0, sy * 0.05 * h, z(_HIP)), "knee": (0.0, ky, z(_KNEE))}
+        part |= {"ankle": (0.0, ay, z(_ANKLE)), "fin_tip": (fin_x, ay, z(_ANKLE) + fin_z)}
+        part |= {"fin_edge_in": (fin_x, ay - fy, z(_ANKLE) + fin_z)}
+        part |= {"fin_edge_out": (fin_x, ay + fy, z(_ANKLE) + fin_z)}
+        part |= {"knee_outer": (0.0, ky + sy * _KNEE_R_M, z(_KNEE))}
+        part |= {"head_side": (0.02, sy * 0.08, z(_HEAD))}
+        part |= {"deltoid": (0.0, sy * (s2 + _DELTOID_M), 0.06)}
+        part |= {"hip_outer": (0.0, sy * 0.5 * _HIP_BREADTH * h, z(_HIP))} | arm_pts
+        if scuba:  # BCD at chest and waist; tank behind the back
+            part |= {"bcd_chest": (0.0, sy * (s2 + _GEAR_WIDEN_M), 0.15)}
+            part |= {"bcd_waist": (0.0, sy * (s2 + _GEAR_WIDEN_M), 0.40)}
+            part |= {"tank_top": (-0.25, sy * 0.09, -0.12), "tank_bottom": (-0.25, sy * 0.09, 0.55)}
+        pts |= {f"{side}_{name}": xyz for name, xyz in part.items()}
     names = KEYPOINT_NAMES + tuple(n for n in pts if n not in KEYPOINT_INDEX)
     legs: dict[str, list[int]] = {"left": [], "right": []}
     for i, name in enumerate(names):
-        for side in legs:
-            if name.startswith(f"{side}_") and any(k in name for k in ("knee", "ankle", "fin_")):
-                legs[side].append(i)
+        side = name.partition("_")[0]
+        if side in legs and any(k in name for k in ("knee", "ankle", "fin_")):
+            legs[side].append(i)
     return np.array([pts[n] for n in names], dtype=np.float64), names, legs["left"], legs["right"]
 
 
@@ -183,9 +155,10 @@ class DriftParams:
             raise ConfigError(
                 f"drift.position_sigma_m needs 3 values, got {self.position_sigma_m!r}"
             )
-        for i, v in enumerate(self.position_sigma_m):
-            check_non_negative(v, f"drift.position_sigma_m[{i}]")
-        check_non_negative(self.heading_sigma_rad, "drift.heading_sigma_rad")
+        for v in (*self.position_sigma_m, self.heading_sigma_rad):
+            check_non_negative(
+                v, f"drift sigma {self.position_sigma_m!r}, {self.heading_sigma_rad!r}"
+            )
         check_positive(self.time_constant_s, "drift.time_constant_s")
         check_positive(self.step_s, "drift.step_s")
 
@@ -334,8 +307,8 @@ class Diver:
             self._columns[name] = np.ascontiguousarray(self._templates[name].T)
             reach = np.linalg.norm(tpl, axis=1)
             for rows, hip in ((left, _LEFT_HIP), (right, _RIGHT_HIP)):  # legs swing about hips
-                reach[rows] = np.linalg.norm(tpl[hip]) + np.linalg.norm(
-                    tpl[rows] - tpl[hip], axis=1
+                reach[rows] = np.linalg.norm(tpl[rows] - tpl[hip], axis=1) + np.linalg.norm(
+                    tpl[hip]
                 )
             radius = max(radius, float(reach.max()))
         self.bounding_radius_m = radius
@@ -503,12 +476,6 @@ class Diver:
         self._evaluate()
         n, e, d = self._pos
         return n, e, d, self._psi
-
-    @property
-    def chest_normal_ned(self) -> FloatArray:
-        """Unit vector along the chest normal in NED (horizontal)."""
-        self._evaluate()
-        return np.array([math.cos(self._psi), math.sin(self._psi), 0.0])
 
     @property
     def script_duration_s(self) -> float:
