@@ -40,6 +40,10 @@ class Scenario:
     """Vehicle profile: a bundled name or a TOML path."""
     depth_m: float = 2.0
     time_limit_s: float = 120.0
+    """Time limit counted from ADROC's start [s]."""
+    warmup_s: float = 1.0
+    """Perception runs this long before ADROC starts, as on a robot whose perception is
+    already up when the approach is requested; all reported times count from ADROC's start."""
     physics_dt_s: float = 0.02
     current_ned_m_s: tuple[float, float, float] = (0.0, 0.0, 0.0)
     push_deg: float = 0.0
@@ -66,6 +70,7 @@ class Scenario:
         check_in_range(self.diver_speed_m_s, "scenario.diver_speed_m_s", 0.0, 2.0)
         check_non_negative(self.depth_m, "scenario.depth_m")
         check_positive(self.time_limit_s, "scenario.time_limit_s")
+        check_non_negative(self.warmup_s, "scenario.warmup_s")
         check_in_range(self.physics_dt_s, "scenario.physics_dt_s", 0.0, 0.02, low_open=True)
         if len(self.current_ned_m_s) != 3:
             raise ConfigError(

@@ -138,7 +138,7 @@ class DiverApproachEnv:
         t = v.time_s
         self._capture(t)
         obs = Observation(t, self._poll(t))
-        return obs, False, t >= s.time_limit_s - 1e-9, self.info()
+        return obs, False, t >= s.warmup_s + s.time_limit_s - 1e-9, self.info()
 
     def push(self) -> None:
         """Start the scenario's yaw push now (positive ``push_deg``: to port)."""
@@ -236,8 +236,13 @@ def run_adroc(
     adroc = Adroc(config)
     sm = adroc.state_machine
     obs, info = env.reset(seed=seed)
+    while obs.time_s < scenario.warmup_s - 1e-9:  # perception up before ADROC starts
+        for f in obs.frames:
+            adroc.observe(f)
+        obs, _, _, info = env.step(Command.zero())
+    t_start = obs.time_s
+    next_view = t_start
     rl = RunLog() if log else None
-    next_view = 0.0
     approach_t: float | None = None
     conclude_distance: float | None = None
     reason = "time_limit"
@@ -272,9 +277,9 @@ def run_adroc(
         if rl is not None:
             new_drp = adroc.last_drp if adroc.last_drp is not prev_drp else None
             prev_drp = adroc.last_drp
-            _log_tick(rl, env, info, box_cells, sh_cells, new_drp, adroc, cmd)
+            _log_tick(rl, env, t - t_start, info, box_cells, sh_cells, new_drp, adroc, cmd)
             if view_every_s is not None and t + 1e-9 >= next_view:
-                rl.view.append(_view_frame(env, t, last_box, last_sh, adroc, cmd))
+                rl.view.append(_view_frame(env, t, t_start, last_box, last_sh, adroc, cmd))
                 next_view += view_every_s
         if state is State.CONCLUDE:
             conclude_distance = env.truth()[0]
@@ -291,8 +296,9 @@ def run_adroc(
     return SimResult(
         scenario=scenario,
         seed=seed,
-        transitions=list(sm.transitions),
-        end_time_s=obs.time_s,
+        transitions=[Transition(tr.time_s - t_start, tr.from_state, tr.to_state, tr.reason)
+                     for tr in sm.transitions],
+        end_time_s=obs.time_s - t_start,
         end_reason=reason,
         final_state=sm.state,
         final_distance_m=env.truth()[0],
@@ -305,7 +311,7 @@ def run_adroc(
     )
 
 
-def _log_tick(rl: RunLog, env: DiverApproachEnv, info: dict[str, Any],
+def _log_tick(rl: RunLog, env: DiverApproachEnv, time_s: float, info: dict[str, Any],
               box_cells: tuple[float, ...], sh_cells: tuple[float, ...], d: DRP | None,
               adroc: Adroc, cmd: Command) -> None:
     """One log row; ``d`` is the DRP made in this tick, if any."""
@@ -319,7 +325,7 @@ def _log_tick(rl: RunLog, env: DiverApproachEnv, info: dict[str, Any],
     else:
         drp_cells = (math.nan, math.nan, math.nan, "", "")
     rl.append((
-        info["time_s"], *eta.tolist(), *nu.tolist(),
+        time_s, *eta.tolist(), *nu.tolist(),
         float(dp[0]), float(dp[1]), float(dp[2]), env.diver.heading_rad,
         info["distance_m"], info["bearing_deg"],
         *box_cells, *sh_cells, *drp_cells,
@@ -327,14 +333,14 @@ def _log_tick(rl: RunLog, env: DiverApproachEnv, info: dict[str, Any],
     ))
 
 
-def _view_frame(env: DiverApproachEnv, t: float, box: tuple[float, ...], sh: tuple[float, ...],
-                adroc: Adroc, cmd: Command) -> ViewFrame:
+def _view_frame(env: DiverApproachEnv, t: float, t_start: float, box: tuple[float, ...],
+                sh: tuple[float, ...], adroc: Adroc, cmd: Command) -> ViewFrame:
     d = adroc.last_drp
     drp = None
     if d is not None and t - d.timestamp_s <= adroc.config.state_machine.visible_timeout_s:
         drp = (d.target_x_px, d.target_y_px, d.pseudo_distance)
     return ViewFrame(
-        time_s=t,
+        time_s=t - t_start,
         keypoints_uv=env.view(),
         box=None if math.isnan(box[0]) else (box[0], box[1], box[2], box[3]),
         shoulders=None if math.isnan(sh[0]) else (sh[0], sh[1], sh[2], sh[3]),

@@ -1,0 +1,50 @@
+"""Benchmark the closed-loop simulator: simulated seconds per wall second."""
+
+from __future__ import annotations
+
+import argparse
+import time
+from typing import Any
+
+from adroc.config import load_preset
+from adroc.sim.scenario import Scenario
+from adroc.sim.world import run_adroc
+
+
+def run(args: argparse.Namespace) -> dict[str, Any]:
+    """Realtime factor of a 60 s approach with the LoCO profile (one core, no logging).
+
+    The scenario: LoCO 9 m from a hovering diver, facing them, clear pool, paper
+    preset with the stability tolerance made unreachable so that the run lasts
+    the full 60 s (physics at 50 Hz, detector 15 Hz, pose 10 Hz, DRP 20 Hz,
+    state machine and controller 10 Hz).  Numba's compilation is excluded by a
+    warm-up run; the best of several repeats is reported.
+    """
+    cfg = load_preset("paper").replace(**{"state_machine.stability.tolerance_pd": 1e-9})
+    scenario = Scenario(distance_m=9.0, angle_deg=0.0, vehicle="loco", time_limit_s=60.0,
+                        warmup_s=0.0, max_search_entries=None)
+    run_adroc(scenario, cfg, seed=0, log=False)  # warm-up: JIT compile, caches
+    repeats = 2 if getattr(args, "quick", False) else 5
+    best = float("inf")
+    simulated = 0.0
+    for k in range(repeats):
+        start = time.perf_counter()
+        result = run_adroc(scenario, cfg, seed=k, log=False)
+        best = min(best, time.perf_counter() - start)
+        simulated = result.end_time_s
+    logged_start = time.perf_counter()
+    run_adroc(scenario, cfg, seed=0, log=True)
+    logged = time.perf_counter() - logged_start
+    from adroc.sim import dynamics
+
+    return {
+        "benchmark": "sim",
+        "realtime_factor": simulated / best,
+        "simulated_s": simulated,
+        "wall_s": best,
+        "realtime_factor_with_log": simulated / logged,
+        "repeats": repeats,
+        "numba": bool(dynamics.NUMBA_AVAILABLE),
+        "statistic": "best of repeats, one process",
+        "target_realtime_factor": 1000.0,
+    }
