@@ -85,8 +85,8 @@ def test_class_names_file_overrides_the_models_metadata(tmp_path):
 @pytest.mark.parametrize(
     ("output", "message"),
     [
-        (np.zeros((1, 3, N), np.float32), r"\[1, 3, 8\] does not fit the v8 layout"),
-        (np.zeros((1, N, 5), np.float32), r"\[1, 8, 5\] does not fit the v5 layout"),
+        (np.zeros((1, 4, 3), np.float32), r"\[1, 4, 3\] fits neither YOLO layout"),
+        (np.zeros((1, N, 5), np.float32), r"\[1, 8, 5\] fits neither YOLO layout"),
         (np.zeros((1, N), np.float32), "expected a YOLO layout of rank 3"),
     ],
 )
@@ -97,6 +97,13 @@ def test_onnx_detector_of_the_wrong_layout_is_an_error_naming_file_and_shape(
     with pytest.raises(InputError, match=message) as info:
         _detector(path)
     assert "bad.onnx" in str(info.value)
+
+
+@pytest.mark.parametrize(("layout", "shape"), [("v8", (1, 3, N)), ("v5", (1, N, 5))])
+def test_a_forced_layout_that_does_not_fit_the_output_is_an_error(tmp_path, layout, shape):
+    path = constant_onnx(tmp_path / "bad.onnx", np.zeros(shape, np.float32))
+    with pytest.raises(InputError, match=f"does not fit the {layout} layout"):
+        _detector(path, layout=layout)
 
 
 def test_a_file_that_is_not_onnx_is_an_error_naming_it(tmp_path):

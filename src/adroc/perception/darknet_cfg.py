@@ -69,6 +69,18 @@ class CfgSection:
 
 
 @dataclass(frozen=True, slots=True)
+class LayerInfo:
+    """One layer after the ``[net]`` section: its input and output shapes and parameters."""
+
+    section: CfgSection
+    in_channels: int
+    out_shape: tuple[int, int, int]
+    """(channels, height, width) of the layer's output."""
+    blocks: tuple[tuple[str, int], ...]
+    """Parameter blocks in file order, e.g. (('biases', 32), ('scales', 32), ...)."""
+
+
+@dataclass(frozen=True, slots=True)
 class DarknetNetwork:
     """What adroc needs to know about a Darknet network."""
 
@@ -83,6 +95,7 @@ class DarknetNetwork:
     """float32 parameters the weights file must hold."""
     letter_box: bool
     """The cfg's ``[net] letter_box=1`` (AlexeyAB Darknet's letterboxed resize)."""
+    layers: tuple[LayerInfo, ...] = ()
 
 
 def parse_cfg(path: str | Path) -> list[CfgSection]:
@@ -129,8 +142,11 @@ def analyse_cfg(path: str | Path) -> DarknetNetwork:
     c, h, w = channels, height, width
     count = 0
     classes = 0
+    infos: list[LayerInfo] = []
     for index, sec in enumerate(sections[1:]):
         kind = sec.kind
+        in_c = c
+        blocks: list[tuple[str, int]] = []
         if kind in ("convolutional", "conv"):
             filters = sec.get_int("filters", 1, p)
             size = sec.get_int("size", 1, p)
@@ -142,18 +158,21 @@ def analyse_cfg(path: str | Path) -> DarknetNetwork:
                     f"{p}: [convolutional] at line {sec.line}: filters={filters}, size={size}, "
                     f"stride={stride}, groups={groups} do not fit {c} input channels"
                 )
-            count += filters * (c // groups) * size * size + filters
+            blocks.append(("biases", filters))
             if sec.get_int("batch_normalize", 0, p):
-                count += 3 * filters
+                blocks += [("scales", filters), ("rolling_mean", filters),
+                           ("rolling_variance", filters)]  # fmt: skip
+            blocks.append(("weights", filters * (c // groups) * size * size))
             h = (h + 2 * pad - size) // stride + 1
             w = (w + 2 * pad - size) // stride + 1
             c = filters
         elif kind == "connected":
             outputs = sec.get_int("output", 1, p)
             inputs = c * h * w
-            count += outputs + outputs * inputs
+            blocks += [("biases", outputs), ("weights", outputs * inputs)]
             if sec.get_int("batch_normalize", 0, p):
-                count += 3 * outputs
+                blocks += [("scales", outputs), ("rolling_mean", outputs),
+                           ("rolling_variance", outputs)]  # fmt: skip
             c, h, w = outputs, 1, 1
         elif kind == "maxpool":
             size = sec.get_int("size", 1, p)
@@ -169,10 +188,10 @@ def analyse_cfg(path: str | Path) -> DarknetNetwork:
             stride = sec.get_int("stride", 2, p)
             c, h, w = c * stride * stride, h // stride, w // stride
         elif kind == "route":
-            layers = sec.get_ints("layers", p)
+            refs = sec.get_ints("layers", p)
             groups = max(1, sec.get_int("groups", 1, p))
             picked = []
-            for ref in layers:
+            for ref in refs:
                 j = index + ref if ref < 0 else ref
                 if not 0 <= j < index:
                     raise InputError(
@@ -192,9 +211,11 @@ def analyse_cfg(path: str | Path) -> DarknetNetwork:
         if h < 1 or w < 1:
             raise InputError(f"{p}: [{kind}] at line {sec.line} shrinks the image to {w}x{h}")
         shapes.append((c, h, w))
+        count += sum(n for _, n in blocks)
+        infos.append(LayerInfo(sec, in_c, (c, h, w), tuple(blocks)))
     return DarknetNetwork(
         p, tuple(sections), width, height, channels, classes, count,
-        bool(net.get_int("letter_box", 0, p)),
+        bool(net.get_int("letter_box", 0, p)), tuple(infos),
     )  # fmt: skip
 
 

@@ -98,7 +98,8 @@ def write_random_network(
 ) -> tuple[Path, Path]:
     """Write a YOLOv4-tiny-layout cfg and random weights of the right size; return both paths.
 
-    Weights are small (N(0, 0.05)), batch-norm variances 1, so activations stay finite.
+    Convolution weights are He-initialised (N(0, 2 / fan-in)), biases and batch-norm
+    means 0, scales and variances 1, so activations stay finite and of ordinary size.
     """
     d = Path(directory)
     d.mkdir(parents=True, exist_ok=True)
@@ -106,7 +107,20 @@ def write_random_network(
     cfg.write_text(yolov4_tiny_cfg(classes, size_px), encoding="utf-8")
     net = analyse_cfg(cfg)
     rng = np.random.default_rng(seed)
-    params = rng.normal(0.0, 0.05, net.parameter_count).astype(np.float32)
+    chunks = []
+    for layer in net.layers:
+        blocks = dict(layer.blocks)
+        filters = blocks.get("biases", 1)
+        for name, n in layer.blocks:
+            if name == "weights":
+                fan_in = max(1, n // filters)
+                chunks.append(rng.normal(0.0, np.sqrt(2.0 / fan_in), n))
+            elif name in ("scales", "rolling_variance"):
+                chunks.append(np.ones(n))
+            else:
+                chunks.append(np.zeros(n))
+    params = np.concatenate(chunks).astype(np.float32) if chunks else np.zeros(0, np.float32)
+    assert params.size == net.parameter_count
     weights = d / f"yolov4-tiny-{classes}c-{size_px}.weights"
     write_weights(weights, params)
     return cfg, weights

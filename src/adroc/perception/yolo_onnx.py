@@ -6,7 +6,8 @@ Two output layouts are understood (the first output of the model):
   objectness, then C class probabilities; score = objectness x class probability;
 * ``v8``: ``[1, 4 + C, N]`` (YOLOv8 and YOLO11): cx, cy, w, h, then C class scores.
 
-``layout='auto'`` picks v8 when the second axis is the shorter one, else v5.
+``layout='auto'`` picks v8 when the second axis is the shorter one and has at
+least 5 entries, else v5; pass the layout explicitly for unusual shapes.
 Class names come from ``names_path``, else the model's metadata, else 'diver'
 for a one-class model.
 """
@@ -30,7 +31,14 @@ def infer_layout(shape: tuple[int | None, ...], requested: str, path: str) -> st
     if layout == "auto":
         if a is None or b is None:
             return "auto"  # decided on the first output
-        layout = "v8" if a < b else "v5"
+        if 5 <= a < b:
+            return "v8"
+        if b >= 6:
+            return "v5"
+        raise InputError(
+            f"ONNX detector {path!r}: output shape {list(shape)} fits neither YOLO layout "
+            "(v8: [1, 4+C, N]; v5: [1, N, 5+C]; at least one class)"
+        )
     channels = a if layout == "v8" else b
     need = 5 if layout == "v8" else 6
     if channels is not None and channels < need:
