@@ -331,8 +331,6 @@ class Diver:
         self._psi = self._psi0
         self._posture: Posture = self._legs[0].posture
         self._sil = np.empty((0, 3))
-        self._m = np.empty((10, 3))
-        self._m_t = math.nan
         if self.drift is not None and self._rng is not None:
             self._ou_step()
 
@@ -418,27 +416,24 @@ class Diver:
         self._evaluate()
         return self._posture
 
-    def _matrix(self) -> FloatArray:
-        """(10, 3) map from template rows [local | A | B | 1] to NED, cached per time."""
+    def _matrix(self, origin: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> FloatArray:
+        """(10, 3) map from template rows [local | A | B | 1] to NED minus ``origin``."""
         self._evaluate()
-        if self._m_t != self._t:
-            # NED = R(psi) (local + (cos(phi) - 1) A + sin(phi) B) + position (see _leg_basis).
-            c, s = math.cos(self._psi), math.sin(self._psi)
-            cm, sn = 0.0, 0.0
-            if self._posture == "finning":
-                phi = self._fin_amp * math.sin(2.0 * math.pi * self._fin_hz * self._t)
-                cm, sn = math.cos(phi) - 1.0, math.sin(phi)
-            n, e, d = self._pos
-            self._m = np.array(
-                [
-                    c, s, 0.0, -s, c, 0.0, 0.0, 0.0, 1.0,
-                    cm * c, cm * s, 0.0, -cm * s, cm * c, 0.0, 0.0, 0.0, cm,
-                    sn * c, sn * s, 0.0, -sn * s, sn * c, 0.0, 0.0, 0.0, sn,
-                    n, e, d,
-                ]
-            ).reshape(10, 3)  # fmt: skip
-            self._m_t = self._t
-        return self._m
+        # NED = R(psi) (local + (cos(phi) - 1) A + sin(phi) B) + position (see _leg_basis).
+        c, s = math.cos(self._psi), math.sin(self._psi)
+        cm, sn = 0.0, 0.0
+        if self._posture == "finning":
+            phi = self._fin_amp * math.sin(2.0 * math.pi * self._fin_hz * self._t)
+            cm, sn = math.cos(phi) - 1.0, math.sin(phi)
+        n, e, d = self._pos
+        return np.array(
+            [
+                c, s, 0.0, -s, c, 0.0, 0.0, 0.0, 1.0,
+                cm * c, cm * s, 0.0, -cm * s, cm * c, 0.0, 0.0, 0.0, cm,
+                sn * c, sn * s, 0.0, -sn * s, sn * c, 0.0, 0.0, 0.0, sn,
+                n - origin[0], e - origin[1], d - origin[2],
+            ]
+        ).reshape(10, 3)  # fmt: skip
 
     def silhouette_ned(self) -> FloatArray:
         """Outline points (S, 3) in NED [m]: keypoints first, then limb, head and gear points.
@@ -446,9 +441,9 @@ class Diver:
         The projected extent of these points is the detector's box.  The array
         is read-only and shared until the next :meth:`update`.
         """
-        m = self._matrix()
+        self._evaluate()
         if self._sil_t != self._t:
-            self._sil = np.dot(self._templates[self._posture], m)
+            self._sil = np.dot(self._templates[self._posture], self._matrix())
             self._sil.setflags(write=False)
             self._sil_t = self._t
         return self._sil
@@ -463,9 +458,9 @@ class Diver:
         rotates into NED, in two small products.  A (3, k) matrix may follow the
         rotation with any linear map (a camera's intrinsics, say).
         """
-        m = self._matrix().copy()
-        m[9] -= origin_ned
-        out: FloatArray = np.dot(np.dot(m, r_frame_to_ned).T, self._columns[self._posture])
+        o0, o1, o2 = origin_ned.tolist()
+        m = np.dot(self._matrix((o0, o1, o2)), r_frame_to_ned)
+        out: FloatArray = np.dot(m.T, self._columns[self._posture])
         return out
 
     def state(self) -> tuple[float, float, float, float]:

@@ -43,7 +43,7 @@ _SLOT_TOLERANCE_S = 1e-9
 
 
 class _Stream:
-    """Buffered uniform and normal draws from one Generator (cheap per scalar)."""
+    """Buffered uniform and normal draws from one Generator, a fixed block per frame."""
 
     __slots__ = ("_rng", "_u", "_n")
 
@@ -52,26 +52,19 @@ class _Stream:
         self._u: list[float] = []
         self._n: list[float] = []
 
-    def uniform(self) -> float:
-        if not self._u:
-            self._u = self._rng.random(512).tolist()
-        return self._u.pop()
-
-    def normal(self) -> float:
-        if not self._n:
-            self._n = self._rng.standard_normal(512).tolist()
-        return self._n.pop()
-
-    def normals(self, k: int) -> list[float]:
-        if len(self._n) < k:
-            self._n = self._rng.standard_normal(512).tolist()
-        out = self._n[-k:]
-        del self._n[-k:]
-        return out
+    def draw(self, n_uniform: int, n_normal: int) -> tuple[list[float], list[float]]:
+        """``n_uniform`` uniforms in [0, 1) and ``n_normal`` standard normals."""
+        if len(self._u) < n_uniform:
+            self._u = self._rng.random(1024).tolist()
+        if len(self._n) < n_normal:
+            self._n = self._rng.standard_normal(1024).tolist()
+        u, z = self._u[-n_uniform:], self._n[-n_normal:]
+        del self._u[-n_uniform:], self._n[-n_normal:]
+        return u, z
 
 
-def _clip(x: float, low: float, high: float) -> float:
-    return low if x < low else high if x > high else x
+def _logistic(x: float) -> float:
+    return 1.0 / (1.0 + math.exp(-x if x > -50.0 else 50.0))
 
 
 @dataclass(frozen=True, slots=True)
@@ -154,8 +147,28 @@ class SimPerception:
     def __init__(self, camera: Camera, water_profile: WaterProfile, rng: np.random.Generator):
         self.camera = camera
         self.profile = water_profile
-        self._px_scale = camera.width_px / water_profile.reference_image_width_px
-        self._p_no_fp = math.exp(-water_profile.detector.false_positives_per_frame)
+        w = water_profile
+        d, p, lag = w.detector, w.pose, w.lag
+        k = camera.width_px / w.reference_image_width_px  # pixel figures scale with the width
+        self._ln_c0, self._c = math.log(w.inherent_contrast), w.beam_attenuation_per_m
+        # Hot-path constants, unpacked into locals per frame (see water.py for their meaning).
+        self._det_k = (
+            d.max_probability, d.size_50_px * k, d.size_scale_px * k, math.log(d.contrast_50),
+            d.log_contrast_scale, d.corner_sigma_px * k, d.corner_sigma_fraction,
+            d.confidence_low, d.confidence_high - d.confidence_low, d.confidence_sigma,
+        )  # fmt: skip
+        self._pose_k = (
+            p.max_probability, p.shoulder_width_50_px * k, p.shoulder_width_scale_px * k,
+            math.log(p.contrast_50), p.log_contrast_scale, p.joint_sigma_px * k,
+            p.joint_sigma_fraction, p.confidence_low, p.confidence_high - p.confidence_low,
+            p.confidence_sigma, p.outlier_probability, p.outlier_sigma_fraction,
+            p.outlier_confidence_factor, p.swap_probability,
+        )  # fmt: skip
+        self._lag_k = (lag.latency_min_s, lag.spike_probability, lag.spike_min_s,
+                       lag.spike_max_s - lag.spike_min_s)  # fmt: skip
+        self._p_no_fp = math.exp(-d.false_positives_per_frame)
+        self._fp_k = (d.false_positive_size_min_px * k, d.false_positive_size_max_px * k,
+                      0.5 * d.confidence_low, d.false_positive_confidence_max)  # fmt: skip
         f, cx, cy = camera.focal_length_px, camera.cx_px, camera.cy_px
         kk = [[f, 0.0, cx], [0.0, f, cy], [-f, 0.0, -cx], [0.0, -f, -cy], [0.0, 0.0, 1.0]]
         self._kk_t = np.array(kk).T  # camera frame (x, y, z) -> (u z, v z, -u z, -v z, z)
@@ -176,20 +189,21 @@ class SimPerception:
         )
         self._det = _Module(self.profile.detector)
         self._pose = _Module(self.profile.pose)
-        self._stall_start_s = self._next_stall_gap()
-        self._stall_end_s = self._stall_start_s + self._stall_length()
+        self._stalls: list[tuple[float, float]] = []
+        self._stall_start_s = self._stall_end_s = 0.0
+        self._next_stall()
         self._next_event_s = -math.inf
         self.last_detection = None
         self.last_pose = None
-        self._stalls: list[tuple[float, float]] = []
 
-    def _next_stall_gap(self) -> float:
-        rate = self.profile.lag.stall_rate_per_s
-        return math.inf if rate == 0.0 else -math.log(1.0 - self._lag_rng.uniform()) / rate
-
-    def _stall_length(self) -> float:
+    def _next_stall(self) -> None:
         lag = self.profile.lag
-        return lag.stall_min_s + (lag.stall_max_s - lag.stall_min_s) * self._lag_rng.uniform()
+        (u_gap, u_len), _ = self._lag_rng.draw(2, 0)
+        gap = -math.log(1.0 - u_gap) / lag.stall_rate_per_s if lag.stall_rate_per_s else math.inf
+        self._stall_start_s = self._stall_end_s + gap
+        self._stall_end_s = (
+            self._stall_start_s + lag.stall_min_s + (lag.stall_max_s - lag.stall_min_s) * u_len
+        )
 
     @property
     def stalls(self) -> list[tuple[float, float]]:
@@ -213,8 +227,7 @@ class SimPerception:
             return
         while t_s >= self._stall_end_s:  # stalls that ended before now
             self._stalls.append((self._stall_start_s, self._stall_end_s))
-            self._stall_start_s = self._stall_end_s + self._next_stall_gap()
-            self._stall_end_s = self._stall_start_s + self._stall_length()
+            self._next_stall()
         det_due, pose_due = self._det.due(t_s), self._pose.due(t_s)
         self._next_event_s = min(self._det.next_s, self._pose.next_s)
         if t_s >= self._stall_start_s:  # in a stall: the slots pass unprocessed
@@ -231,85 +244,87 @@ class SimPerception:
         mx = r00 * dn + r10 * de + r20 * dd
         my = r01 * dn + r11 * de + r21 * dd
         mz = r02 * dn + r12 * de + r22 * dd
-        half = 0.5 * diver.shoulder_width_m
-        sn, se = -half * math.sin(psi), half * math.cos(psi)  # right shoulder minus midpoint
-        ax, ay, az = r00 * sn + r10 * se, r01 * sn + r11 * se, r02 * sn + r12 * se
         range_m = math.sqrt(mx * mx + my * my + mz * mz)
-        contrast = self.profile.contrast(range_m)
+        ln_contrast = self._ln_c0 - self._c * range_m
         if det_due:
             all_in_front = mz - diver.bounding_radius_m >= self.camera.near_m
             # Rows (u z, v z, -u z, -v z, z) in pixels: the extent is one max over columns.
             rows = diver.silhouette_columns_in_frame(cam_pos_ned, np.dot(r_cam_to_ned, self._kk_t))
-            self._detect(t_s, rows, all_in_front, contrast, range_m)
+            self._detect(t_s, rows, all_in_front, ln_contrast, range_m)
         if pose_due:
-            left, right = (mx - ax, my - ay, mz - az), (mx + ax, my + ay, mz + az)
-            self._estimate_pose(t_s, left + right, contrast, range_m)
+            half = 0.5 * diver.shoulder_width_m
+            sn, se = -half * math.sin(psi), half * math.cos(psi)  # right shoulder - midpoint
+            ax, ay, az = r00 * sn + r10 * se, r01 * sn + r11 * se, r02 * sn + r12 * se
+            self._estimate_pose(t_s, mx, my, mz, ax, ay, az, ln_contrast, range_m)
 
     def _deliver(
-        self, module: _Module, rng: _Stream, t_s: float, frame: PerceptionFrame
+        self, module: _Module, u: list[float], z: float, t_s: float, frame: PerceptionFrame
     ) -> float | None:
-        """Draw drop and latency for a frame; queue it.  Returns its delivery time or None."""
-        p, lag = module.params, self.profile.lag
-        u_drop, u_spike, u_size, z = rng.uniform(), rng.uniform(), rng.uniform(), rng.normal()
-        latency = max(lag.latency_min_s, p.latency_s + p.latency_jitter_s * z)
-        if u_spike < lag.spike_probability:
-            latency += lag.spike_min_s + (lag.spike_max_s - lag.spike_min_s) * u_size
-        if u_drop < p.drop_probability:
+        """Drop or queue a frame (uniforms ``u``: drop, spike, spike size); its delivery time."""
+        lat_min, spike_p, spike_min, spike_span = self._lag_k
+        p = module.params
+        latency = p.latency_s + p.latency_jitter_s * z
+        latency = lat_min if latency < lat_min else latency
+        if u[1] < spike_p:
+            latency += spike_min + spike_span * u[2]
+        if u[0] < p.drop_probability:
             return None
-        ready = max(t_s + latency, module.last_ready_s)
+        ready = t_s + latency
+        ready = module.last_ready_s if ready < module.last_ready_s else ready
         module.last_ready_s = ready
         module.queue.append((ready, t_s, frame))
         return ready
 
     def _detect(
-        self, t_s: float, rows: FloatArray, all_in_front: bool, contrast: float, range_m: float
+        self, t_s: float, rows: FloatArray, all_in_front: bool, ln_contrast: float, range_m: float
     ) -> None:
         """Detector on the silhouette as rows (u z, v z, -u z, -v z, z) (5, S) [px, m]."""
-        cam, p, rng = self.camera, self.profile.detector, self._det_rng
-        w_img, h_img = cam.width_px, cam.height_px
-        u_det = rng.uniform()
-        z0, z1, z2, z3, z_conf = rng.normals(5)
+        max_p, s50, s_scale, ln_c50, c_scale, floor, frac, c_low, c_span, c_sigma = self._det_k
+        w_img, h_img = self.camera.width_px, self.camera.height_px
+        u, z = self._det_rng.draw(4, 6)  # detect, drop, spike, spike size | 4 corners, conf, lag
         if not all_in_front:
-            rows = rows[:, rows[4] >= cam.near_m]
+            rows = rows[:, rows[4] >= self.camera.near_m]
         true_box: tuple[float, float, float, float] | None = None
         probability = 0.0
         boxes: list[BoundingBox] = []
         if rows.shape[1]:
             u1, v1, u0, v0 = _max_cols(rows[:4] / rows[4], 1).tolist()
-            x0, x1 = max(0.0, -u0), min(float(w_img), u1)
-            y0, y1 = max(0.0, -v0), min(float(h_img), v1)
+            x0, x1 = (0.0 if u0 > 0.0 else -u0), (w_img if u1 > w_img else u1)
+            y0, y1 = (0.0 if v0 > 0.0 else -v0), (h_img if v1 > h_img else v1)
             if x1 > x0 and y1 > y0:
                 true_box = (x0, y0, x1, y1)
                 bw, bh = x1 - x0, y1 - y0
-                size = math.sqrt(bw * bh) / self._px_scale
-                quality = p.quality(size, contrast)
-                probability = p.max_probability * quality
-                if u_det < probability:
-                    floor = p.corner_sigma_px * self._px_scale
-                    sx, sy = (
-                        floor + p.corner_sigma_fraction * bw,
-                        floor + p.corner_sigma_fraction * bh,
-                    )
-                    a, b = _clip(x0 + sx * z0, 0.0, w_img), _clip(x1 + sx * z1, 0.0, w_img)
-                    c, d = _clip(y0 + sy * z2, 0.0, h_img), _clip(y1 + sy * z3, 0.0, h_img)
-                    conf = p.confidence_low + (p.confidence_high - p.confidence_low) * quality
-                    conf = _clip(conf + p.confidence_sigma * z_conf, 0.0, 1.0)
-                    boxes.append(BoundingBox(min(a, b), min(c, d), max(a, b), max(c, d), conf))
-        if self._fp_rng.uniform() > self._p_no_fp:
-            boxes.extend(self._false_positives())
+                quality = _logistic((math.sqrt(bw * bh) - s50) / s_scale) * _logistic(
+                    (ln_contrast - ln_c50) / c_scale
+                )
+                probability = max_p * quality
+                if u[3] < probability:
+                    sx, sy = floor + frac * bw, floor + frac * bh
+                    a, b = x0 + sx * z[0], x1 + sx * z[1]
+                    c, d = y0 + sy * z[2], y1 + sy * z[3]
+                    a, b = (a, b) if a < b else (b, a)
+                    c, d = (c, d) if c < d else (d, c)
+                    conf = c_low + c_span * quality + c_sigma * z[4]
+                    boxes.append(BoundingBox(
+                        0.0 if a < 0.0 else a, 0.0 if c < 0.0 else c,
+                        w_img if b > w_img else b, h_img if d > h_img else d,
+                        0.0 if conf < 0.0 else 1.0 if conf > 1.0 else conf,
+                    ))  # fmt: skip
+        (u_fp,), _ = self._fp_rng.draw(1, 0)
+        if u_fp > self._p_no_fp:
+            boxes.extend(self._false_positives(u_fp))
             boxes.sort(key=lambda box: -box.confidence)
         frame = PerceptionFrame(t_s, w_img, h_img, boxes=tuple(boxes))
-        ready = self._deliver(self._det, rng, t_s, frame)
+        ready = self._deliver(self._det, u, z[5], t_s, frame)
         self.last_detection = DetectionRecord(
-            t_s, ready, frame.boxes or (), true_box, probability, contrast, range_m
+            t_s, ready, frame.boxes or (), true_box, probability, math.exp(ln_contrast), range_m
         )
 
-    def _false_positives(self) -> list[BoundingBox]:
-        """At least one random box: a Poisson count given that it is not zero (by inversion)."""
-        rng, p = self._fp_rng, self.profile.detector
+    def _false_positives(self, u: float) -> list[BoundingBox]:
+        """A Poisson number of random boxes, k >= 1 here, by inverting the CDF at ``u``."""
+        mean = self.profile.detector.false_positives_per_frame
         w_img, h_img = self.camera.width_px, self.camera.height_px
-        mean = p.false_positives_per_frame
-        u = self._p_no_fp + (1.0 - self._p_no_fp) * rng.uniform()
+        lo, hi, c_lo, c_hi = self._fp_k
         k, term = 0, self._p_no_fp
         cdf = term
         while u > cdf and k < 20:
@@ -317,80 +332,69 @@ class SimPerception:
             term *= mean / k
             cdf += term
         out = []
-        lo, hi = (
-            p.false_positive_size_min_px * self._px_scale,
-            p.false_positive_size_max_px * self._px_scale,
-        )
         for _ in range(k):
-            bw = lo * (hi / lo) ** rng.uniform()
-            bh = lo * (hi / lo) ** rng.uniform()
-            x, y = rng.uniform() * (w_img - bw), rng.uniform() * (h_img - bh)
-            c_low = 0.5 * p.confidence_low
-            conf = c_low + (p.false_positive_confidence_max - c_low) * rng.uniform()
-            out.append(BoundingBox(x, y, x + bw, y + bh, conf))
+            (a, b, c, d, e), _ = self._fp_rng.draw(5, 0)
+            bw, bh = lo * (hi / lo) ** a, lo * (hi / lo) ** b
+            x, y = c * (w_img - bw), d * (h_img - bh)
+            out.append(BoundingBox(x, y, x + bw, y + bh, c_lo + (c_hi - c_lo) * e))
         return out
 
     def _estimate_pose(
-        self, t_s: float, shoulders_cam: tuple[float, ...], contrast: float, range_m: float
-    ) -> None:
-        cam, p, rng = self.camera, self.profile.pose, self._pose_rng
-        w_img, h_img = cam.width_px, cam.height_px
-        u_av, u_out, u_side, u_swap = rng.uniform(), rng.uniform(), rng.uniform(), rng.uniform()
-        z = rng.normals(8)  # 4 joint noise, 2 outlier, 2 confidence
-        lx, ly, lz, rx, ry, rz = shoulders_cam
+        self, t_s: float, mx: float, my: float, mz: float, ax: float, ay: float, az: float,
+        ln_contrast: float, range_m: float,
+    ) -> None:  # fmt: skip
+        """Shoulders at m -+ a (camera frame [m]): resolvable, then noisy, maybe swapped."""
+        (max_p, w50, w_scale, ln_c50, c_scale, floor, frac, c_low, c_span, c_sigma,
+         p_out, out_frac, out_conf, p_swap) = self._pose_k  # fmt: skip
+        cam = self.camera
+        w_img, h_img, near = cam.width_px, cam.height_px, cam.near_m
+        u, z = self._pose_rng.draw(7, 9)  # available, outlier, side, swap, drop, spike, size
+        lz, rz = mz - az, mz + az
         true_px: tuple[float, float, float, float] | None = None
-        width_px = probability = quality = 0.0
+        width_px = probability = 0.0
         found: tuple[Shoulders, ...] = ()
-        if lz >= cam.near_m and rz >= cam.near_m:
-            f, cx, cy = cam.focal_length_px, 0.5 * w_img, 0.5 * h_img
-            ul, vl, ur, vr = f * lx / lz + cx, f * ly / lz + cy, f * rx / rz + cx, f * ry / rz + cy
+        if lz >= near and rz >= near:
+            f, cx, cy = cam.focal_length_px, cam.cx_px, cam.cy_px
+            ul, vl = f * (mx - ax) / lz + cx, f * (my - ay) / lz + cy
+            ur, vr = f * (mx + ax) / rz + cx, f * (my + ay) / rz + cy
             if (
-                0.0 <= min(ul, ur)
-                and max(ul, ur) <= w_img
-                and 0.0 <= min(vl, vr)
-                and max(vl, vr) <= h_img
+                0.0 <= ul <= w_img
+                and 0.0 <= ur <= w_img
+                and 0.0 <= vl <= h_img
+                and 0.0 <= vr <= h_img
             ):
                 true_px = (ul, vl, ur, vr)
                 width_px = math.hypot(ur - ul, vr - vl)
-                quality = p.quality(width_px / self._px_scale, contrast)
-                probability = p.max_probability * quality
-        if true_px is not None and u_av < probability:
-            ul, vl, ur, vr = true_px
-            sigma = p.joint_sigma_px * self._px_scale + p.joint_sigma_fraction * width_px
-            ul, vl, ur, vr = (
-                ul + sigma * z[0],
-                vl + sigma * z[1],
-                ur + sigma * z[2],
-                vr + sigma * z[3],
-            )
-            base = p.confidence_low + (p.confidence_high - p.confidence_low) * quality
-            conf_l = _clip(base + p.confidence_sigma * z[6], 0.0, 1.0)
-            conf_r = _clip(base + p.confidence_sigma * z[7], 0.0, 1.0)
-            if u_out < p.outlier_probability:
-                jump = p.outlier_sigma_fraction * width_px
-                if u_side < 0.5:
-                    ul, vl, conf_l = (
-                        ul + jump * z[4],
-                        vl + jump * z[5],
-                        conf_l * p.outlier_confidence_factor,
+                quality = _logistic((width_px - w50) / w_scale) * _logistic(
+                    (ln_contrast - ln_c50) / c_scale
+                )
+                probability = max_p * quality
+                if u[0] < probability:
+                    sigma = floor + frac * width_px
+                    ul, vl, ur, vr = (
+                        ul + sigma * z[0],
+                        vl + sigma * z[1],
+                        ur + sigma * z[2],
+                        vr + sigma * z[3],
                     )
-                else:
-                    ur, vr, conf_r = (
-                        ur + jump * z[4],
-                        vr + jump * z[5],
-                        conf_r * p.outlier_confidence_factor,
-                    )
-            left = Keypoint(_clip(ul, 0.0, w_img), _clip(vl, 0.0, h_img), conf_l)
-            right = Keypoint(_clip(ur, 0.0, w_img), _clip(vr, 0.0, h_img), conf_r)
-            found = (
-                (Shoulders(right, left),)
-                if u_swap < p.swap_probability
-                else (Shoulders(left, right),)
-            )
+                    base = c_low + c_span * quality
+                    conf_l, conf_r = base + c_sigma * z[6], base + c_sigma * z[7]
+                    if u[1] < p_out:  # one joint far off, reported less confidently
+                        jump = out_frac * width_px
+                        if u[2] < 0.5:
+                            ul, vl, conf_l = ul + jump * z[4], vl + jump * z[5], conf_l * out_conf
+                        else:
+                            ur, vr, conf_r = ur + jump * z[4], vr + jump * z[5], conf_r * out_conf
+                    left = Keypoint(min(max(ul, 0.0), w_img), min(max(vl, 0.0), h_img),
+                                    min(max(conf_l, 0.0), 1.0))  # fmt: skip
+                    right = Keypoint(min(max(ur, 0.0), w_img), min(max(vr, 0.0), h_img),
+                                     min(max(conf_r, 0.0), 1.0))  # fmt: skip
+                    pair = Shoulders(right, left) if u[3] < p_swap else Shoulders(left, right)
+                    found = (pair,)
         frame = PerceptionFrame(t_s, w_img, h_img, shoulders=found)
-        ready = self._deliver(self._pose, rng, t_s, frame)
+        ready = self._deliver(self._pose, u[4:], z[8], t_s, frame)
         self.last_pose = PoseRecord(
-            t_s, ready, found, true_px, width_px, probability, contrast, range_m
+            t_s, ready, found, true_px, width_px, probability, math.exp(ln_contrast), range_m
         )
 
     def poll(self, t_s: float) -> list[PerceptionFrame]:
@@ -401,12 +405,14 @@ class SimPerception:
         other module (the two run independently).
         """
         det_q, pose_q = self._det.queue, self._pose.queue
-        if not ((det_q and det_q[0][0] <= t_s) or (pose_q and pose_q[0][0] <= t_s)):
+        det_ready = bool(det_q) and det_q[0][0] <= t_s
+        if not (det_ready or (pose_q and pose_q[0][0] <= t_s)):
             return []
         out: list[tuple[float, int, PerceptionFrame]] = []
         for order, q in ((0, det_q), (1, pose_q)):
             while q and q[0][0] <= t_s:
                 _, capture_s, frame = q.popleft()
                 out.append((capture_s, order, frame))
-        out.sort(key=lambda item: (item[0], item[1]))
+        if len(out) > 1:
+            out.sort(key=lambda item: (item[0], item[1]))
         return [frame for _, _, frame in out]
