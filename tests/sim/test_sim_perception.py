@@ -185,6 +185,20 @@ def test_measured_detection_rate_matches_the_modelled_probability() -> None:
         assert hit_rate(recs) == pytest.approx(p, abs=margin(p, n))
 
 
+def test_the_modelled_probabilities_are_the_profile_curves() -> None:
+    for water in (CLEAR, CLOUDY):
+        for d in (3.0, 7.0, 15.0):
+            rec = detections(quiet(water), facing(d, turn_rad=0.4), 1)[0]
+            assert rec.true_box_px is not None
+            x0, y0, x1, y1 = rec.true_box_px
+            assert rec.contrast == pytest.approx(water.contrast(d))
+            q = water.detector.quality(math.sqrt((x1 - x0) * (y1 - y0)), rec.contrast)
+            assert rec.probability == pytest.approx(water.detector.max_probability * q)
+            pose = poses(quiet(water), facing(d, turn_rad=0.4), 1)[0]
+            q = water.pose.quality(pose.shoulder_width_px, pose.contrast)
+            assert pose.probability == pytest.approx(water.pose.max_probability * q)
+
+
 def test_turbid_water_detects_less_at_the_same_distance() -> None:
     n = 400
     for d in DISTANCES_M:
