@@ -58,8 +58,9 @@ class _Stream:
             self._u = self._rng.random(1024).tolist()
         if len(self._n) < n_normal:
             self._n = self._rng.standard_normal(1024).tolist()
-        u, z = self._u[-n_uniform:], self._n[-n_normal:]
-        del self._u[-n_uniform:], self._n[-n_normal:]
+        cut_u, cut_n = len(self._u) - n_uniform, len(self._n) - n_normal
+        u, z = self._u[cut_u:], self._n[cut_n:]
+        del self._u[cut_u:], self._n[cut_n:]
         return u, z
 
 
