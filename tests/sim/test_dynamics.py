@@ -13,6 +13,10 @@ from adroc.sim.vehicle import Vehicle, VehicleProfile, load_vehicle_profile
 from adroc.types import Command
 
 LOCO = load_vehicle_profile("loco")
+# LoCO's thrust and drag with the centre of gravity on the centre of buoyancy: the pure
+# quadratic-drag vehicle the closed forms describe (the bundled profile adds a 2 cm righting
+# offset, which only changes transients and attitude).
+LOCO_QD = dataclasses.replace(LOCO, cg_m=(0.0, 0.0, 0.0))
 BLUEROV2 = load_vehicle_profile("bluerov2")
 LOCO_MAX_N = 23.15
 LOCO_ARM_M = 0.109
@@ -47,7 +51,7 @@ def state(vehicle: Vehicle) -> np.ndarray:
 def test_terminal_surge_speed_is_sqrt_of_thrust_over_quadratic_drag(command: float) -> None:
     # LoCO: two rear thrusters, quadratic surge drag only: u = sqrt(T / X_u|u|).
     expected = math.sqrt(2 * LOCO_MAX_N * command / 20.6)  # 1.4992 m/s at 1.0, 1.1613 at 0.6
-    vehicle = run(LOCO, 30.0, Command(surge=command))
+    vehicle = run(LOCO_QD, 30.0, Command(surge=command))
     assert vehicle.nu[0] == pytest.approx(expected, rel=1e-9)
     assert np.abs(vehicle.nu[1:]).max() < 1e-12
     assert np.abs(vehicle.eta[1:]).max() < 1e-12
@@ -55,7 +59,7 @@ def test_terminal_surge_speed_is_sqrt_of_thrust_over_quadratic_drag(command: flo
 
 def test_neutrally_buoyant_vehicle_at_rest_stays_put_for_ten_seconds() -> None:
     # Tolerance 1e-12 m and rad: with W = B and r_g = r_b every derivative is exactly zero.
-    vehicle = run(LOCO, 10.0, eta=(1.0, -2.0, 3.0, 0.1, -0.2, 0.5))
+    vehicle = run(LOCO_QD, 10.0, eta=(1.0, -2.0, 3.0, 0.1, -0.2, 0.5))
     assert vehicle.eta == pytest.approx([1.0, -2.0, 3.0, 0.1, -0.2, 0.5], abs=1e-12)
     assert np.abs(vehicle.nu).max() < 1e-12
 
@@ -72,7 +76,7 @@ def test_turn_in_place_rate_matches_the_torque_over_drag_balance(command: float)
 def test_surge_decays_as_the_quadratic_drag_closed_form_without_thrust_or_current() -> None:
     # m u' = -d u|u|  ->  u(t) = u0 / (1 + d u0 t / m).
     u0 = 1.2
-    vehicle = run(LOCO, 10.0, nu=(u0, 0, 0, 0, 0, 0))
+    vehicle = run(LOCO_QD, 10.0, nu=(u0, 0, 0, 0, 0, 0))
     expected = u0 / (1 + 20.6 * u0 * 10.0 / 13.2)
     assert vehicle.nu[0] == pytest.approx(expected, rel=1e-8)
 
@@ -112,7 +116,7 @@ def test_rk4_converges_when_the_step_is_halved() -> None:
 def test_vehicle_without_thrust_drifts_to_the_current_velocity() -> None:
     # Relative velocity decays by quadratic drag: u_r(t) = c / (1 + d c t / m).
     c = 0.3
-    vehicle = run(LOCO, 60.0, current=(c, 0.0, 0.0))
+    vehicle = run(LOCO_QD, 60.0, current=(c, 0.0, 0.0))
     expected_u = c - c / (1 + 20.6 * c * 60.0 / 13.2)  # 0.2897 m/s
     assert vehicle.nu[0] == pytest.approx(expected_u, rel=1e-6)
     # BlueROV2 (linear damping too): its NED velocity over ground matches the current while
@@ -256,3 +260,13 @@ def test_derivative_matches_the_matrix_form_of_the_model() -> None:
     expected = np.linalg.solve(p.mass_matrix, tau - (c_rb + c_a) @ nu - d @ nu - g)
     assert out[6:] == pytest.approx(expected, abs=1e-12)
     assert out[:3] == pytest.approx(r @ v, abs=1e-12)
+
+
+def test_loco_rights_itself_from_a_roll_with_its_centre_of_gravity_below_buoyancy() -> None:
+    vehicle = run(LOCO, 30.0, eta=(0.0, 0.0, 2.0, 0.5, 0.0, 0.0))
+    assert abs(vehicle.eta[3]) < math.radians(10.0)
+
+
+def test_loco_at_rest_and_level_stays_put() -> None:
+    vehicle = run(LOCO, 10.0, eta=(1.0, -2.0, 3.0, 0.0, 0.0, 0.5))
+    assert vehicle.eta == pytest.approx([1.0, -2.0, 3.0, 0.0, 0.0, 0.5], abs=1e-12)

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import copy
 import math
 import tomllib
@@ -252,7 +254,7 @@ def test_steady_surge_speed_matches_the_closed_form_and_the_simulation() -> None
     thrust = 0.6 * 4 * 50 * math.cos(math.pi / 4)
     expected = (-4.03 + math.sqrt(4.03**2 + 4 * 18.18 * thrust)) / (2 * 18.18)
     assert steady_surge_speed_m_s(BLUEROV2, 0.6) == pytest.approx(expected)
-    vehicle = Vehicle(LOCO)
+    vehicle = Vehicle(dataclasses.replace(LOCO, cg_m=(0.0, 0.0, 0.0)))  # closed form: CG on CB
     hold(vehicle, Command(surge=0.6), 30.0)
     assert vehicle.nu[0] == pytest.approx(steady_surge_speed_m_s(LOCO, 0.6), rel=1e-9)
 
