@@ -11,11 +11,12 @@ frame, as if the camera approached the person.
 15 Hz and pose at 10 Hz of video time, as the paper's modules, plus DRP)
 processes per second of wall time, without drawing or encoding the video.  The
 pipeline keeps up with a live camera only if it is at least the camera's rate;
-``pipeline_fps_at_15fps_input`` is the same with a 15-fps input (so the detector
-runs on every frame); ``every_frame_fps`` is the rate with both modules on every
-frame of the 30-fps input.  The ``parallel_`` figures run the detector in a worker
-thread while the pose estimator runs, when both are due on one frame
-(``Pipeline(parallel=True)``, ``adroc video --parallel``).
+``pipeline_variants_fps`` repeats it for both detector backends (OpenCV DNN on
+the Darknet files; ONNX Runtime on the same network converted by
+:mod:`adroc.perception.darknet_onnx`), with a 30- and a 15-fps input (at 15 fps
+the detector runs on every frame), one after the other and ``parallel`` (the
+detector in a worker thread while the pose estimator runs).  ``every_frame_fps``
+has both modules on every frame of the 30-fps input.
 """
 
 from __future__ import annotations
@@ -45,6 +46,16 @@ def _frames(n: int) -> list[np.ndarray]:
         centre = (256.0, 256.0)
     return [zoom_frame(photo, 0.5 + 0.8 * k / max(1, n - 1), centre, WIDTH_PX, HEIGHT_PX)
             for k in range(n)]  # fmt: skip
+
+
+def _load_average() -> float | None:
+    """The 1-minute load average, to show whether other work shared the CPU."""
+    import os
+
+    try:
+        return round(os.getloadavg()[0], 2)
+    except OSError:  # pragma: no cover - not on every platform
+        return None
 
 
 def _latency(fn: Any, frames: list[np.ndarray], warmup: int = 3) -> dict[str, float]:
@@ -86,52 +97,96 @@ def _pipeline_fps(
     return len(frames) / wall, pipe.detector_runs, pipe.pose_runs
 
 
+def _best_fps(
+    repeats: int,
+    detector: Any,
+    pose: Any,
+    frames: list[np.ndarray],
+    det_hz: float,
+    pose_hz: float,
+    input_fps: float = INPUT_FPS,
+    parallel: bool = False,
+) -> tuple[float, int, int]:
+    """The fastest of ``repeats`` pipeline runs, with its module run counts.
+
+    The machine may be shared; the fastest run is the least disturbed.
+    """
+    runs = [_pipeline_fps(detector, pose, frames, det_hz, pose_hz, input_fps, parallel)
+            for _ in range(repeats)]  # fmt: skip
+    return max(runs)
+
+
+def _variants(detector: Any, pose: Any, frames: list[np.ndarray], repeats: int
+              ) -> dict[str, float]:  # fmt: skip
+    half = frames[: len(frames) // 2]
+    out = {}
+    for parallel in (False, True):
+        prefix = "parallel_" if parallel else ""
+        fps30, _, _ = _best_fps(repeats, detector, pose, frames, 15.0, 10.0, 30.0, parallel)
+        fps15, _, _ = _best_fps(repeats, detector, pose, half, 15.0, 10.0, 15.0, parallel)
+        out[f"{prefix}input_30fps"] = round(fps30, 2)
+        out[f"{prefix}input_15fps"] = round(fps15, 2)
+    return out
+
+
 def run(args: argparse.Namespace) -> dict[str, Any]:
-    """Measure each backend and the pipeline; return one flat-ish dict."""
+    """Measure each backend and the pipeline; return one JSON-able dict."""
     from adroc.perception.config import DetectorConfig, PoseConfig
     from adroc.perception.darknet import DarknetDetector
+    from adroc.perception.darknet_onnx import convert
     from adroc.perception.mediapipe_pose import MediaPipePose
     from adroc.perception.synthetic import write_random_network
+    from adroc.perception.yolo_onnx import OnnxDetector
 
     quick = bool(getattr(args, "quick", False))
-    n = 45 if quick else 150
+    load = _load_average()
+    n = 30 if quick else 90
+    repeats = 1 if quick else 3
     frames = _frames(n)
     with tempfile.TemporaryDirectory(prefix="adroc-bench-") as tmp:
         cfg, weights = write_random_network(tmp, classes=1, size_px=320)
-        detector = DarknetDetector(
+        onnx_path = convert(cfg, weights, f"{tmp}/yolov4-tiny-1c-320.onnx")
+        darknet = DarknetDetector(
             DetectorConfig(cfg_path=str(cfg), weights_path=str(weights), class_filter="")
         )
-        start = time.perf_counter()
-        detector.setup()
-        load_ms = 1e3 * (time.perf_counter() - start)
+        onnx = OnnxDetector(DetectorConfig(backend="onnx", model_path=str(onnx_path),
+                                           class_filter=""))  # fmt: skip
+        loads = {}
+        for det in (darknet, onnx):
+            start = time.perf_counter()
+            det.setup()
+            loads[det.name] = round(1e3 * (time.perf_counter() - start), 1)
         pose = MediaPipePose(PoseConfig(tracking=True))
         pose.setup()
         try:
-            det = _latency(detector.detect, frames[: n // 3 if quick else 40])
-            det["load_ms"] = round(load_ms, 1)
+            lat_frames = frames[: 10 if quick else 40]
+            det_lat = _latency(darknet.detect, lat_frames) | {"load_ms": loads["darknet"]}
+            onnx_lat = _latency(onnx.detect, lat_frames) | {"load_ms": loads["onnx"]}
             pose_lat = _latency(pose.estimate, frames)
-            fps, det_runs, pose_runs = _pipeline_fps(detector, pose, frames, 15.0, 10.0)
-            every_fps, _, _ = _pipeline_fps(detector, pose, frames, INPUT_FPS, INPUT_FPS)
-            fps_15, _, _ = _pipeline_fps(detector, pose, frames[: n // 2], 15.0, 10.0, 15.0)
-            par_fps, _, _ = _pipeline_fps(detector, pose, frames, 15.0, 10.0, parallel=True)
-            par_15, _, _ = _pipeline_fps(detector, pose, frames[: n // 2], 15.0, 10.0, 15.0,
-                                         parallel=True)  # fmt: skip
-            pose_only_fps, _, _ = _pipeline_fps(None, pose, frames, 15.0, 10.0)
+            fps, det_runs, pose_runs = _best_fps(repeats, darknet, pose, frames, 15.0, 10.0)
+            variants = {
+                "darknet_opencv": _variants(darknet, pose, frames, repeats),
+                "onnx_runtime": _variants(onnx, pose, frames, repeats),
+            }
+            every_fps, _, _ = _best_fps(repeats, darknet, pose, frames, INPUT_FPS, INPUT_FPS)
+            pose_only_fps, _, _ = _best_fps(repeats, None, pose, frames, 15.0, 10.0)
         finally:
-            detector.shutdown()
-            pose.shutdown()
+            for backend in (darknet, onnx, pose):
+                backend.shutdown()
     return {
         "benchmark": "perception",
         "image_px": [WIDTH_PX, HEIGHT_PX],
         "backends": {
-            "darknet_yolov4_tiny_320_1class_random_weights": det,
+            "darknet_yolov4_tiny_320_1class_random_weights": det_lat,
+            "onnx_yolov4_tiny_320_1class_converted": onnx_lat,
             "mediapipe_blazepose_full_tracking": pose_lat,
         },
         "not_measured": {
-            "onnx": "no realistic ONNX model ships with any package; only tiny test graphs exist",
+            "onnx_pose": "no realistic YOLO-pose ONNX model ships with any package",
         },
         "pipeline_fps": round(fps, 2),
         "pipeline": {
+            "detector": "darknet (OpenCV DNN), sequential",
             "input_fps": INPUT_FPS,
             "frames": n,
             "detector_rate_hz_video_time": 15.0,
@@ -142,10 +197,10 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
             "includes": "frame -> detector (at its rate) -> pose (at its rate) -> DRP; "
             "no drawing or video encoding",
         },
-        "pipeline_fps_at_15fps_input": round(fps_15, 2),
-        "parallel_pipeline_fps": round(par_fps, 2),
-        "parallel_pipeline_fps_at_15fps_input": round(par_15, 2),
+        "pipeline_variants_fps": variants,
         "every_frame_fps": round(every_fps, 2),
         "pose_only_fps": round(pose_only_fps, 2),
+        "statistic": f"latency: median of runs; rates: best of {repeats} runs",
+        "load_average_1min_at_start": load,
         "target_pipeline_fps": 15.0,
     }

@@ -54,6 +54,9 @@ def load_onnx(path: str | None, what: str, flag: str, size_px: int | None, threa
     if threads:
         opts.intra_op_num_threads = threads
     opts.log_severity_level = 3
+    # Idle worker threads would otherwise spin, taking the CPU from the pose estimator
+    # that runs between two detections.
+    opts.add_session_config_entry("session.intra_op.allow_spinning", "0")
     try:
         session = ort.InferenceSession(p, sess_options=opts, providers=["CPUExecutionProvider"])
     except Exception as exc:  # onnxruntime raises its own exception types
