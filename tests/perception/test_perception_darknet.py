@@ -133,10 +133,8 @@ def test_missing_cfg_file_is_an_error_naming_it(tmp_path):
 
 
 # -- the OpenCV backend ------------------------------------------------------------------
-cv2 = pytest.importorskip("cv2")
-
-
 def _detector(cfg: Path, weights: Path, **kw) -> object:
+    pytest.importorskip("cv2")
     from adroc.perception.darknet import DarknetDetector
 
     det = DarknetDetector(DetectorConfig(cfg_path=str(cfg), weights_path=str(weights), **kw))
@@ -194,6 +192,7 @@ def test_setup_refuses_a_truncated_weights_file_before_opencv_sees_it(tmp_path):
 def test_setup_names_a_missing_file_and_the_flag_to_fix_it(tmp_path, which):
     cfg, weights, _ = tiny_darknet(tmp_path, (10, 10, 40, 40))
     (cfg if which == "cfg" else weights).unlink()
+    pytest.importorskip("cv2")
     with pytest.raises(InputError, match=f"tiny.{which}' does not exist"):
         _detector(cfg, weights)
     from adroc.perception.darknet import DarknetDetector

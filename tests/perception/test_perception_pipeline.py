@@ -123,3 +123,31 @@ def test_parallel_mode_gives_the_same_drps_as_running_the_modules_one_after_the_
         assert pipe.detector_runs == 15 and pipe.pose_runs == 10
         pipe.close()
     assert runs[0] == runs[1]
+
+
+# -- perception configuration files -------------------------------------------------------------
+def test_perception_config_file_chooses_backends_by_name(tmp_path):
+    from adroc.perception.config import load_perception_config
+
+    path = tmp_path / "perception.toml"
+    path.write_text('[detector]\nbackend = "onnx"\nmodel_path = "det.onnx"\nrate_hz = 5.0\n'
+                    '[pose]\nbackend = "mediapipe"\ncrop_to_box = true\n', encoding="utf-8")
+    cfg = load_perception_config(path)
+    assert cfg.detector is not None and cfg.detector.backend == "onnx"
+    assert cfg.detector.rate_hz == 5.0 and cfg.detector.class_filter == "diver"
+    assert cfg.pose is not None and cfg.pose.crop_to_box
+
+
+@pytest.mark.parametrize(("text", "message"), [
+    ("[detector]\nbakend = 'onnx'\n", "unknown key.*detector.bakend"),
+    ("[detector]\nrate_hz = -1.0\n", "detector.rate_hz must be > 0"),
+    ("[camera]\nindex = 0\n", "unknown perception table"),
+])
+def test_perception_config_errors_name_the_key_and_value(tmp_path, text, message):
+    from adroc.errors import ConfigError
+    from adroc.perception.config import load_perception_config
+
+    path = tmp_path / "p.toml"
+    path.write_text(text, encoding="utf-8")
+    with pytest.raises(ConfigError, match=message):
+        load_perception_config(path)
