@@ -22,6 +22,7 @@ from adroc.sim.water import WaterProfile, load_water_profile
 from adroc.types import PerceptionFrame
 
 CAM = Camera.from_hfov()
+PORT_CAM = Camera.behind_flat_port()  # the world's default camera, the profiles' reference
 LOOK_NORTH = camera_to_ned(np.eye(3))
 ORIGIN = np.zeros(3)
 CLEAR, CLOUDY = load_water_profile("clear"), load_water_profile("cloudy")
@@ -109,7 +110,7 @@ def run(water: WaterProfile, diver: Diver, duration_s: float, dt_s: float, seed:
 
 
 def test_the_box_is_the_projected_silhouette_clipped_to_the_image() -> None:
-    diver = facing(4.0)
+    diver = facing(6.0)  # whole diver in view
     rec = detections(quiet(CLEAR), diver, 1)[0]
     uv, _ = CAM.project(diver.silhouette_ned(), ORIGIN, LOOK_NORTH)
     expected = (uv[:, 0].min(), uv[:, 1].min(), uv[:, 0].max(), uv[:, 1].max())
@@ -211,7 +212,8 @@ def test_turbid_water_detects_less_at_the_same_distance() -> None:
 
 def test_pose_is_available_within_about_5_m_for_040_m_shoulders_in_clear_water() -> None:
     n = 1000
-    rate = {d: hit_rate(poses(quiet(CLEAR), facing(d), n)) for d in (3.0, 4.0, 5.0, 6.0, 7.0)}
+    rate = {d: hit_rate(poses(quiet(CLEAR), facing(d), n, camera=PORT_CAM))
+            for d in (3.0, 4.0, 5.0, 6.0, 7.0)}
     assert rate[3.0] >= 0.9 and rate[4.0] >= 0.9
     assert 0.3 <= rate[5.0] <= 0.7
     assert rate[6.0] <= 0.1 and rate[7.0] <= 0.02
@@ -219,14 +221,14 @@ def test_pose_is_available_within_about_5_m_for_040_m_shoulders_in_clear_water()
 
 def test_narrow_shoulders_and_cloudy_water_lose_pose_sooner() -> None:
     n = 600
-    wide = hit_rate(poses(quiet(CLEAR), facing(4.5), n))
-    narrow = hit_rate(poses(quiet(CLEAR), facing(4.5, shoulder_width_m=0.33), n))
-    cloudy = hit_rate(poses(quiet(CLOUDY), facing(4.5), n))
+    wide = hit_rate(poses(quiet(CLEAR), facing(4.5), n, camera=PORT_CAM))
+    narrow = hit_rate(poses(quiet(CLEAR), facing(4.5, shoulder_width_m=0.33), n, camera=PORT_CAM))
+    cloudy = hit_rate(poses(quiet(CLOUDY), facing(4.5), n, camera=PORT_CAM))
     assert narrow < wide - 0.3 and cloudy < wide - 0.2
 
 
 def test_pixel_thresholds_scale_with_the_image_width() -> None:
-    big = Camera.from_hfov(80.0, 1280, 960)
+    big = Camera.behind_flat_port(80.0, 1280, 960)
     n = 600
     assert hit_rate(poses(quiet(CLEAR), facing(4.0), n, camera=big)) >= 0.9
     assert hit_rate(poses(quiet(CLEAR), facing(6.0), n, camera=big)) <= 0.1

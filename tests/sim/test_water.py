@@ -62,7 +62,7 @@ def test_every_bundled_value_states_its_source_or_assumption(name: str) -> None:
 
 def test_the_pose_calibration_puts_the_half_way_point_at_5_m_for_040_m_shoulders() -> None:
     pose = load_water_profile("clear").pose
-    f = 320.0 / math.tan(math.radians(40.0))
+    f = 320.0 / math.tan(math.radians(40.0)) * 1.333  # default camera: 80 deg behind a flat port
     assert pose.shoulder_width_50_px == pytest.approx(f * 0.40 / 5.0, abs=0.1)
 
 

@@ -60,7 +60,7 @@ def test_a_turned_away_start_searches_first():
 def test_the_ideal_distance_follows_the_pinhole_and_the_pose_ratio():
     r = run_adroc(Scenario(distance_m=3.0, time_limit_s=1.0, shoulder_width_m=0.4), PAPER,
                   seed=1, log=False)
-    f_px = 320 / math.tan(math.radians(40))
+    f_px = 320 / math.tan(math.radians(40)) * 1.333  # 80 deg in air behind a flat port
     assert r.ideal_distance_m == pytest.approx(f_px * 0.4 / (0.2 * 640))
 
 

@@ -43,6 +43,8 @@ CAMERA_TO_BODY.setflags(write=False)
 
 DEFAULT_HFOV_DEG = 80.0
 """Horizontal field of view of LoCO's cameras as simulated by its authors (FACTS.md)."""
+WATER_REFRACTIVE_INDEX = 1.333
+"""Refractive index of fresh water (pool) relative to air, visible light."""
 DEFAULT_WIDTH_PX = 640
 """Image width [px].  Assumption: LoCO's image size is not public; 640x480 is a common
 VGA stream and the size the perception figures in FACTS.md were measured at."""
@@ -101,6 +103,25 @@ class Camera:
         if hfov_deg >= 180.0:
             raise ConfigError(f"camera.hfov_deg must be < 180, got {hfov_deg!r}")
         return cls(width_px, height_px, focal_length_px(math.radians(hfov_deg), width_px))
+
+    @classmethod
+    def behind_flat_port(
+        cls,
+        hfov_in_air_deg: float = DEFAULT_HFOV_DEG,
+        width_px: int = DEFAULT_WIDTH_PX,
+        height_px: int = DEFAULT_HEIGHT_PX,
+        refractive_index: float = WATER_REFRACTIVE_INDEX,
+    ) -> Camera:
+        """A camera of in-air FOV ``hfov_in_air_deg`` looking into water through a flat port.
+
+        Refraction at a flat port lengthens the paraxial focal length by the
+        water's refractive index (Snell's law, small angles), so an 80° lens sees
+        about 64° in water and things look 1.33× larger.  Distortion towards the
+        edges (sin θ_water = sin θ_air / n) is not modelled.
+        """
+        check_positive(refractive_index, "camera.refractive_index")
+        air = cls.from_hfov(hfov_in_air_deg, width_px, height_px)
+        return cls(width_px, height_px, air.focal_length_px * refractive_index, air.near_m)
 
     @classmethod
     def from_sensor(

@@ -69,6 +69,11 @@ def _diver_script(s: Scenario, rng: np.random.Generator) -> tuple[Any, ...]:
     return tuple(segments)
 
 
+def default_camera() -> Camera:
+    """LoCO's camera in the pool: 80° in air (its authors' simulator), behind a flat port."""
+    return Camera.behind_flat_port()
+
+
 def ideal_distance_m(camera: Camera, shoulder_width_m: float, pose_target_ratio: float) -> float:
     """Distance at which this diver's shoulders give pose PD = 1 with this camera."""
     return camera.focal_length_px * shoulder_width_m / (pose_target_ratio * camera.width_px)
@@ -89,7 +94,7 @@ class DiverApproachEnv:
         self.scenario = scenario
         self.truth_in_info = truth_in_info
         """Put the true distance and bearing in every step's ``info`` (costs ~15 µs a step)."""
-        self.camera = camera if camera is not None else Camera.from_hfov()
+        self.camera = camera if camera is not None else default_camera()
         self.profile = load_vehicle_profile(scenario.vehicle)
         self.water = load_water_profile(scenario.pool)
         self.vehicle = Vehicle(self.profile, scenario.physics_dt_s)
