@@ -212,6 +212,15 @@ class SimPerception:
         return list(self._stalls)
 
     @property
+    def next_capture_s(self) -> float:
+        """Earliest time at which :meth:`capture` will do anything [s].
+
+        A world may skip computing the camera pose (and calling ``capture``)
+        before then; calling it anyway is harmless.
+        """
+        return self._next_event_s
+
+    @property
     def pending(self) -> int:
         """Frames captured but not yet delivered."""
         return len(self._det.queue) + len(self._pose.queue)

@@ -158,7 +158,9 @@ class DiverApproachEnv:
 
     def _capture(self, t: float) -> None:
         assert self.diver is not None and self.perception is not None
-        self.diver.update(t)
+        self.diver.update(t)  # cheap: the body is evaluated lazily
+        if t < self.perception.next_capture_s:
+            return  # no module is due: skip the camera pose
         pos, r = self._camera_pose()
         self.perception.capture(t, pos, r, self.diver)
 
@@ -254,6 +256,7 @@ def run_adroc(
     last_box: tuple[float, ...] = (math.nan,) * 5
     last_sh: tuple[float, ...] = (math.nan,) * 4
     prev_drp: DRP | None = None
+    cmd = Command.zero()
     while True:
         box_cells: tuple[float, ...] = (math.nan,) * 5
         sh_cells: tuple[float, ...] = (math.nan,) * 4
@@ -272,7 +275,8 @@ def run_adroc(
             elif f.shoulders is not None:
                 last_sh = (math.nan,) * 4
         t = obs.time_s
-        cmd = adroc.step(t)
+        if obs.frames or t >= adroc.next_tick_s:
+            cmd = adroc.step(t)
         state = sm.state
         if state is State.APPROACH and approach_t is None:
             approach_t = t
