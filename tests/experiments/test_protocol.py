@@ -34,5 +34,6 @@ def test_repeats_multiply_the_trials_and_limits_cover_all_three_parts():
     assert len(pool_protocol(repeats=4)) == 324
     parts = Counter(s.experiment for s in limits_protocol(repeats=1))
     assert set(parts) == {"scuba", "push", "long_range"}
-    assert all(s.push_deg in (20.0, 30.0, 40.0) for s in limits_protocol() if s.experiment == "push")
+    pushes = {s.push_deg for s in limits_protocol() if s.experiment == "push"}
+    assert pushes == {20.0, 30.0, 40.0}
     assert {s.distance_m for s in limits_protocol() if s.experiment == "long_range"} == {12.0, 15.0}

@@ -6,12 +6,12 @@ from adroc.experiments.rules import approach_time_lower_bound_s, classify_trial
 from adroc.experiments.summary import wilson_interval
 from adroc.types import State, Transition
 
-S, A, C, I = State.SEARCH, State.APPROACH, State.CONCLUDE, State.INIT
+S, A, C, INIT = State.SEARCH, State.APPROACH, State.CONCLUDE, State.INIT
 
 
 def log(*steps):
     """Hand-built transitions: (time, to_state)."""
-    out, prev = [], I
+    out, prev = [], INIT
     for t, to in steps:
         out.append(Transition(t, prev, to, "test"))
         prev = to

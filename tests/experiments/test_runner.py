@@ -26,7 +26,8 @@ def test_results_do_not_depend_on_the_worker_count(tmp_path):
     one = _run(tmp_path / "w1", 1)
     two = _run(tmp_path / "w2", 2)
     assert one == two
-    assert (tmp_path / "w1" / "trials.csv").read_bytes() == (tmp_path / "w2" / "trials.csv").read_bytes()
+    w1, w2 = (tmp_path / d / "trials.csv" for d in ("w1", "w2"))
+    assert w1.read_bytes() == w2.read_bytes()
 
 
 def test_a_rerun_skips_finished_trials_and_a_torn_line_is_rerun(tmp_path):
@@ -58,17 +59,17 @@ def test_a_folder_with_another_runs_arguments_is_refused(tmp_path):
 
 def test_a_killed_run_resumes_to_the_same_trials_csv_as_an_uninterrupted_one(tmp_path):
     out = tmp_path / "killed"
-    script = (
-        "import sys; sys.path.insert(0, %r)\n"
-        "from functools import partial\n"
-        "from pathlib import Path\n"
-        "from fake_trials import COLUMNS, fake_trial\n"
-        "from adroc.experiments.protocol import pool_protocol\n"
-        "from adroc.experiments.runner import run_trials\n"
-        "run_trials(pool_protocol()[:24], partial(fake_trial, delay_s=0.05), Path(%r),\n"
-        "           columns=COLUMNS, experiment_seed=3, manifest={'experiment': 'test'},\n"
-        "           workers=2, progress=False)\n" % (str(HERE), str(out))
-    )
+    script = f"""\
+import sys; sys.path.insert(0, {str(HERE)!r})
+from functools import partial
+from pathlib import Path
+from fake_trials import COLUMNS, fake_trial
+from adroc.experiments.protocol import pool_protocol
+from adroc.experiments.runner import run_trials
+run_trials(pool_protocol()[:24], partial(fake_trial, delay_s=0.05), Path({str(out)!r}),
+           columns=COLUMNS, experiment_seed=3, manifest={{'experiment': 'test'}},
+           workers=2, progress=False)
+"""
     proc = subprocess.Popen([sys.executable, "-c", script], start_new_session=True)
     partial_csv = out / "trials.partial.csv"
     deadline = time.monotonic() + 60

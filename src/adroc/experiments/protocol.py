@@ -72,7 +72,8 @@ class TrialSpec:
 
     def seed(self, experiment_seed: int) -> int:
         """The trial's seed: from the experiment seed and the trial key only."""
-        ss = np.random.SeedSequence(entropy=experiment_seed, spawn_key=(zlib.crc32(self.key.encode()),))
+        crc = zlib.crc32(self.key.encode())
+        ss = np.random.SeedSequence(entropy=experiment_seed, spawn_key=(crc,))
         return int(ss.generate_state(1, dtype=np.uint32)[0])
 
     def as_dict(self) -> dict[str, Any]:

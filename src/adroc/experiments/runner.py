@@ -140,9 +140,9 @@ def _dask_results(
         from distributed import Client, as_completed
     except ImportError as exc:
         raise DependencyNotInstalled("dask.distributed", "dask") from exc
-    with Client(scheduler) as client:
+    with Client(scheduler) as client:  # type: ignore[no-untyped-call]
         futures = client.map(fn, [s for s, _ in todo], [seed for _, seed in todo], pure=False)
-        for fut in as_completed(futures):
+        for fut in as_completed(futures):  # type: ignore[no-untyped-call]
             yield fut.result()
 
 
@@ -200,7 +200,8 @@ def run_trials(
     n_workers = workers if workers is not None else (os.cpu_count() or 1)
     if not partial.exists() or partial.stat().st_size == 0:
         partial.write_text(_format_row({c: c for c in columns}, columns), encoding="utf-8")
-    bar = _progress(len(specs), len(done), manifest.get("experiment", "trials")) if progress else None
+    label = str(manifest.get("experiment", "trials"))
+    bar = _progress(len(specs), len(done), label) if progress else None
     results: Iterable[dict[str, Any]] = (
         _dask_results(fn, todo, scheduler) if scheduler else _local_results(fn, todo, n_workers)
     )

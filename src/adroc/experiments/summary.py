@@ -74,6 +74,10 @@ def _g(v: Any) -> str:
     return f"{_num(v):g}"
 
 
+def _diver_label(r: dict[str, Any]) -> str:
+    return f"{r['diver']} ({_num(r['shoulder_width_m']) * 100:.1f} cm)"
+
+
 def summarize(rows: Sequence[dict[str, Any]]) -> dict[str, Any]:
     """The summary.json structure: overall, by pool, distance, angle, diver; failures."""
     failures = {f: sum(r["failure"] == f for r in rows) for f in FAILURE_TYPES}
@@ -83,7 +87,7 @@ def summarize(rows: Sequence[dict[str, Any]]) -> dict[str, Any]:
         "by_pool": _group(rows, lambda r: str(r["pool"])),
         "by_distance": _group(rows, lambda r: _g(r["distance_m"])),
         "by_angle": _group(rows, lambda r: _g(r["angle_deg"])),
-        "by_diver": _group(rows, lambda r: f"{r['diver']} ({_num(r['shoulder_width_m']) * 100:.1f} cm)"),
+        "by_diver": _group(rows, _diver_label),
         "failures": failures,
         "early_conclusion_shoulder_widths_m": sorted(early_widths),
     }

@@ -109,5 +109,5 @@ def read_log_csv(path: Path) -> RunLog:
 
 
 def empty(n: int) -> Sequence[float]:
-    """n empty numeric cells."""
+    """A run of ``n`` empty numeric cells."""
     return (math.nan,) * n

@@ -35,7 +35,7 @@ class Scenario:
     'swim' (swims across the vehicle's view at ``diver_speed_m_s``)."""
     diver_speed_m_s: float = 0.3
     posture_changes: bool = True
-    """While hovering, the diver now and then opens the arms or fins (see :mod:`adroc.sim.world`)."""
+    """While hovering, the diver now and then opens the arms or fins (:mod:`adroc.sim.world`)."""
     vehicle: str = "loco"
     """Vehicle profile: a bundled name or a TOML path."""
     depth_m: float = 2.0

@@ -26,6 +26,7 @@ from adroc.sim.diver import (
     Diver,
     DriftParams,
     Hover,
+    Posture,
     SwimTo,
 )
 from adroc.sim.log import RunLog, ViewFrame
@@ -62,7 +63,7 @@ def _diver_script(s: Scenario, rng: np.random.Generator) -> tuple[Any, ...]:
     while t < s.time_limit_s + 10.0:
         hold = float(rng.uniform(*POSTURE_HOLD_S))
         other = float(rng.uniform(*POSTURE_OTHER_S))
-        posture = "arms_open" if rng.random() < 0.5 else "finning"
+        posture: Posture = "arms_open" if rng.random() < 0.5 else "finning"
         segments += [Hover(hold, "arms_side"), Hover(other, posture)]
         t += hold + other
     segments.append(Hover(posture="arms_side"))

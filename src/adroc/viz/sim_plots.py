@@ -1,5 +1,8 @@
-"""Figures of a simulated run: a Fig. 4-style timeline, a top-down trajectory, and an
-animation of the camera view with the paper's DRP visualisation (matplotlib)."""
+"""Figures of a simulated run (matplotlib).
+
+A Fig. 4-style timeline, a top-down trajectory, and an animation of the camera
+view with the paper's DRP visualisation.
+"""
 
 from __future__ import annotations
 
@@ -105,7 +108,9 @@ def timeline_figure(
     plt.close(fig)
 
 
-def trajectory_figure(log: RunLogLike, path: Path, *, ideal_distance_m: float, title: str = "") -> None:
+def trajectory_figure(
+    log: RunLogLike, path: Path, *, ideal_distance_m: float, title: str = ""
+) -> None:
     """Top-down view (east right, north up): vehicle path and heading, diver and ideal ring."""
     plt = _pyplot()
     x, y, yaw = log.column("x_m"), log.column("y_m"), log.column("yaw_rad")
@@ -196,5 +201,5 @@ def camera_animation(
         return []
 
     anim = FuncAnimation(fig, draw, frames=len(frames), blit=False)
-    anim.save(str(path), writer=PillowWriter(fps=fps))
+    anim.save(str(path), writer=PillowWriter(fps=round(fps)))
     plt.close(fig)
