@@ -81,6 +81,7 @@ def run(args: argparse.Namespace) -> int:
         "final_state": result.final_state.value,
         "end_reason": result.end_reason,
         "search_entries": result.search_entries,
+        "min_distance_m": result.min_distance_m,
         "transitions": [
             {"time_s": t.time_s, "from": t.from_state.value, "to": t.to_state.value,
              "reason": t.reason} for t in result.transitions

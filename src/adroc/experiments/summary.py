@@ -16,6 +16,8 @@ PAPER_TABLE: dict[str, dict[str, tuple[float, float]]] = {
     "overall": {"all": (0.815, 26.0)},
 }
 PAPER_FAILURES = {"search": 12, "early_conclusion": 11, "no_conclusion": 7}
+CLOSE_PASS_M = 0.5
+"""A trial whose vehicle came within this of the diver's shoulders counts as a close pass [m]."""
 PAPER_N = {"overall": 162, "clear": 108, "cloudy": 54, "distance": 54, "angle": 54}
 
 
@@ -59,6 +61,11 @@ def aggregate(rows: Sequence[dict[str, Any]]) -> dict[str, Any]:
         "mean_time_s": _mean(_num(r["time_s"]) for r in rows),
         "mean_time_success_s": _mean(_num(r["time_s"]) for r in rows if _truthy(r["success"])),
         "mean_time_ratio_to_bound": _mean(_num(r["time_ratio_to_bound"]) for r in rows),
+        "closest_approach_m": min(
+            (_num(r["min_distance_m"]) for r in rows if "min_distance_m" in r), default=None
+        ),
+        "trials_closer_than_0_5_m": sum(_num(r.get("min_distance_m")) < CLOSE_PASS_M
+                                        for r in rows),
     }
 
 
@@ -132,6 +139,11 @@ def table_markdown(summary: dict[str, Any], *, title: str, seeds: str) -> str:
                 f"({100 * lo:.0f}–{100 * hi:.0f} %) | {ours['n']} | {paper_t:.0f} s "
                 f"| {_sec(ours['mean_time_s'])} | {'—' if ratio is None else f'{ratio:.1f}×'} |"
             )
+    o = summary["overall"]
+    if o.get("closest_approach_m") is not None:
+        lines += ["", f"Closest approach over all trials: {o['closest_approach_m']:.2f} m; "
+                  f"{o['trials_closer_than_0_5_m']} of {o['n']} trials came within "
+                  f"{CLOSE_PASS_M} m of the diver (ADROC has no collision avoidance)."]
     lines += ["", "| failure type | paper | ours |", "|---|---|---|"]
     for f in FAILURE_TYPES:
         lines.append(f"| {f} | {PAPER_FAILURES.get(f, '—')} | {summary['failures'][f]} |")

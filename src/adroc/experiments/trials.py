@@ -25,7 +25,7 @@ TRIAL_COLUMNS: tuple[str, ...] = (
     "key", "experiment", "diver", "shoulder_width_m", "pool", "distance_m", "angle_deg",
     "repeat", "scuba", "push_deg", "seed", "success", "failure", "time_s",
     "time_lower_bound_s", "time_ratio_to_bound", "search_entries", "final_distance_m",
-    "distance_at_conclude_m", "ideal_distance_m", "final_state", "end_reason",
+    "distance_at_conclude_m", "ideal_distance_m", "min_distance_m", "final_state", "end_reason",
 )
 
 TIME_LIMIT_S = 120.0
@@ -93,6 +93,7 @@ def result_row(spec: TrialSpec, seed: int, result: SimResult, cap: float,
             "" if result.distance_at_conclude_m is None else result.distance_at_conclude_m
         ),
         "ideal_distance_m": result.ideal_distance_m,
+        "min_distance_m": result.min_distance_m,
         "final_state": result.final_state.value,
         "end_reason": result.end_reason,
     }

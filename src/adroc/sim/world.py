@@ -210,6 +210,8 @@ class SimResult:
     distance_at_conclude_m: float | None
     ideal_distance_m: float
     search_entries: int
+    min_distance_m: float
+    """Closest camera-to-diver distance during the run (checked at 10 Hz) [m]."""
     log: RunLog | None
     rejections: dict[str, int]
 
@@ -258,6 +260,8 @@ def run_adroc(
     last_sh: tuple[float, ...] = (math.nan,) * 4
     prev_drp: DRP | None = None
     cmd = Command.zero()
+    min_distance = math.inf
+    tick = 0
     while True:
         box_cells: tuple[float, ...] = (math.nan,) * 5
         sh_cells: tuple[float, ...] = (math.nan,) * 4
@@ -284,6 +288,10 @@ def run_adroc(
         if (scenario.push_deg and approach_t is not None and not env._pushed
                 and t >= approach_t + scenario.push_delay_s):
             env.push()
+        if tick % 5 == 0:  # closest approach, at 10 Hz
+            d_now = info["distance_m"] if "distance_m" in info else env.truth()[0]
+            min_distance = min(min_distance, d_now)
+        tick += 1
         if rl is not None:
             new_drp = adroc.last_drp if adroc.last_drp is not prev_drp else None
             prev_drp = adroc.last_drp
@@ -316,6 +324,7 @@ def run_adroc(
         ideal_distance_m=ideal_distance_m(env.camera, scenario.shoulder_width_m,
                                           config.drp.pose_target_ratio),
         search_entries=sm.search_entries_after_approach,
+        min_distance_m=min(min_distance, env.truth()[0]),
         log=rl,
         rejections=dict(adroc.estimator.rejections.counts),
     )
