@@ -202,5 +202,6 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
         "pose_only_fps": round(pose_only_fps, 2),
         "statistic": f"latency: median of runs; rates: best of {repeats} runs",
         "load_average_1min_at_start": load,
+        "load_average_1min_at_end": _load_average(),
         "target_pipeline_fps": 15.0,
     }
