@@ -33,7 +33,8 @@ def test_seeds_depend_only_on_the_experiment_seed_and_the_trial():
 def test_repeats_multiply_the_trials_and_limits_cover_all_three_parts():
     assert len(pool_protocol(repeats=4)) == 324
     parts = Counter(s.experiment for s in limits_protocol(repeats=1))
-    assert set(parts) == {"scuba", "push", "long_range"}
+    assert set(parts) == {"scuba", "scuba_baseline", "push", "long_range"}
+    assert parts["scuba"] == parts["scuba_baseline"] == 9
     pushes = {s.push_deg for s in limits_protocol() if s.experiment == "push"}
     assert pushes == {20.0, 30.0, 40.0}
     assert {s.distance_m for s in limits_protocol() if s.experiment == "long_range"} == {12.0, 15.0}

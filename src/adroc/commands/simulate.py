@@ -62,7 +62,7 @@ def run(args: argparse.Namespace) -> int:
     )  # fmt: skip
     animate = not (args.no_animation or args.no_figures)
     result = run_adroc(scenario, config, seed=args.seed, log=True,
-                       view_every_s=0.1 if animate else None)
+                       view_every_s=0.2 if animate else None)
     outcome = classify_trial(
         result.transitions, end_time_s=result.end_time_s,
         distance_at_conclude_m=result.distance_at_conclude_m,
@@ -105,7 +105,7 @@ def run(args: argparse.Namespace) -> int:
                           ideal_distance_m=result.ideal_distance_m, title=title)
         if animate:
             camera_animation(result.log.view, out / "camera_view.gif", width_px=640,
-                             height_px=480, keypoint_names=KEYPOINT_NAMES)
+                             height_px=480, keypoint_names=KEYPOINT_NAMES, fps=5.0)
     verdict = "success" if outcome.success else f"failure ({outcome.failure})"
     print(f"{verdict}: {result.final_state.value} at {outcome.time_s:.1f} s, "
           f"distance {result.final_distance_m:.2f} m (ideal {result.ideal_distance_m:.2f} m), "

@@ -31,6 +31,7 @@ PROTOCOLS: dict[str, Callable[[int], list[TrialSpec]]] = {
 
 LIMITS_PAPER = {
     "scuba": "no reduction in accuracy compared to non-scuba trials",
+    "scuba_baseline": "(the same diver and conditions without scuba gear)",
     "push": "no significant reduction in accuracy; the robot reacquired its path",
     "long_range": "generally still functions to 15 m; yaw overshoot on SEARCH→APPROACH",
 }

@@ -101,7 +101,8 @@ LIMIT_LONG_RANGE_M = (12.0, 15.0)
 def limits_protocol(repeats: int = 2) -> list[TrialSpec]:
     """The §V-D limitation experiments.
 
-    * ``scuba``: one middle-width clear-pool diver in scuba gear, every main condition;
+    * ``scuba``: one middle-width clear-pool diver in scuba gear, every main condition, and
+      ``scuba_baseline``: the same diver and conditions without the gear, to compare with;
     * ``push``: every clear-pool diver at 3, 6, 9 m from 0°, pushed 20°, 30° or 40°;
     * ``long_range``: every clear-pool diver at 12 and 15 m, from 0°, 45° and 90°.
     """
@@ -113,8 +114,9 @@ def limits_protocol(repeats: int = 2) -> list[TrialSpec]:
     for dist in DISTANCES_M:
         for ang in ANGLES_DEG:
             for r in range(repeats):
-                specs.append(TrialSpec("scuba", middle.diver_id, middle.shoulder_width_m,
-                                       "clear", dist, ang, r, scuba=True))
+                for gear, part in ((True, "scuba"), (False, "scuba_baseline")):
+                    specs.append(TrialSpec(part, middle.diver_id, middle.shoulder_width_m,
+                                           "clear", dist, ang, r, scuba=gear))
     for d in clear:
         for dist in DISTANCES_M:
             for push in LIMIT_PUSHES_DEG:

@@ -28,6 +28,10 @@ TRIAL_COLUMNS: tuple[str, ...] = (
     "distance_at_conclude_m", "ideal_distance_m", "min_distance_m", "final_state", "end_reason",
 )
 
+PUSH_DELAY_S = 1.0
+"""The push comes this long after the first APPROACH [s], early enough to land in every trial
+(a 3 m approach concludes in a few seconds in the simulator)."""
+
 TIME_LIMIT_S = 120.0
 """Trial time limit [s] (our choice: the paper gives none; its longest mean was 33 s)."""
 
@@ -47,6 +51,7 @@ def scenario_for(spec: TrialSpec, vehicle: str = "loco") -> Scenario:
         shoulder_width_m=spec.shoulder_width_m,
         scuba=spec.scuba,
         push_deg=spec.push_deg,
+        push_delay_s=PUSH_DELAY_S,
         vehicle=vehicle,
         time_limit_s=TIME_LIMIT_S,
     )
