@@ -149,8 +149,11 @@ def table_markdown(summary: dict[str, Any], *, title: str, seeds: str) -> str:
         lines.append(f"| {f} | {PAPER_FAILURES.get(f, '—')} | {summary['failures'][f]} |")
     widths = summary["early_conclusion_shoulder_widths_m"]
     if widths:
+        counts: dict[float, int] = {}
+        for w in widths:
+            counts[w] = counts.get(w, 0) + 1
         lines += ["", "Early conclusions by shoulder width: "
-                  + ", ".join(f"{100 * w:.1f} cm" for w in widths) + "."]
+                  + ", ".join(f"{100 * w:.1f} cm × {n}" for w, n in sorted(counts.items())) + "."]
     lines += ["", "| diver | success (95 % CI) | n |", "|---|---|---|"]
     for name, agg in sorted(summary["by_diver"].items()):
         lo, hi = agg["ci95"]
