@@ -18,6 +18,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any, Literal, TypeVar
 
+from adroc._loading import deep_merge, read_table
 from adroc._validate import (
     check_finite,
     check_in_range,
@@ -281,51 +282,20 @@ def config_to_dict(config: AdrocConfig) -> dict[str, Any]:
     return dataclasses.asdict(config)
 
 
-def _read_mapping(path: Path) -> Mapping[str, Any]:
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise ConfigError(f"cannot read configuration file {str(path)!r}: {exc}") from exc
-    suffix = path.suffix.lower()
-    try:
-        if suffix == ".toml":
-            return tomllib.loads(text)
-        if suffix in (".yaml", ".yml"):
-            import yaml
-
-            data = yaml.safe_load(text)
-            return data if data is not None else {}
-    except (tomllib.TOMLDecodeError, ValueError) as exc:
-        raise ConfigError(f"cannot parse {str(path)!r}: {exc}") from exc
-    except Exception as exc:  # yaml.YAMLError and friends
-        raise ConfigError(f"cannot parse {str(path)!r}: {exc}") from exc
-    raise ConfigError(f"configuration file {str(path)!r} must end in .toml, .yaml or .yml")
-
-
 def load_config(path: str | Path) -> AdrocConfig:
     """Load and validate a configuration file (TOML or YAML).
 
     A top-level ``preset = "paper"`` key starts from that preset and applies
     the file's other keys on top of it.
     """
-    data = dict(_read_mapping(Path(path)))
+    data = read_table(path, what="configuration file")
     base = data.pop("preset", None)
     if base is None:
         return config_from_dict(data)
     if not isinstance(base, str):
         raise ConfigError(f"preset must be a preset name, got {base!r}")
-    merged = _deep_merge(config_to_dict(load_preset(base)), data)
+    merged = deep_merge(config_to_dict(load_preset(base)), data)
     return config_from_dict(merged)
-
-
-def _deep_merge(base: dict[str, Any], over: Mapping[str, Any]) -> dict[str, Any]:
-    out = dict(base)
-    for key, value in over.items():
-        if isinstance(value, Mapping) and isinstance(out.get(key), dict):
-            out[key] = _deep_merge(out[key], value)
-        else:
-            out[key] = value
-    return out
 
 
 def preset_names() -> list[str]:

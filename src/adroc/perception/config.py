@@ -8,12 +8,12 @@ YAML file with ``[detector]`` and ``[pose]`` tables (``adroc video
 from __future__ import annotations
 
 import dataclasses
-import tomllib
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from adroc._loading import read_table
 from adroc._validate import check_in_range, check_positive
 from adroc.errors import ConfigError
 
@@ -146,24 +146,4 @@ def perception_config_from_dict(data: Mapping[str, Any]) -> PerceptionConfig:
 
 def load_perception_config(path: str | Path) -> PerceptionConfig:
     """Load a perception configuration file (TOML, or YAML)."""
-    p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise ConfigError(f"cannot read perception configuration {str(p)!r}: {exc}") from exc
-    try:
-        if p.suffix.lower() == ".toml":
-            data: Any = tomllib.loads(text)
-        elif p.suffix.lower() in (".yaml", ".yml"):
-            import yaml
-
-            data = yaml.safe_load(text) or {}
-        else:
-            raise ConfigError(f"perception configuration {str(p)!r} must end in .toml or .yaml")
-    except ConfigError:
-        raise
-    except Exception as exc:  # tomllib.TOMLDecodeError, yaml.YAMLError
-        raise ConfigError(f"cannot parse {str(p)!r}: {exc}") from exc
-    if not isinstance(data, Mapping):
-        raise ConfigError(f"{str(p)!r} must hold a table, got {data!r}")
-    return perception_config_from_dict(data)
+    return perception_config_from_dict(read_table(path, what="perception configuration"))

@@ -13,7 +13,6 @@ a path.
 from __future__ import annotations
 
 import math
-import tomllib
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from importlib import resources
@@ -22,6 +21,7 @@ from typing import Any
 
 import numpy as np
 
+from adroc._loading import parse_table, read_table
 from adroc._validate import check_finite, check_in_range, check_non_negative, check_positive
 from adroc.errors import ConfigError, DependencyNotInstalled, InputError
 from adroc.sim import dynamics
@@ -183,21 +183,17 @@ def load_vehicle_profile(name_or_path: str | Path) -> VehicleProfile:
     """Load a packaged profile by name (``"loco"``, ``"bluerov2"``) or a TOML file by path."""
     text = str(name_or_path)
     if isinstance(name_or_path, Path) or text.endswith(".toml") or "/" in text or "\\" in text:
-        try:
-            raw = Path(name_or_path).read_text(encoding="utf-8")
-        except OSError as exc:
-            raise ConfigError(f"cannot read vehicle profile {text!r}: {exc}") from exc
-    else:
-        if text not in profile_names():
-            raise ConfigError(
-                f"unknown vehicle profile {text!r}; available: {', '.join(profile_names())}"
-            )
-        raw = resources.files("adroc.sim").joinpath("profiles", f"{text}.toml").read_text("utf-8")
-    try:
-        data = tomllib.loads(raw)
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"cannot parse vehicle profile {text!r}: {exc}") from exc
-    return vehicle_profile_from_dict(data)
+        return vehicle_profile_from_dict(
+            read_table(name_or_path, what="vehicle profile", suffixes=(".toml",))
+        )
+    if text not in profile_names():
+        raise ConfigError(
+            f"unknown vehicle profile {text!r}; available: {', '.join(profile_names())}"
+        )
+    raw = resources.files("adroc.sim").joinpath("profiles", f"{text}.toml").read_text("utf-8")
+    return vehicle_profile_from_dict(
+        parse_table(raw, suffix=".toml", what="vehicle profile", where=text)
+    )
 
 
 def _balance(linear: float, quadratic: float, load: float) -> float:

@@ -24,6 +24,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any, TypeVar
 
+from adroc._loading import deep_merge, read_table
 from adroc._validate import check_finite, check_in_range, check_non_negative, check_positive
 from adroc.errors import ConfigError
 
@@ -295,16 +296,6 @@ def _bundled(name: str) -> dict[str, Any]:
     return tomllib.loads(res.read_text(encoding="utf-8"))
 
 
-def _merge(base: Mapping[str, Any], over: Mapping[str, Any]) -> dict[str, Any]:
-    out = dict(base)
-    for key, value in over.items():
-        if isinstance(value, Mapping) and isinstance(out.get(key), Mapping):
-            out[key] = _merge(out[key], value)
-        else:
-            out[key] = value
-    return out
-
-
 def load_water_profile(name_or_path: str | Path) -> WaterProfile:
     """Load a bundled profile by name (``"clear"``, ``"cloudy"``) or a TOML file by path.
 
@@ -322,17 +313,12 @@ def load_water_profile(name_or_path: str | Path) -> WaterProfile:
             f"water profile {str(name_or_path)!r} is neither a bundled name "
             f"({', '.join(water_profile_names())}) nor a .toml file"
         )
-    try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except OSError as exc:
-        raise ConfigError(f"cannot read water profile {str(path)!r}: {exc}") from exc
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"cannot parse water profile {str(path)!r}: {exc}") from exc
+    data = read_table(path, what="water profile", suffixes=(".toml",))
     base = data.pop("base", None)
     if base is not None:
         if not isinstance(base, str):
             raise ConfigError(f"base must be a bundled profile name, got {base!r}")
-        data = _merge(_bundled(base), data)
+        data = deep_merge(_bundled(base), data)
     try:
         return water_profile_from_dict(data)
     except ConfigError as exc:
