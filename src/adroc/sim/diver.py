@@ -23,19 +23,31 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
 from types import MappingProxyType
-from typing import Literal
 
 import numpy as np
 from numpy.typing import NDArray
 
 from adroc._validate import check_finite, check_non_negative, check_positive
 from adroc.errors import ConfigError, InputError
+from adroc.sim.diver_motion import (
+    POSTURES,
+    DriftParams,
+    Hover,
+    Posture,
+    Segment,
+    SwimTo,
+    TurnTo,
+    plan_legs,
+    wrap_angle,
+)
+
+__all__ = [
+    "KEYPOINT_INDEX", "KEYPOINT_NAMES", "LEFT_SHOULDER", "POSTURES", "RIGHT_SHOULDER",
+    "Diver", "DriftParams", "Hover", "Posture", "Segment", "SwimTo", "TurnTo",
+]  # fmt: skip
 
 FloatArray = NDArray[np.float64]
-Posture = Literal["arms_side", "arms_open", "finning"]
-POSTURES: tuple[Posture, ...] = ("arms_side", "arms_open", "finning")
 
 KEYPOINT_NAMES: tuple[str, ...] = (
     "head", "neck", "left_shoulder", "right_shoulder", "left_elbow", "right_elbow",
@@ -131,133 +143,6 @@ def _leg_basis(tpl: FloatArray, left: list[int], right: list[int]) -> FloatArray
     return out
 
 
-@dataclass(frozen=True, slots=True)
-class DriftParams:
-    """Slow drift of a hovering diver: an Ornstein-Uhlenbeck offset on position and heading.
-
-    Assumption (no public figures): a diver holding station stays within about
-    +-0.3 m horizontally and +-0.1 m vertically (2 sigma) and +-10 deg in heading,
-    wandering on a ~8 s time scale.  Offsets are clipped at 3 sigma, so the walk
-    is bounded.
-    """
-
-    position_sigma_m: tuple[float, float, float] = (0.15, 0.15, 0.05)
-    """Stationary standard deviation of the (north, east, down) offset [m]."""
-    heading_sigma_rad: float = math.radians(5.0)
-    """Stationary standard deviation of the heading offset [rad]."""
-    time_constant_s: float = 8.0
-    """Correlation time of the drift [s]."""
-    step_s: float = 0.1
-    """Internal step; the drift is linearly interpolated between steps [s]."""
-
-    def __post_init__(self) -> None:
-        if len(self.position_sigma_m) != 3:
-            raise ConfigError(
-                f"drift.position_sigma_m needs 3 values, got {self.position_sigma_m!r}"
-            )
-        for v in (*self.position_sigma_m, self.heading_sigma_rad):
-            check_non_negative(
-                v, f"drift sigma {self.position_sigma_m!r}, {self.heading_sigma_rad!r}"
-            )
-        check_positive(self.time_constant_s, "drift.time_constant_s")
-        check_positive(self.step_s, "drift.step_s")
-
-
-@dataclass(frozen=True, slots=True)
-class Hover:
-    """Hold position and heading for ``duration_s`` [s] (infinite by default)."""
-
-    duration_s: float = math.inf
-    posture: Posture | None = None
-    """Posture from the start of this segment on; None keeps the current one."""
-
-
-@dataclass(frozen=True, slots=True)
-class TurnTo:
-    """Turn in place, the shorter way, to ``heading_rad`` (NED yaw of the chest normal)."""
-
-    heading_rad: float
-    rate_rad_s: float = math.radians(30.0)
-    """Turn rate [rad/s] (assumption: an unhurried diver's turn)."""
-    posture: Posture | None = None
-
-
-@dataclass(frozen=True, slots=True)
-class SwimTo:
-    """Swim through NED waypoints [m] at ``speed_m_s`` (divers cruise at 0.2-0.5 m/s)."""
-
-    waypoints_ned: tuple[tuple[float, float, float], ...]
-    speed_m_s: float = 0.3
-    face_travel: bool = True
-    """Turn (at ``turn_rate_rad_s``) to face each leg's horizontal direction before swimming it."""
-    turn_rate_rad_s: float = math.radians(30.0)
-    posture: Posture | None = "finning"
-
-
-Segment = Hover | TurnTo | SwimTo
-
-
-def _wrap(angle_rad: float) -> float:
-    """Wrap to (-pi, pi]."""
-    a = math.fmod(angle_rad + math.pi, 2.0 * math.pi)
-    return a + math.pi if a <= 0.0 else a - math.pi
-
-
-@dataclass(frozen=True, slots=True)
-class _Leg:
-    t0: float
-    t1: float
-    p0: tuple[float, float, float]
-    p1: tuple[float, float, float]
-    psi0: float
-    psi1: float
-    posture: Posture
-
-
-def _plan(
-    script: Sequence[Segment], p: tuple[float, float, float], psi: float, posture: Posture
-) -> list[_Leg]:
-    """Lay the script out in time as linear legs in position and (unwrapped) heading."""
-    legs: list[_Leg] = []
-    t = 0.0
-
-    def add(duration_s: float, p1: tuple[float, float, float], psi1: float) -> None:
-        nonlocal t, p, psi
-        legs.append(_Leg(t, t + duration_s, p, p1, psi, psi1, posture))
-        t, p, psi = t + duration_s, p1, psi1
-
-    for i, seg in enumerate(script):
-        posture = seg.posture if seg.posture is not None else posture
-        if seg.posture is not None and seg.posture not in POSTURES:
-            raise ConfigError(f"script[{i}].posture must be one of {POSTURES}, got {seg.posture!r}")
-        if isinstance(seg, Hover):
-            if not seg.duration_s > 0.0:
-                raise ConfigError(f"script[{i}].duration_s must be > 0, got {seg.duration_s!r}")
-            add(seg.duration_s, p, psi)
-        elif isinstance(seg, TurnTo):
-            rate = check_positive(seg.rate_rad_s, f"script[{i}].rate_rad_s")
-            delta = _wrap(check_finite(seg.heading_rad, f"script[{i}].heading_rad") - psi)
-            add(abs(delta) / rate, p, psi + delta)
-        elif isinstance(seg, SwimTo):
-            speed = check_positive(seg.speed_m_s, f"script[{i}].speed_m_s")
-            rate = check_positive(seg.turn_rate_rad_s, f"script[{i}].turn_rate_rad_s")
-            for wp in seg.waypoints_ned:
-                if len(wp) != 3:
-                    raise ConfigError(f"script[{i}] waypoint must be (n, e, d), got {wp!r}")
-                n, e, d = (check_finite(v, f"script[{i}] waypoint {wp!r}") for v in wp)
-                q = (n, e, d)
-                dn, de, dd = q[0] - p[0], q[1] - p[1], q[2] - p[2]
-                if seg.face_travel and math.hypot(dn, de) > 1e-6:
-                    delta = _wrap(math.atan2(de, dn) - psi)
-                    if abs(delta) > 1e-9:
-                        add(abs(delta) / rate, p, psi + delta)
-                add(math.sqrt(dn * dn + de * de + dd * dd) / speed, q, psi)
-        else:
-            raise ConfigError(f"script[{i}] must be Hover, TurnTo or SwimTo, got {seg!r}")
-    legs.append(_Leg(t, math.inf, p, p, psi, psi, posture))
-    return legs
-
-
 class Diver:
     """A diver with a body, a posture, scuba gear or not, and a scripted, drifting motion.
 
@@ -297,7 +182,7 @@ class Diver:
         self.drift = drift
         self._fin_hz = check_non_negative(finning_frequency_hz, "diver.finning_frequency_hz")
         self._fin_amp = check_non_negative(finning_amplitude_rad, "diver.finning_amplitude_rad")
-        self._legs = _plan(tuple(script), self._p0, self._psi0, posture)
+        self._legs = plan_legs(tuple(script), self._p0, self._psi0, posture)
         self._templates: dict[str, FloatArray] = {}
         self._columns: dict[str, FloatArray] = {}  # the same, transposed and contiguous
         radius = 0.0
@@ -408,7 +293,7 @@ class Diver:
     def heading_rad(self) -> float:
         """NED yaw of the chest normal, wrapped to (-pi, pi] [rad]."""
         self._evaluate()
-        return _wrap(self._psi)
+        return wrap_angle(self._psi)
 
     @property
     def posture(self) -> Posture:
