@@ -301,3 +301,11 @@ def test_yaw_rate_impulse_changes_r_instantly() -> None:
     vehicle.step()
     assert 0.0 < vehicle.nu[5] < 0.5
     assert vehicle.eta[5] > 0.0
+
+
+def test_bundled_vehicle_profiles_are_listed_without_the_water_profiles() -> None:
+    from adroc.sim.vehicle import profile_names
+
+    assert profile_names() == ["bluerov2", "loco"]
+    with pytest.raises(ConfigError, match="available: bluerov2, loco$"):
+        load_vehicle_profile("water_clear")

@@ -174,9 +174,13 @@ def vehicle_profile_from_dict(data: Mapping[str, Any]) -> VehicleProfile:
 
 
 def profile_names() -> list[str]:
-    """Names of the packaged profiles."""
+    """Names of the packaged vehicle profiles (the folder also holds ``water_*`` profiles)."""
     folder = resources.files("adroc.sim").joinpath("profiles")
-    return sorted(p.name[:-5] for p in folder.iterdir() if p.name.endswith(".toml"))
+    return sorted(
+        p.name[:-5]
+        for p in folder.iterdir()
+        if p.name.endswith(".toml") and not p.name.startswith("water_")
+    )
 
 
 def load_vehicle_profile(name_or_path: str | Path) -> VehicleProfile:
