@@ -160,7 +160,9 @@ class Command:
         return _ZERO
 
     def capped(self, cap: float) -> Command:
-        """Return this command with every axis clamped to [-cap, cap]."""
+        """Return this command with every axis clamped to [-cap, cap] (itself if already)."""
+        if -cap <= self.surge <= cap and -cap <= self.yaw <= cap and -cap <= self.pitch <= cap:
+            return self
         return Command(
             max(-cap, min(cap, self.surge)),
             max(-cap, min(cap, self.yaw)),
