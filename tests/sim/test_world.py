@@ -113,3 +113,11 @@ def test_a_bad_scenario_names_the_key():
         Scenario(distance_m=-1)
     with pytest.raises(ConfigError, match="scenario.diver_motion"):
         Scenario(diver_motion="dance")
+
+
+def test_the_cheap_distance_equals_the_true_distance():
+    env = DiverApproachEnv(Scenario(distance_m=5.0, angle_deg=30.0, warmup_s=0.0))
+    env.reset(seed=2)
+    for _ in range(40):
+        env.step(Command(surge=0.4, yaw=0.2))
+    assert env.distance_m() == pytest.approx(env.truth()[0], rel=1e-12)

@@ -178,6 +178,13 @@ class DiverApproachEnv:
         rel = r.T @ (mid - pos)  # camera frame: x right, z forward
         return float(np.linalg.norm(rel)), math.degrees(math.atan2(rel[0], rel[2]))
 
+    def distance_m(self) -> float:
+        """True camera-to-shoulder-midpoint distance [m] (cheaper than :meth:`truth`)."""
+        assert self.diver is not None
+        n, e, d, _ = self.diver.state()
+        pos, _ = self.vehicle.camera_pose()
+        return math.sqrt((n - pos[0]) ** 2 + (e - pos[1]) ** 2 + (d - pos[2]) ** 2)
+
     def info(self) -> dict[str, Any]:
         """Ground truth for logging (distance and bearing only with ``truth_in_info``)."""
         if not self.truth_in_info:
@@ -289,7 +296,7 @@ def run_adroc(
                 and t >= approach_t + scenario.push_delay_s):
             env.push()
         if tick % 5 == 0:  # closest approach, at 10 Hz
-            d_now = info["distance_m"] if "distance_m" in info else env.truth()[0]
+            d_now = info["distance_m"] if "distance_m" in info else env.distance_m()
             min_distance = min(min_distance, d_now)
         tick += 1
         if rl is not None:
@@ -324,7 +331,7 @@ def run_adroc(
         ideal_distance_m=ideal_distance_m(env.camera, scenario.shoulder_width_m,
                                           config.drp.pose_target_ratio),
         search_entries=sm.search_entries_after_approach,
-        min_distance_m=min(min_distance, env.truth()[0]),
+        min_distance_m=min(min_distance, env.distance_m()),
         log=rl,
         rejections=dict(adroc.estimator.rejections.counts),
     )
