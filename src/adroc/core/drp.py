@@ -171,7 +171,13 @@ class DRPEstimator:
             return None
         x0, y0, x1, y1, conf = box.x_min, box.y_min, box.x_max, box.y_max, box.confidence
         try:
-            finite = all(math.isfinite(v) for v in (x0, y0, x1, y1, conf))
+            finite = (
+                math.isfinite(x0)
+                and math.isfinite(y0)
+                and math.isfinite(x1)
+                and math.isfinite(y1)
+                and math.isfinite(conf)
+            )
         except TypeError:
             finite = False
         if not finite:
@@ -183,12 +189,12 @@ class DRPEstimator:
         if x1 <= x0 or y1 <= y0:
             self.rejections.add("box_inverted_or_empty")
             return None
+        if x0 >= 0.0 and y0 >= 0.0 and x1 <= w and y1 <= h:
+            return box  # inside the image: nothing to clip
         cx0, cy0, cx1, cy1 = max(x0, 0.0), max(y0, 0.0), min(x1, float(w)), min(y1, float(h))
         if cx1 <= cx0 or cy1 <= cy0:
             self.rejections.add("box_outside_image")
             return None
-        if (cx0, cy0, cx1, cy1) == (x0, y0, x1, y1):
-            return box
         return BoundingBox(cx0, cy0, cx1, cy1, conf, box.label, box.track_id)
 
     def _select_box(self, boxes: object, w: int, h: int) -> BoundingBox | None:

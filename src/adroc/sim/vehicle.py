@@ -267,6 +267,7 @@ class Vehicle:
         r = profile.camera_rpy_deg
         self._mount = dynamics.rotation_body_to_ned(*(math.radians(a) for a in r))
         self._cam = np.array(profile.camera_position_m)
+        self._mount_is_identity = all(a == 0.0 for a in r)
         self.reset([0.0] * 6)
 
     def reset(self, eta: Vector, nu: Vector | None = None) -> None:
@@ -297,7 +298,7 @@ class Vehicle:
 
     def set_command(self, cmd: Command) -> None:
         """Set the thrust setpoints from a normalised command via the mixer (held until changed)."""
-        if cmd != self._command:
+        if cmd is not self._command and cmd != self._command:
             self._command = cmd
             self._apply_command()
 
@@ -422,4 +423,4 @@ class Vehicle:
         s = self._state
         r = dynamics.rotation_body_to_ned(s[3], s[4], s[5])
         position = np.array(s[:3], dtype=float) + r @ self._cam
-        return position, r @ self._mount
+        return position, (r if self._mount_is_identity else r @ self._mount)

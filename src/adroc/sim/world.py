@@ -18,7 +18,7 @@ import numpy as np
 
 from adroc.config import AdrocConfig
 from adroc.core.adroc import Adroc
-from adroc.sim.camera import Camera, camera_to_ned
+from adroc.sim.camera import CAMERA_TO_BODY, Camera, camera_to_ned
 from adroc.sim.diver import (
     KEYPOINT_NAMES,
     LEFT_SHOULDER,
@@ -35,6 +35,9 @@ from adroc.sim.scenario import Scenario
 from adroc.sim.vehicle import Vehicle, load_vehicle_profile
 from adroc.sim.water import load_water_profile
 from adroc.types import DRP, Command, PerceptionFrame, State, Transition
+
+_C2B_COLUMNS = np.argmax(CAMERA_TO_BODY, axis=0)
+"""CAMERA_TO_BODY is a permutation: camera axis j is body axis _C2B_COLUMNS[j]."""
 
 POSTURE_HOLD_S = (6.0, 14.0)
 """While hovering, the diver holds "arms at the sides" for a uniform 6-14 s ... (assumption)"""
@@ -99,6 +102,7 @@ class DiverApproachEnv:
         self.profile = load_vehicle_profile(scenario.vehicle)
         self.water = load_water_profile(scenario.pool)
         self.vehicle = Vehicle(self.profile, scenario.physics_dt_s)
+        self._mount_is_identity = all(a == 0.0 for a in self.profile.camera_rpy_deg)
         self.diver: Diver | None = None
         self.perception: SimPerception | None = None
         self.rng = np.random.default_rng(0)
@@ -154,7 +158,11 @@ class DiverApproachEnv:
 
     # -- internals ----------------------------------------------------------------------
     def _camera_pose(self) -> tuple[np.ndarray, np.ndarray]:
+        """Camera position (NED) and camera-to-NED rotation, at the current state."""
         pos, r_mount = self.vehicle.camera_pose()
+        if self._mount_is_identity:
+            # R_body @ I @ CAMERA_TO_BODY is a column permutation of R_body: no products.
+            return pos, r_mount[:, _C2B_COLUMNS]
         return pos, camera_to_ned(r_mount)
 
     def _capture(self, t: float) -> None:
