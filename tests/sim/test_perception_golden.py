@@ -1,0 +1,162 @@
+"""Golden outputs of the simulated perception: a refactor must not change a single bit.
+
+Each case steps a moving, rotating camera past a diver at the physics rate,
+captures and polls every step, and hashes the exact ``repr`` of everything
+perception produced: the delivered frames with their arrival times, the
+detector's and pose estimator's records (truth, probabilities, ready times)
+and the stalls.  The hashes were recorded before the hot path was optimised;
+a mismatch means the outputs (or the order and number of random draws)
+changed.  Should a change be *meant* to alter the outputs, re-record the
+hashes with ``python tests/sim/test_perception_golden.py`` and say why in the
+commit.
+
+The floating-point products inside (numpy ``dot`` through BLAS) may round
+differently on another CPU or BLAS build; the hashes are those of the
+project's reference environment (OpenBLAS, x86-64).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from adroc.sim.camera import Camera, camera_to_ned
+from adroc.sim.diver import Diver, DriftParams, Hover, SwimTo, TurnTo
+from adroc.sim.perception import SimPerception
+from adroc.sim.water import WaterProfile, load_water_profile
+
+CLEAR, CLOUDY = load_water_profile("clear"), load_water_profile("cloudy")
+
+
+def _rough(water: WaterProfile) -> WaterProfile:
+    """Many drops, spikes, stalls and false positives, so every branch of the timing runs."""
+    return replace(
+        water,
+        detector=replace(water.detector, drop_probability=0.2, false_positives_per_frame=0.5),
+        pose=replace(water.pose, drop_probability=0.2),
+        lag=replace(water.lag, spike_probability=0.2, stall_rate_per_s=0.5),
+    )
+
+
+def _rotation(yaw: float, pitch: float, roll: float) -> list[list[float]]:
+    """Body-to-NED rotation Rz(yaw) Ry(pitch) Rx(roll), in plain floats."""
+    cy, sy, cp, sp, cr, sr = (f(a) for a in (yaw, pitch, roll) for f in (math.cos, math.sin))
+    return [
+        [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+        [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+        [-sp, cp * sr, cp * cr],
+    ]
+
+
+def _camera_pose(case: str, t: float) -> tuple[np.ndarray, np.ndarray]:
+    """A camera that approaches, sways and rotates a little (the edge case pans across)."""
+    if case == "edge":  # pans so that the diver crosses the image edge
+        pos = [-4.0, 0.0, 2.0]
+        yaw, pitch, roll = 0.75 * math.sin(0.5 * t), 0.05 * math.sin(0.9 * t), 0.0
+    elif case == "close":  # so close that parts of the diver fall behind the near plane
+        pos = [-0.6 + 0.5 * math.sin(0.3 * t), 0.1 * math.sin(t), 2.0]
+        yaw, pitch, roll = 0.3 * math.sin(0.4 * t), 0.2 * math.sin(0.7 * t), 0.1
+    else:
+        pos = [-9.0 + 0.25 * t, 0.3 * math.sin(0.6 * t), 2.0 + 0.1 * math.sin(0.4 * t)]
+        yaw, pitch, roll = 0.1 * math.sin(0.8 * t), 0.04 * math.sin(1.3 * t), 0.03 * math.sin(t)
+    return np.array(pos), camera_to_ned(np.array(_rotation(yaw, pitch, roll)))
+
+
+def _diver(case: str) -> tuple[Diver, WaterProfile, Camera]:
+    cam, port = Camera.from_hfov(), Camera.behind_flat_port()
+    if case == "clear":
+        return Diver((0.0, 0.0, 2.0), math.pi), CLEAR, port
+    if case == "cloudy_scuba_turned":
+        script = (Hover(3.0), TurnTo(math.pi + 1.2), Hover(2.0, posture="arms_open"))
+        d = Diver((0.0, 0.0, 2.0), math.pi, scuba=True, shoulder_width_m=0.33, script=script)
+        return d, _rough(CLOUDY), port
+    if case == "edge":
+        return Diver((0.0, 0.0, 2.0), math.pi, drift=None, posture="arms_open"), CLEAR, cam
+    if case == "close":
+        return Diver((0.0, 0.0, 2.0), math.pi + 0.3, scuba=True), _rough(CLEAR), cam
+    # "swim": finning legs, swimming across the view, rough timing
+    swim = (Hover(1.0), SwimTo(((-2.0, 3.0, 2.5), (-4.0, -2.0, 2.0))), Hover())
+    drift = DriftParams(step_s=0.05)
+    return Diver((0.0, 0.0, 2.0), math.pi, drift=drift, script=swim), _rough(CLEAR), port
+
+
+def fingerprint(case: str, seed: int, duration_s: float = 20.0, dt_s: float = 0.02) -> str:
+    """sha256 of the repr of every frame, record and stall of one case (see module doc)."""
+    diver, water, camera = _diver(case)
+    sp = SimPerception(camera, water, np.random.default_rng(seed))
+    diver.reset(np.random.default_rng(seed + 100))
+    h = hashlib.sha256()
+    last_det = last_pose = None
+    for k in range(round(duration_s / dt_s)):
+        t = k * dt_s
+        diver.update(t)
+        pos, r = _camera_pose(case, t)
+        sp.capture(t, pos, r, diver)
+        if sp.last_detection is not last_det:
+            last_det = sp.last_detection
+            h.update(repr(last_det).encode())
+        if sp.last_pose is not last_pose:
+            last_pose = sp.last_pose
+            h.update(repr(last_pose).encode())
+        for frame in sp.poll(t):
+            h.update(f"{t!r}:{frame!r}".encode())
+    h.update(repr(sp.stalls).encode())
+    return h.hexdigest()
+
+
+GOLDEN = {
+    ("clear", 1): "8065761d9fcc31460f2bc80894a615586d7ab3353bdcf11f2e81732fcb5aa1f2",
+    ("clear", 7): "c8ec6b5b1794162d37f20037dd83f62fc1df828ce8b4527a22cd04af7aff66e7",
+    ("close", 4): "4ad26acbeae2955d7c8f41d97702afe6a3216948fbe2d7d0ce66c7ee1b789bc0",
+    ("cloudy_scuba_turned", 2): "8b888ebb89a6aed9c373284e6aec6e476a2a6e151403c64e53f28ff21355590f",
+    ("edge", 3): "b760d2f2cef9320fec20256226f351c38e7be7ad6cc28403c55a8993d6133bf0",
+    ("swim", 5): "924e871fa306ec335dd5fd87d635e34cdfde4e1ce4309a115d6c53a63a6f3917",
+    ("swim", 6): "71c75d9146a333d0cf4a4eceb03b2635a16c35cb318203ce38cac548d15db893",
+}
+
+
+@pytest.mark.parametrize(("case", "seed"), sorted(GOLDEN))
+def test_perception_outputs_are_bit_identical_to_the_recorded_ones(case: str, seed: int) -> None:
+    assert fingerprint(case, seed) == GOLDEN[(case, seed)]
+
+
+def test_the_cases_exercise_every_branch() -> None:
+    """Guard the golden cases themselves: each kind of event happens somewhere."""
+    seen: set[str] = set()
+    for case, seed in GOLDEN:
+        diver, water, camera = _diver(case)
+        sp = SimPerception(camera, water, np.random.default_rng(seed))
+        diver.reset(np.random.default_rng(seed + 100))
+        for k in range(1000):
+            t = k * 0.02
+            diver.update(t)
+            pos, r = _camera_pose(case, t)
+            sp.capture(t, pos, r, diver)
+            det, pose = sp.last_detection, sp.last_pose
+            if det is not None and det.capture_s == t:
+                seen.add("det_dropped" if det.ready_s is None else "det_delivered")
+                seen |= {"box"} if det.true_box_px and det.boxes else set()
+                seen |= {"missed"} if det.true_box_px and not det.boxes else set()
+                seen |= {"edge"} if det.true_box_px and 640.0 in det.true_box_px else set()
+                seen |= {"fp"} if len(det.boxes) > 1 else set()
+                seen |= {"out_of_view"} if det.true_box_px is None else set()
+                depth = camera.to_camera_frame(diver.silhouette_ned(), pos, r)[:, 2]
+                seen |= {"partly_behind"} if (depth < camera.near_m).any() and det.boxes else set()
+            if pose is not None and pose.capture_s == t:
+                seen |= {"shoulders"} if pose.shoulders else set()
+                seen |= {"no_shoulders"} if pose.true_shoulders_px is None else set()
+            sp.poll(t)
+        seen |= {"stall"} if sp.stalls else set()
+    assert seen >= {
+        "det_dropped", "det_delivered", "box", "missed", "edge", "fp", "out_of_view",
+        "shoulders", "no_shoulders", "stall", "partly_behind",
+    }  # fmt: skip
+
+
+if __name__ == "__main__":  # re-record (only when a change is meant to alter the outputs)
+    for key in sorted(GOLDEN):
+        print(f"    {key!r}: {fingerprint(*key)!r},")
