@@ -1,8 +1,8 @@
 """Reading configuration-like files (TOML, YAML) and merging tables, in one place.
 
-Used by the ADROC configuration, the perception configuration and the
-simulator's vehicle and water profiles, so every loader reports an
-unreadable or malformed file the same way.
+Used by the configuration tree and the simulator's vehicle and water
+profiles, so every loader reports an unreadable or malformed file the same
+way.
 """
 
 from __future__ import annotations

@@ -25,7 +25,15 @@ from adroc._validate import (
     check_non_negative,
     check_positive,
 )
+from adroc.config_perception import DetectorConfig, PerceptionConfig, PoseConfig
 from adroc.errors import ConfigError
+
+__all__ = [
+    "AdrocConfig", "ControllerConfig", "DRPConfig", "DetectorConfig", "PIDConfig",
+    "PerceptionConfig", "PoseConfig", "SearchConfig", "StabilityConfig", "StateMachineConfig",
+    "config_from_dict", "config_to_dict", "load_config", "load_preset", "preset_names",
+    "resolve_config",
+]  # fmt: skip
 
 TargetPointMode = Literal["mean", "pose_only"]
 StabilityPolicyName = Literal["mean_error", "window"]
@@ -197,6 +205,8 @@ class AdrocConfig:
     drp: DRPConfig = field(default_factory=DRPConfig)
     controller: ControllerConfig = field(default_factory=ControllerConfig)
     state_machine: StateMachineConfig = field(default_factory=StateMachineConfig)
+    perception: PerceptionConfig = field(default_factory=PerceptionConfig)
+    """Which real perception backends ``adroc video`` runs (the simulator has its own models)."""
 
     def replace(self, **changes: Any) -> AdrocConfig:
         """Return a copy with dotted-path overrides, e.g. ``{'drp.box_target_ratio': 0.25}``."""
@@ -267,8 +277,13 @@ def _coerce(hint: Any, value: Any, where: str) -> Any:
         if not isinstance(value, str):
             raise ConfigError(f"{where} must be a string, got {value!r}")
         return value
-    if origin in (typing.Union, types.UnionType):  # pragma: no cover - no optional keys yet
-        return value
+    if origin in (typing.Union, types.UnionType):
+        args = [a for a in typing.get_args(hint) if a is not type(None)]
+        if type(None) in typing.get_args(hint) and (value is None or value == "none"):
+            return None  # an optional section or value switched off
+        if len(args) == 1:
+            return _coerce(args[0], value, where)
+        return value  # pragma: no cover - no wider unions in the tree
     return value  # pragma: no cover
 
 

@@ -125,29 +125,44 @@ def test_parallel_mode_gives_the_same_drps_as_running_the_modules_one_after_the_
     assert runs[0] == runs[1]
 
 
-# -- perception configuration files -------------------------------------------------------------
-def test_perception_config_file_chooses_backends_by_name(tmp_path):
-    from adroc.perception.config import load_perception_config
+# -- the perception section of the configuration tree ------------------------------------------
+def test_a_configuration_file_chooses_the_backends_by_name(tmp_path):
+    from adroc.config import load_config
 
-    path = tmp_path / "perception.toml"
-    path.write_text('[detector]\nbackend = "onnx"\nmodel_path = "det.onnx"\nrate_hz = 5.0\n'
-                    '[pose]\nbackend = "mediapipe"\ncrop_to_box = true\n', encoding="utf-8")
-    cfg = load_perception_config(path)
+    path = tmp_path / "robot.toml"
+    path.write_text('preset = "paper"\n'
+                    '[perception.detector]\nbackend = "onnx"\nmodel_path = "det.onnx"\n'
+                    'rate_hz = 5.0\n[perception.pose]\nbackend = "mediapipe"\n'
+                    'crop_to_box = true\n', encoding="utf-8")
+    cfg = load_config(path).perception
     assert cfg.detector is not None and cfg.detector.backend == "onnx"
     assert cfg.detector.rate_hz == 5.0 and cfg.detector.class_filter == "diver"
     assert cfg.pose is not None and cfg.pose.crop_to_box
 
 
+def test_a_module_is_switched_off_with_none_and_the_presets_run_pose_alone(tmp_path):
+    from adroc.config import load_config, load_preset
+
+    assert load_preset("paper").perception.detector is None
+    assert load_preset("paper").perception.pose is not None
+    path = tmp_path / "robot.yaml"
+    path.write_text("perception:\n  pose: none\n  detector:\n    backend: darknet\n",
+                    encoding="utf-8")
+    cfg = load_config(path).perception
+    assert cfg.pose is None and cfg.detector is not None
+
+
 @pytest.mark.parametrize(("text", "message"), [
-    ("[detector]\nbakend = 'onnx'\n", "unknown key.*detector.bakend"),
-    ("[detector]\nrate_hz = -1.0\n", "detector.rate_hz must be > 0"),
-    ("[camera]\nindex = 0\n", "unknown perception table"),
+    ("[perception.detector]\nbakend = 'onnx'\n", "unknown configuration key.*detector.bakend"),
+    ("[perception.detector]\nrate_hz = -1.0\n", "perception.detector.rate_hz must be > 0"),
+    ("[perception.camera]\nindex = 0\n", "unknown configuration key 'perception.camera'"),
+    ("[perception.pose]\nthreads = 1.5\n", "perception.pose.threads must be an integer"),
 ])
-def test_perception_config_errors_name_the_key_and_value(tmp_path, text, message):
+def test_perception_settings_errors_name_the_key_and_value(tmp_path, text, message):
+    from adroc.config import load_config
     from adroc.errors import ConfigError
-    from adroc.perception.config import load_perception_config
 
     path = tmp_path / "p.toml"
     path.write_text(text, encoding="utf-8")
     with pytest.raises(ConfigError, match=message):
-        load_perception_config(path)
+        load_config(path)

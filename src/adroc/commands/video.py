@@ -28,7 +28,8 @@ def register(sub: Any) -> None:
     p.add_argument("input", help="video file, folder of images, or camera index (e.g. 0)")
     p.add_argument("--out", required=True, help="output directory")
     p.add_argument("--detector", choices=["darknet", "onnx", "none"], default=None,
-                   help="detector backend (default: none, or the --perception-config's)")
+                   help="detector backend (default: the configuration's perception.detector, "
+                   "none in the presets)")
     p.add_argument("--cfg", help="Darknet .cfg (with --detector darknet)")
     p.add_argument("--weights", help="Darknet .weights (with --detector darknet)")
     p.add_argument("--names", help="class names file, one per line (Darknet .names)")
@@ -50,9 +51,9 @@ def register(sub: Any) -> None:
     p.add_argument("--replay", action="store_true",
                    help="also run the state machine and controller; show their commands")
     p.add_argument("--preset", default=None, help="ADROC preset (paper, released-code)")
-    p.add_argument("--config", default=None, help="ADROC configuration file (TOML/YAML)")
-    p.add_argument("--perception-config", default=None,
-                   help="TOML/YAML file with [detector] and [pose] tables")
+    p.add_argument("--config", default=None,
+                   help="configuration file (TOML/YAML); its [perception.detector] and "
+                   "[perception.pose] tables choose the backends, flags override single keys")
     p.add_argument("--fps", type=float, default=None,
                    help="frame rate of an image folder (default 30) or override a video's")
     p.add_argument("--max-frames", type=int, default=None, help="stop after this many frames")
@@ -61,21 +62,11 @@ def register(sub: Any) -> None:
     p.set_defaults(func=run)
 
 
-def _choose(args: argparse.Namespace) -> tuple[Any, Any]:
-    """The detector and pose configs the flags (over the perception config) ask for."""
+def _choose(args: argparse.Namespace, base: Any) -> tuple[Any, Any]:
+    """The detector and pose configs the flags ask for, over the configuration's ``perception``."""
     from adroc.errors import ConfigError
-    from adroc.perception.config import (
-        DetectorConfig,
-        PerceptionConfig,
-        PoseConfig,
-        load_perception_config,
-    )
+    from adroc.perception.config import DetectorConfig, PoseConfig
 
-    base = (
-        load_perception_config(args.perception_config)
-        if args.perception_config
-        else PerceptionConfig(detector=None, pose=PoseConfig())
-    )
     det = base.detector
     pose = base.pose
     if args.detector == "none":
@@ -137,8 +128,8 @@ def run(args: argparse.Namespace) -> int:
     from adroc.perception.replay import run_video
     from adroc.perception.sources import open_source
 
-    det_cfg, pose_cfg = _choose(args)
     config = resolve_config(args.preset, args.config)
+    det_cfg, pose_cfg = _choose(args, config.perception)
     if det_cfg is not None and det_cfg.class_filter != config.drp.diver_label:
         # The estimator must accept the boxes the detector was told to keep.
         if det_cfg.class_filter:
