@@ -106,7 +106,9 @@ class DiverApproachEnv:
         self.diver: Diver | None = None
         self.perception: SimPerception | None = None
         self.rng = np.random.default_rng(0)
-        self._failed = False
+        cn, ce, cd = scenario.current_ned_m_s
+        self._current = (float(cn), float(ce), float(cd))
+        self._fail_at_s: float | None = None
         self._pushed = False
 
     # -- Gymnasium-style API -------------------------------------------------------------
@@ -129,26 +131,35 @@ class DiverApproachEnv:
         self.diver.reset(self.rng)
         self.perception = SimPerception(self.camera, self.water, self.rng)
         self.perception.reset()
-        self._failed = False
+        self._fail_at_s = None if s.thruster_failure is None else s.thruster_failure_time_s
         self._pushed = False
         self._capture(0.0)
         return Observation(0.0, self._poll(0.0)), self.info()
 
     def step(self, action: Command) -> tuple[Observation, bool, bool, dict[str, Any]]:
         """Apply ``action`` for one physics step; return (obs, terminated, truncated, info)."""
+        t, frames = self.advance(action)
+        return Observation(t, frames), False, t >= self.end_time_s, self.info()
+
+    @property
+    def end_time_s(self) -> float:
+        """When the episode is truncated: the warm-up plus the time limit [s]."""
         s = self.scenario
+        return s.warmup_s + s.time_limit_s - 1e-9
+
+    def advance(self, action: Command) -> tuple[float, list[PerceptionFrame]]:
+        """:meth:`step` without the observation and info objects: (time, arrived frames)."""
         v = self.vehicle
-        if s.thruster_failure is not None and not self._failed and (
-            v.time_s >= s.thruster_failure_time_s
-        ):
-            v.fail_thruster(s.thruster_failure)
-            self._failed = True
+        if self._fail_at_s is not None and v.time_s >= self._fail_at_s:
+            assert self.scenario.thruster_failure is not None
+            v.fail_thruster(self.scenario.thruster_failure)
+            self._fail_at_s = None
         v.set_command(action)
-        v.step(s.current_ned_m_s)
+        v.step(self._current)
         t = v.time_s
         self._capture(t)
-        obs = Observation(t, self._poll(t))
-        return obs, False, t >= s.warmup_s + s.time_limit_s - 1e-9, self.info()
+        assert self.perception is not None
+        return t, self.perception.poll(t)
 
     def push(self) -> None:
         """Start the scenario's yaw push now (positive ``push_deg``: to port)."""
@@ -277,37 +288,45 @@ def run_adroc(
     cmd = Command.zero()
     min_distance = math.inf
     tick = 0
+    t, frames = obs.time_s, obs.frames
+    t_end = env.end_time_s
+    push_deg, push_delay_s = scenario.push_deg, scenario.push_delay_s
+    max_searches = scenario.max_search_entries
     while True:
         box_cells: tuple[float, ...] = (math.nan,) * 5
         sh_cells: tuple[float, ...] = (math.nan,) * 4
-        for f in obs.frames:
-            adroc.observe(f)
-            if f.boxes:
-                b = max(f.boxes, key=lambda bb: bb.confidence)
-                box_cells = (b.x_min, b.y_min, b.x_max, b.y_max, b.confidence)
-                last_box = box_cells
-            elif f.boxes is not None:
-                last_box = (math.nan,) * 5
-            if f.shoulders:
-                p = f.shoulders[0]
-                sh_cells = (p.left.x_px, p.left.y_px, p.right.x_px, p.right.y_px)
-                last_sh = sh_cells
-            elif f.shoulders is not None:
-                last_sh = (math.nan,) * 4
-        t = obs.time_s
-        if obs.frames or t >= adroc.next_tick_s:
+        if frames:
+            for f in frames:
+                adroc.observe(f)
+                if rl is None:
+                    continue
+                if f.boxes:
+                    b = max(f.boxes, key=lambda bb: bb.confidence)
+                    box_cells = (b.x_min, b.y_min, b.x_max, b.y_max, b.confidence)
+                    last_box = box_cells
+                elif f.boxes is not None:
+                    last_box = (math.nan,) * 5
+                if f.shoulders:
+                    p = f.shoulders[0]
+                    sh_cells = (p.left.x_px, p.left.y_px, p.right.x_px, p.right.y_px)
+                    last_sh = sh_cells
+                elif f.shoulders is not None:
+                    last_sh = (math.nan,) * 4
+            cmd = adroc.step(t)
+        elif t >= adroc.next_tick_s:
             cmd = adroc.step(t)
         state = sm.state
         if state is State.APPROACH and approach_t is None:
             approach_t = t
-        if (scenario.push_deg and approach_t is not None and not env._pushed
-                and t >= approach_t + scenario.push_delay_s):
+        if push_deg and approach_t is not None and not env._pushed and (
+            t >= approach_t + push_delay_s
+        ):
             env.push()
         if tick % 5 == 0:  # closest approach, at 10 Hz
-            d_now = info["distance_m"] if "distance_m" in info else env.distance_m()
-            min_distance = min(min_distance, d_now)
+            min_distance = min(min_distance, env.distance_m())
         tick += 1
         if rl is not None:
+            info = env.info()
             new_drp = adroc.last_drp if adroc.last_drp is not prev_drp else None
             prev_drp = adroc.last_drp
             _log_tick(rl, env, t - t_start, info, box_cells, sh_cells, new_drp, adroc, cmd)
@@ -318,12 +337,11 @@ def run_adroc(
             conclude_distance = env.truth()[0]
             reason = "concluded"
             break
-        if (scenario.max_search_entries is not None
-                and sm.search_entries_after_approach > scenario.max_search_entries):
+        if max_searches is not None and sm.search_entries_after_approach > max_searches:
             reason = "search_limit"
             break
-        obs, _, truncated, info = env.step(cmd)
-        if truncated:
+        t, frames = env.advance(cmd)
+        if t >= t_end:
             break
     assert env.diver is not None
     return SimResult(
@@ -331,7 +349,7 @@ def run_adroc(
         seed=seed,
         transitions=[Transition(tr.time_s - t_start, tr.from_state, tr.to_state, tr.reason)
                      for tr in sm.transitions],
-        end_time_s=obs.time_s - t_start,
+        end_time_s=t - t_start,
         end_reason=reason,
         final_state=sm.state,
         final_distance_m=env.truth()[0],
