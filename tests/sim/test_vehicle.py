@@ -309,3 +309,10 @@ def test_bundled_vehicle_profiles_are_listed_without_the_water_profiles() -> Non
     assert profile_names() == ["bluerov2", "loco"]
     with pytest.raises(ConfigError, match="available: bluerov2, loco$"):
         load_vehicle_profile("water_clear")
+
+
+def test_the_float_camera_position_equals_the_camera_pose() -> None:
+    vehicle = Vehicle(LOCO)
+    vehicle.reset([1.0, 2.0, 3.0, 0.2, -0.3, 1.1])
+    pos, _ = vehicle.camera_pose()
+    assert vehicle.camera_position_ned() == pytest.approx(tuple(pos), abs=1e-12)

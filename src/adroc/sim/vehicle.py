@@ -267,6 +267,7 @@ class Vehicle:
         r = profile.camera_rpy_deg
         self._mount = dynamics.rotation_body_to_ned(*(math.radians(a) for a in r))
         self._cam = np.array(profile.camera_position_m)
+        self._cam_floats = tuple(float(v) for v in profile.camera_position_m)
         self._mount_is_identity = all(a == 0.0 for a in r)
         self.reset([0.0] * 6)
 
@@ -412,6 +413,20 @@ class Vehicle:
     def pitch_limited(self) -> bool:
         """True when the pitch guard (+-89 deg) clamped theta since reset."""
         return self._pitch_limited
+
+    def camera_position_ned(self) -> tuple[float, float, float]:
+        """Camera position in NED [m] as floats (cheaper than :meth:`camera_pose`)."""
+        s = self._state
+        x, y, z, roll, pitch, yaw = (float(v) for v in s[:6])
+        cf, sf = math.cos(roll), math.sin(roll)
+        ct, st = math.cos(pitch), math.sin(pitch)
+        cp, sp = math.cos(yaw), math.sin(yaw)
+        a, b, c = self._cam_floats
+        return (
+            x + cp * ct * a + (cp * st * sf - sp * cf) * b + (cp * st * cf + sp * sf) * c,
+            y + sp * ct * a + (sp * st * sf + cp * cf) * b + (sp * st * cf - cp * sf) * c,
+            z - st * a + ct * sf * b + ct * cf * c,
+        )
 
     def camera_pose(self) -> tuple[FloatArray, FloatArray]:
         """Camera position in NED [m], and ``R_body_to_ned @ R_mount`` (3, 3).

@@ -201,8 +201,8 @@ class DiverApproachEnv:
         """True camera-to-shoulder-midpoint distance [m] (cheaper than :meth:`truth`)."""
         assert self.diver is not None
         n, e, d, _ = self.diver.state()
-        pos, _ = self.vehicle.camera_pose()
-        return math.sqrt((n - pos[0]) ** 2 + (e - pos[1]) ** 2 + (d - pos[2]) ** 2)
+        x, y, z = self.vehicle.camera_position_ned()
+        return math.sqrt((n - x) ** 2 + (e - y) ** 2 + (d - z) ** 2)
 
     def info(self) -> dict[str, Any]:
         """Ground truth for logging (distance and bearing only with ``truth_in_info``)."""
