@@ -344,7 +344,13 @@ class Diver:
         rotation with any linear map (a camera's intrinsics, say).
         """
         o0, o1, o2 = origin_ned.tolist()
-        m = np.dot(self._matrix((o0, o1, o2)), r_frame_to_ned)
+        return self.silhouette_columns_at(o0, o1, o2, r_frame_to_ned)
+
+    def silhouette_columns_at(
+        self, origin_n_m: float, origin_e_m: float, origin_d_m: float, r_frame_to_ned: FloatArray
+    ) -> FloatArray:
+        """:meth:`silhouette_columns_in_frame` with the origin as three floats (NED [m])."""
+        m = np.dot(self._matrix((origin_n_m, origin_e_m, origin_d_m)), r_frame_to_ned)
         out: FloatArray = np.dot(m.T, self._columns[self._posture])
         return out
 

@@ -34,34 +34,46 @@ from numpy.typing import NDArray
 
 from adroc.sim.camera import Camera
 from adroc.sim.diver import Diver
-from adroc.sim.water import ModuleParams, WaterProfile
+from adroc.sim.water import LagParams, ModuleParams, WaterProfile
 from adroc.types import BoundingBox, Keypoint, PerceptionFrame, Shoulders
 
 FloatArray = NDArray[np.float64]
 _max_cols = np.maximum.reduce
+_Box = tuple[float, float, float, float]
+# Fields of the latest records (in the records' order).
+_DetFields = tuple[float, float | None, tuple[BoundingBox, ...], _Box | None, float, float, float]
+_PoseFields = tuple[
+    float, float | None, tuple[Shoulders, ...], _Box | None, float, float, float, float
+]
 _SLOT_TOLERANCE_S = 1e-9
 
 
 class _Stream:
     """Buffered uniform and normal draws from one Generator, a fixed block per frame."""
 
-    __slots__ = ("_rng", "_u", "_n")
+    __slots__ = ("_rng", "_u", "_n", "_iu", "_in")
 
     def __init__(self, rng: np.random.Generator) -> None:
         self._rng = rng
         self._u: list[float] = []
         self._n: list[float] = []
+        self._iu = self._in = 0  # draws still unused: the buffers' first _iu and _in
 
     def draw(self, n_uniform: int, n_normal: int) -> tuple[list[float], list[float]]:
-        """``n_uniform`` uniforms in [0, 1) and ``n_normal`` standard normals."""
-        if len(self._u) < n_uniform:
+        """``n_uniform`` uniforms in [0, 1) and ``n_normal`` standard normals.
+
+        Each comes off the end of the unused part of its buffer; a buffer too
+        short for a draw is discarded and refilled with 1024 fresh numbers.
+        """
+        iu, i_n = self._iu - n_uniform, self._in - n_normal
+        if iu < 0:
             self._u = self._rng.random(1024).tolist()
-        if len(self._n) < n_normal:
+            iu = 1024 - n_uniform
+        if i_n < 0:
             self._n = self._rng.standard_normal(1024).tolist()
-        cut_u, cut_n = len(self._u) - n_uniform, len(self._n) - n_normal
-        u, z = self._u[cut_u:], self._n[cut_n:]
-        del self._u[cut_u:], self._n[cut_n:]
-        return u, z
+            i_n = 1024 - n_normal
+        self._iu, self._in = iu, i_n
+        return self._u[iu : iu + n_uniform], self._n[i_n : i_n + n_normal]
 
 
 def _logistic(x: float) -> float:
@@ -78,7 +90,7 @@ class DetectionRecord:
     """When the frame is delivered [s]; None if it was dropped."""
     boxes: tuple[BoundingBox, ...]
     """What the detector reported (true detection and false positives) [px]."""
-    true_box_px: tuple[float, float, float, float] | None
+    true_box_px: _Box | None
     """Noise-free (x_min, y_min, x_max, y_max) of the visible silhouette, None if out of view."""
     probability: float
     """Chance of detecting the diver on this capture."""
@@ -95,7 +107,7 @@ class PoseRecord:
     capture_s: float
     ready_s: float | None
     shoulders: tuple[Shoulders, ...]
-    true_shoulders_px: tuple[float, float, float, float] | None
+    true_shoulders_px: _Box | None
     """Noise-free (u_left, v_left, u_right, v_right) [px], None if either is out of view."""
     shoulder_width_px: float
     """Noise-free apparent shoulder width [px] (0 when out of view)."""
@@ -107,10 +119,14 @@ class PoseRecord:
 class _Module:
     """Rate, latency, drops and the in-order delivery queue of one perception module."""
 
-    __slots__ = ("params", "period_s", "start_s", "slot", "next_s", "last_ready_s", "queue")
+    __slots__ = ("params", "period_s", "start_s", "slot", "next_s", "last_ready_s", "queue",
+                 "_lag_k")  # fmt: skip
 
-    def __init__(self, params: ModuleParams) -> None:
+    def __init__(self, params: ModuleParams, lag: LagParams) -> None:
         self.params = params
+        self._lag_k = (params.latency_s, params.latency_jitter_s, lag.latency_min_s,
+                       lag.spike_probability, lag.spike_min_s, lag.spike_max_s - lag.spike_min_s,
+                       params.drop_probability)  # fmt: skip
         self.period_s = 1.0 / params.rate_hz
         self.start_s = math.nan
         self.slot = 0
@@ -131,6 +147,23 @@ class _Module:
         self.next_s = self.start_s + self.slot * self.period_s - _SLOT_TOLERANCE_S
         return True
 
+    def ready_s(self, t_s: float, u: list[float], z: float) -> float | None:
+        """Delivery time [s] of a frame captured at ``t_s``, None if dropped (caller queues it).
+
+        Uniforms ``u``: drop, spike, spike size; normal ``z``: latency jitter.
+        """
+        latency_s, jitter_s, lat_min, spike_p, spike_min, spike_span, drop_p = self._lag_k
+        latency = latency_s + jitter_s * z
+        latency = lat_min if latency < lat_min else latency
+        if u[1] < spike_p:
+            latency += spike_min + spike_span * u[2]
+        if u[0] < drop_p:
+            return None
+        ready = t_s + latency
+        ready = self.last_ready_s if ready < self.last_ready_s else ready
+        self.last_ready_s = ready
+        return ready
+
 
 class SimPerception:
     """Simulated detector and pose estimator for one camera (see the module docstring).
@@ -149,7 +182,7 @@ class SimPerception:
         self.camera = camera
         self.profile = water_profile
         w = water_profile
-        d, p, lag = w.detector, w.pose, w.lag
+        d, p = w.detector, w.pose
         k = camera.width_px / w.reference_image_width_px  # pixel figures scale with the width
         self._ln_c0, self._c = math.log(w.inherent_contrast), w.beam_attenuation_per_m
         # Hot-path constants, unpacked into locals per frame (see water.py for their meaning).
@@ -165,19 +198,14 @@ class SimPerception:
             p.confidence_sigma, p.outlier_probability, p.outlier_sigma_fraction,
             p.outlier_confidence_factor, p.swap_probability,
         )  # fmt: skip
-        self._lag_k = (lag.latency_min_s, lag.spike_probability, lag.spike_min_s,
-                       lag.spike_max_s - lag.spike_min_s)  # fmt: skip
         self._p_no_fp = math.exp(-d.false_positives_per_frame)
         self._fp_k = (d.false_positive_size_min_px * k, d.false_positive_size_max_px * k,
                       0.5 * d.confidence_low, d.false_positive_confidence_max)  # fmt: skip
         f, cx, cy = camera.focal_length_px, camera.cx_px, camera.cy_px
+        self._img = (camera.width_px, camera.height_px, camera.near_m, f, cx, cy)
         kk = [[f, 0.0, cx], [0.0, f, cy], [-f, 0.0, -cx], [0.0, -f, -cy], [0.0, 0.0, 1.0]]
         self._kk_t = np.array(kk).T  # camera frame (x, y, z) -> (u z, v z, -u z, -v z, z)
         self._rng = rng
-        self.last_detection: DetectionRecord | None = None
-        """The detector's latest result (whether or not delivered yet)."""
-        self.last_pose: PoseRecord | None = None
-        """The pose estimator's latest result (whether or not delivered yet)."""
         self.reset()
 
     def reset(self, rng: np.random.Generator | None = None) -> None:
@@ -188,14 +216,18 @@ class SimPerception:
         self._det_rng, self._fp_rng, self._pose_rng, self._lag_rng = (
             _Stream(np.random.default_rng(s)) for s in seeds
         )
-        self._det = _Module(self.profile.detector)
-        self._pose = _Module(self.profile.pose)
+        self._det = _Module(self.profile.detector, self.profile.lag)
+        self._pose = _Module(self.profile.pose, self.profile.lag)
+        self._next_ready_s = math.inf  # earliest delivery among the queued frames
         self._stalls: list[tuple[float, float]] = []
         self._stall_start_s = self._stall_end_s = 0.0
         self._next_stall()
         self._next_event_s = -math.inf
-        self.last_detection = None
-        self.last_pose = None
+        # The latest records are built only when read: their fields, and the record once built.
+        self._det_fields: _DetFields | None = None
+        self._pose_fields: _PoseFields | None = None
+        self._det_record: DetectionRecord | None = None
+        self._pose_record: PoseRecord | None = None
 
     def _next_stall(self) -> None:
         lag = self.profile.lag
@@ -205,6 +237,20 @@ class SimPerception:
         self._stall_end_s = (
             self._stall_start_s + lag.stall_min_s + (lag.stall_max_s - lag.stall_min_s) * u_len
         )
+
+    @property
+    def last_detection(self) -> DetectionRecord | None:
+        """The detector's latest result (whether or not delivered yet)."""
+        if self._det_record is None and self._det_fields is not None:
+            self._det_record = DetectionRecord(*self._det_fields)
+        return self._det_record
+
+    @property
+    def last_pose(self) -> PoseRecord | None:
+        """The pose estimator's latest result (whether or not delivered yet)."""
+        if self._pose_record is None and self._pose_fields is not None:
+            self._pose_record = PoseRecord(*self._pose_fields)
+        return self._pose_record
 
     @property
     def stalls(self) -> list[tuple[float, float]]:
@@ -238,11 +284,14 @@ class SimPerception:
         while t_s >= self._stall_end_s:  # stalls that ended before now
             self._stalls.append((self._stall_start_s, self._stall_end_s))
             self._next_stall()
-        det_due, pose_due = self._det.due(t_s), self._pose.due(t_s)
-        self._next_event_s = min(self._det.next_s, self._pose.next_s)
+        det, pose = self._det, self._pose
+        det_due = t_s >= det.next_s and det.due(t_s)
+        pose_due = t_s >= pose.next_s and pose.due(t_s)
+        next_s = det.next_s if det.next_s < pose.next_s else pose.next_s
         if t_s >= self._stall_start_s:  # in a stall: the slots pass unprocessed
-            self._next_event_s = min(self._next_event_s, self._stall_end_s)
+            self._next_event_s = min(next_s, self._stall_end_s)
             return
+        self._next_event_s = next_s
         if not (det_due or pose_due):
             return
         # Shoulders in the camera frame, in plain floats: they sit at +-w/2 along the
@@ -257,44 +306,28 @@ class SimPerception:
         range_m = math.sqrt(mx * mx + my * my + mz * mz)
         ln_contrast = self._ln_c0 - self._c * range_m
         if det_due:
-            all_in_front = mz - diver.bounding_radius_m >= self.camera.near_m
             # Rows (u z, v z, -u z, -v z, z) in pixels: the extent is one max over columns.
-            rows = diver.silhouette_columns_in_frame(cam_pos_ned, np.dot(r_cam_to_ned, self._kk_t))
-            self._detect(t_s, rows, all_in_front, ln_contrast, range_m)
+            rows = diver.silhouette_columns_at(c0, c1, c2, np.dot(r_cam_to_ned, self._kk_t))
+            if not mz - diver.bounding_radius_m >= self._img[2]:  # some may be behind
+                rows = rows[:, rows[4] >= self._img[2]]
+            self._detect(t_s, rows, ln_contrast, range_m)
         if pose_due:
             half = 0.5 * diver.shoulder_width_m
             sn, se = -half * math.sin(psi), half * math.cos(psi)  # right shoulder - midpoint
             ax, ay, az = r00 * sn + r10 * se, r01 * sn + r11 * se, r02 * sn + r12 * se
             self._estimate_pose(t_s, mx, my, mz, ax, ay, az, ln_contrast, range_m)
 
-    def _deliver(
-        self, module: _Module, u: list[float], z: float, t_s: float, frame: PerceptionFrame
-    ) -> float | None:
-        """Drop or queue a frame (uniforms ``u``: drop, spike, spike size); its delivery time."""
-        lat_min, spike_p, spike_min, spike_span = self._lag_k
-        p = module.params
-        latency = p.latency_s + p.latency_jitter_s * z
-        latency = lat_min if latency < lat_min else latency
-        if u[1] < spike_p:
-            latency += spike_min + spike_span * u[2]
-        if u[0] < p.drop_probability:
-            return None
-        ready = t_s + latency
-        ready = module.last_ready_s if ready < module.last_ready_s else ready
-        module.last_ready_s = ready
+    def _queue(self, module: _Module, ready: float, t_s: float, frame: PerceptionFrame) -> None:
         module.queue.append((ready, t_s, frame))
-        return ready
+        if ready < self._next_ready_s:
+            self._next_ready_s = ready
 
-    def _detect(
-        self, t_s: float, rows: FloatArray, all_in_front: bool, ln_contrast: float, range_m: float
-    ) -> None:
-        """Detector on the silhouette as rows (u z, v z, -u z, -v z, z) (5, S) [px, m]."""
+    def _detect(self, t_s: float, rows: FloatArray, ln_contrast: float, range_m: float) -> None:
+        """Detector on the visible silhouette as rows (u z, v z, -u z, -v z, z) (5, S) [px, m]."""
         max_p, s50, s_scale, ln_c50, c_scale, floor, frac, c_low, c_span, c_sigma = self._det_k
-        w_img, h_img = self.camera.width_px, self.camera.height_px
+        w_img, h_img = self._img[0], self._img[1]
         u, z = self._det_rng.draw(4, 6)  # detect, drop, spike, spike size | 4 corners, conf, lag
-        if not all_in_front:
-            rows = rows[:, rows[4] >= self.camera.near_m]
-        true_box: tuple[float, float, float, float] | None = None
+        true_box: _Box | None = None
         probability = 0.0
         boxes: list[BoundingBox] = []
         if rows.shape[1]:
@@ -324,11 +357,13 @@ class SimPerception:
         if u_fp > self._p_no_fp:
             boxes.extend(self._false_positives(u_fp))
             boxes.sort(key=lambda box: -box.confidence)
-        frame = PerceptionFrame(t_s, w_img, h_img, boxes=tuple(boxes))
-        ready = self._deliver(self._det, u, z[5], t_s, frame)
-        self.last_detection = DetectionRecord(
-            t_s, ready, frame.boxes or (), true_box, probability, math.exp(ln_contrast), range_m
-        )
+        found = tuple(boxes)
+        ready = self._det.ready_s(t_s, u, z[5])
+        if ready is not None:
+            self._queue(self._det, ready, t_s, PerceptionFrame(t_s, w_img, h_img, boxes=found))
+        contrast = math.exp(ln_contrast)
+        self._det_fields = (t_s, ready, found, true_box, probability, contrast, range_m)
+        self._det_record = None
 
     def _false_positives(self, u: float) -> list[BoundingBox]:
         """A Poisson number of random boxes, k >= 1 here, by inverting the CDF at ``u``."""
@@ -356,15 +391,13 @@ class SimPerception:
         """Shoulders at m -+ a (camera frame [m]): resolvable, then noisy, maybe swapped."""
         (max_p, w50, w_scale, ln_c50, c_scale, floor, frac, c_low, c_span, c_sigma,
          p_out, out_frac, out_conf, p_swap) = self._pose_k  # fmt: skip
-        cam = self.camera
-        w_img, h_img, near = cam.width_px, cam.height_px, cam.near_m
+        w_img, h_img, near, f, cx, cy = self._img
         u, z = self._pose_rng.draw(7, 9)  # available, outlier, side, swap, drop, spike, size
         lz, rz = mz - az, mz + az
-        true_px: tuple[float, float, float, float] | None = None
+        true_px: _Box | None = None
         width_px = probability = 0.0
         found: tuple[Shoulders, ...] = ()
         if lz >= near and rz >= near:
-            f, cx, cy = cam.focal_length_px, cam.cx_px, cam.cy_px
             ul, vl = f * (mx - ax) / lz + cx, f * (my - ay) / lz + cy
             ur, vr = f * (mx + ax) / rz + cx, f * (my + ay) / rz + cy
             if (
@@ -401,11 +434,13 @@ class SimPerception:
                                      min(max(conf_r, 0.0), 1.0))  # fmt: skip
                     pair = Shoulders(right, left) if u[3] < p_swap else Shoulders(left, right)
                     found = (pair,)
-        frame = PerceptionFrame(t_s, w_img, h_img, shoulders=found)
-        ready = self._deliver(self._pose, u[4:], z[8], t_s, frame)
-        self.last_pose = PoseRecord(
-            t_s, ready, found, true_px, width_px, probability, math.exp(ln_contrast), range_m
-        )
+        ready = self._pose.ready_s(t_s, u[4:], z[8])
+        if ready is not None:
+            frame = PerceptionFrame(t_s, w_img, h_img, shoulders=found)
+            self._queue(self._pose, ready, t_s, frame)
+        contrast = math.exp(ln_contrast)
+        self._pose_fields = (t_s, ready, found, true_px, width_px, probability, contrast, range_m)
+        self._pose_record = None
 
     def poll(self, t_s: float) -> list[PerceptionFrame]:
         """Frames delivered by ``t_s`` [s], timestamped with their capture time, in capture order.
@@ -414,15 +449,16 @@ class SimPerception:
         frame with an earlier capture time can arrive after a later one of the
         other module (the two run independently).
         """
-        det_q, pose_q = self._det.queue, self._pose.queue
-        det_ready = bool(det_q) and det_q[0][0] <= t_s
-        if not (det_ready or (pose_q and pose_q[0][0] <= t_s)):
+        if t_s < self._next_ready_s:
             return []
+        det_q, pose_q = self._det.queue, self._pose.queue
         out: list[tuple[float, int, PerceptionFrame]] = []
         for order, q in ((0, det_q), (1, pose_q)):
             while q and q[0][0] <= t_s:
                 _, capture_s, frame = q.popleft()
                 out.append((capture_s, order, frame))
+        det_s, pose_s = det_q[0][0] if det_q else math.inf, pose_q[0][0] if pose_q else math.inf
+        self._next_ready_s = det_s if det_s < pose_s else pose_s
         if len(out) > 1:
             out.sort(key=lambda item: (item[0], item[1]))
         return [frame for _, _, frame in out]
