@@ -201,6 +201,8 @@ class Diver:
         self.silhouette_names: tuple[str, ...] = names
         """Names of the rows of :meth:`silhouette_ned` (keypoints first)."""
         self._rng: np.random.Generator | None = None
+        self._ou_for: DriftParams | None = None  # drift whose step constants _ou_k holds
+        self._ou_k: tuple[float, ...] = (0.0,) * 13
         self._init_state()
 
     def _init_state(self) -> None:
@@ -240,19 +242,23 @@ class Diver:
         d = self.drift
         if d is None or self._rng is None:
             raise InputError("a drifting diver needs reset(rng) before it moves")
-        a = math.exp(-d.step_s / d.time_constant_s)
-        b = math.sqrt(1.0 - a * a)
+        if self._ou_for is not d:  # a, then b sigma, -3 sigma, 3 sigma for n, e, d, heading
+            a = math.exp(-d.step_s / d.time_constant_s)
+            b = math.sqrt(1.0 - a * a)
+            sigmas = (*d.position_sigma_m, d.heading_sigma_rad)
+            self._ou_k = (a, *(k for s in sigmas for k in (b * s, -3.0 * s, 3.0 * s)))
+            self._ou_for = d
+        a, bn, ln, hn, be, le, he, bd, ld, hd, bh, lh, hh = self._ou_k
         if len(self._normals) < 4:
             self._normals = self._rng.standard_normal(1024).tolist()
         z = self._normals
-        (sn, se, sd), sh = d.position_sigma_m, d.heading_sigma_rad
-        n, e, dn, h = self._ou_next
-        self._ou_prev = self._ou_next
+        n, e, dn, h = self._ou_prev = self._ou_next
+        # Each offset x -> a x + b sigma z, clipped to +-3 sigma.
         self._ou_next = (
-            max(-3.0 * sn, min(3.0 * sn, a * n + b * sn * z.pop())),
-            max(-3.0 * se, min(3.0 * se, a * e + b * se * z.pop())),
-            max(-3.0 * sd, min(3.0 * sd, a * dn + b * sd * z.pop())),
-            max(-3.0 * sh, min(3.0 * sh, a * h + b * sh * z.pop())),
+            max(ln, min(hn, a * n + bn * z.pop())),
+            max(le, min(he, a * e + be * z.pop())),
+            max(ld, min(hd, a * dn + bd * z.pop())),
+            max(lh, min(hh, a * h + bh * z.pop())),
         )
 
     def _evaluate(self) -> None:

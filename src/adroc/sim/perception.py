@@ -75,9 +75,21 @@ class _Stream:
         self._iu, self._in = iu, i_n
         return self._u[iu : iu + n_uniform], self._n[i_n : i_n + n_normal]
 
+    def uniform(self) -> float:
+        """One uniform, the same as ``draw(1, 0)[0][0]``."""
+        self._iu -= 1
+        if self._iu < 0:
+            self._u = self._rng.random(1024).tolist()
+            self._iu = 1023
+        return self._u[self._iu]
 
-def _logistic(x: float) -> float:
-    return 1.0 / (1.0 + math.exp(-x if x > -50.0 else 50.0))
+
+def _logistic2(x: float, y: float) -> float:
+    """The product of two logistics (in one call: this runs on every frame)."""
+    exp = math.exp
+    return (1.0 / (1.0 + exp(-x if x > -50.0 else 50.0))) * (
+        1.0 / (1.0 + exp(-y if y > -50.0 else 50.0))
+    )
 
 
 @dataclass(frozen=True, slots=True)
@@ -308,19 +320,15 @@ class SimPerception:
         if det_due:
             # Rows (u z, v z, -u z, -v z, z) in pixels: the extent is one max over columns.
             rows = diver.silhouette_columns_at(c0, c1, c2, np.dot(r_cam_to_ned, self._kk_t))
-            if not mz - diver.bounding_radius_m >= self._img[2]:  # some may be behind
-                rows = rows[:, rows[4] >= self._img[2]]
+            near = self._img[2]
+            if not mz - diver.bounding_radius_m >= near and not rows[4].min() >= near:
+                rows = rows[:, rows[4] >= near]  # keep the points in front of the camera
             self._detect(t_s, rows, ln_contrast, range_m)
         if pose_due:
             half = 0.5 * diver.shoulder_width_m
             sn, se = -half * math.sin(psi), half * math.cos(psi)  # right shoulder - midpoint
             ax, ay, az = r00 * sn + r10 * se, r01 * sn + r11 * se, r02 * sn + r12 * se
             self._estimate_pose(t_s, mx, my, mz, ax, ay, az, ln_contrast, range_m)
-
-    def _queue(self, module: _Module, ready: float, t_s: float, frame: PerceptionFrame) -> None:
-        module.queue.append((ready, t_s, frame))
-        if ready < self._next_ready_s:
-            self._next_ready_s = ready
 
     def _detect(self, t_s: float, rows: FloatArray, ln_contrast: float, range_m: float) -> None:
         """Detector on the visible silhouette as rows (u z, v z, -u z, -v z, z) (5, S) [px, m]."""
@@ -337,8 +345,8 @@ class SimPerception:
             if x1 > x0 and y1 > y0:
                 true_box = (x0, y0, x1, y1)
                 bw, bh = x1 - x0, y1 - y0
-                quality = _logistic((math.sqrt(bw * bh) - s50) / s_scale) * _logistic(
-                    (ln_contrast - ln_c50) / c_scale
+                quality = _logistic2(
+                    (math.sqrt(bw * bh) - s50) / s_scale, (ln_contrast - ln_c50) / c_scale
                 )
                 probability = max_p * quality
                 if u[3] < probability:
@@ -353,14 +361,15 @@ class SimPerception:
                         w_img if b > w_img else b, h_img if d > h_img else d,
                         0.0 if conf < 0.0 else 1.0 if conf > 1.0 else conf,
                     ))  # fmt: skip
-        (u_fp,), _ = self._fp_rng.draw(1, 0)
+        u_fp = self._fp_rng.uniform()
         if u_fp > self._p_no_fp:
             boxes.extend(self._false_positives(u_fp))
             boxes.sort(key=lambda box: -box.confidence)
         found = tuple(boxes)
         ready = self._det.ready_s(t_s, u, z[5])
         if ready is not None:
-            self._queue(self._det, ready, t_s, PerceptionFrame(t_s, w_img, h_img, boxes=found))
+            self._det.queue.append((ready, t_s, PerceptionFrame(t_s, w_img, h_img, found)))
+            self._next_ready_s = min(self._next_ready_s, ready)
         contrast = math.exp(ln_contrast)
         self._det_fields = (t_s, ready, found, true_box, probability, contrast, range_m)
         self._det_record = None
@@ -408,9 +417,7 @@ class SimPerception:
             ):
                 true_px = (ul, vl, ur, vr)
                 width_px = math.hypot(ur - ul, vr - vl)
-                quality = _logistic((width_px - w50) / w_scale) * _logistic(
-                    (ln_contrast - ln_c50) / c_scale
-                )
+                quality = _logistic2((width_px - w50) / w_scale, (ln_contrast - ln_c50) / c_scale)
                 probability = max_p * quality
                 if u[0] < probability:
                     sigma = floor + frac * width_px
@@ -436,8 +443,8 @@ class SimPerception:
                     found = (pair,)
         ready = self._pose.ready_s(t_s, u[4:], z[8])
         if ready is not None:
-            frame = PerceptionFrame(t_s, w_img, h_img, shoulders=found)
-            self._queue(self._pose, ready, t_s, frame)
+            self._pose.queue.append((ready, t_s, PerceptionFrame(t_s, w_img, h_img, None, found)))
+            self._next_ready_s = min(self._next_ready_s, ready)
         contrast = math.exp(ln_contrast)
         self._pose_fields = (t_s, ready, found, true_px, width_px, probability, contrast, range_m)
         self._pose_record = None
