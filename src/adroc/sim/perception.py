@@ -28,6 +28,7 @@ from __future__ import annotations
 import math
 from collections import deque
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -40,11 +41,6 @@ from adroc.types import BoundingBox, Keypoint, PerceptionFrame, Shoulders
 FloatArray = NDArray[np.float64]
 _max_cols = np.maximum.reduce
 _Box = tuple[float, float, float, float]
-# Fields of the latest records (in the records' order).
-_DetFields = tuple[float, float | None, tuple[BoundingBox, ...], _Box | None, float, float, float]
-_PoseFields = tuple[
-    float, float | None, tuple[Shoulders, ...], _Box | None, float, float, float, float
-]
 _SLOT_TOLERANCE_S = 1e-9
 
 
@@ -60,11 +56,8 @@ class _Stream:
         self._iu = self._in = 0  # draws still unused: the buffers' first _iu and _in
 
     def draw(self, n_uniform: int, n_normal: int) -> tuple[list[float], list[float]]:
-        """``n_uniform`` uniforms in [0, 1) and ``n_normal`` standard normals.
-
-        Each comes off the end of the unused part of its buffer; a buffer too
-        short for a draw is discarded and refilled with 1024 fresh numbers.
-        """
+        """``n_uniform`` uniforms in [0, 1) and ``n_normal`` standard normals, as lists."""
+        # Off the end of each buffer's unused part; one too short is refilled, its rest lost.
         iu, i_n = self._iu - n_uniform, self._in - n_normal
         if iu < 0:
             self._u = self._rng.random(1024).tolist()
@@ -131,11 +124,9 @@ class PoseRecord:
 class _Module:
     """Rate, latency, drops and the in-order delivery queue of one perception module."""
 
-    __slots__ = ("params", "period_s", "start_s", "slot", "next_s", "last_ready_s", "queue",
-                 "_lag_k")  # fmt: skip
+    __slots__ = ("_lag_k", "period_s", "start_s", "slot", "next_s", "last_ready_s", "queue")
 
     def __init__(self, params: ModuleParams, lag: LagParams) -> None:
-        self.params = params
         self._lag_k = (params.latency_s, params.latency_jitter_s, lag.latency_min_s,
                        lag.spike_probability, lag.spike_min_s, lag.spike_max_s - lag.spike_min_s,
                        params.drop_probability)  # fmt: skip
@@ -160,10 +151,7 @@ class _Module:
         return True
 
     def ready_s(self, t_s: float, u: list[float], z: float) -> float | None:
-        """Delivery time [s] of a frame captured at ``t_s``, None if dropped (caller queues it).
-
-        Uniforms ``u``: drop, spike, spike size; normal ``z``: latency jitter.
-        """
+        """When a frame captured at ``t_s`` arrives [s], None if dropped (u: drop, spike, size)."""
         latency_s, jitter_s, lat_min, spike_p, spike_min, spike_span, drop_p = self._lag_k
         latency = latency_s + jitter_s * z
         latency = lat_min if latency < lat_min else latency
@@ -236,8 +224,8 @@ class SimPerception:
         self._next_stall()
         self._next_event_s = -math.inf
         # The latest records are built only when read: their fields, and the record once built.
-        self._det_fields: _DetFields | None = None
-        self._pose_fields: _PoseFields | None = None
+        self._det_fields: tuple[Any, ...] | None = None  # in DetectionRecord's order
+        self._pose_fields: tuple[Any, ...] | None = None  # in PoseRecord's order
         self._det_record: DetectionRecord | None = None
         self._pose_record: PoseRecord | None = None
 
@@ -409,24 +397,16 @@ class SimPerception:
         if lz >= near and rz >= near:
             ul, vl = f * (mx - ax) / lz + cx, f * (my - ay) / lz + cy
             ur, vr = f * (mx + ax) / rz + cx, f * (my + ay) / rz + cy
-            if (
-                0.0 <= ul <= w_img
-                and 0.0 <= ur <= w_img
-                and 0.0 <= vl <= h_img
-                and 0.0 <= vr <= h_img
-            ):
+            in_u = 0.0 <= ul <= w_img and 0.0 <= ur <= w_img
+            if in_u and 0.0 <= vl <= h_img and 0.0 <= vr <= h_img:
                 true_px = (ul, vl, ur, vr)
                 width_px = math.hypot(ur - ul, vr - vl)
                 quality = _logistic2((width_px - w50) / w_scale, (ln_contrast - ln_c50) / c_scale)
                 probability = max_p * quality
                 if u[0] < probability:
                     sigma = floor + frac * width_px
-                    ul, vl, ur, vr = (
-                        ul + sigma * z[0],
-                        vl + sigma * z[1],
-                        ur + sigma * z[2],
-                        vr + sigma * z[3],
-                    )
+                    ul, vl = ul + sigma * z[0], vl + sigma * z[1]
+                    ur, vr = ur + sigma * z[2], vr + sigma * z[3]
                     base = c_low + c_span * quality
                     conf_l, conf_r = base + c_sigma * z[6], base + c_sigma * z[7]
                     if u[1] < p_out:  # one joint far off, reported less confidently
