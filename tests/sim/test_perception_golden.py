@@ -119,8 +119,15 @@ GOLDEN = {
 }
 
 
+REFERENCE_NUMPY = "2.4.6"
+"""The numpy (and so OpenBLAS) build the hashes were recorded with; BLAS products may round
+differently in another build, so the hashes are only compared under this one."""
+
+
 @pytest.mark.parametrize(("case", "seed"), sorted(GOLDEN))
 def test_perception_outputs_are_bit_identical_to_the_recorded_ones(case: str, seed: int) -> None:
+    if np.__version__ != REFERENCE_NUMPY:
+        pytest.skip(f"hashes recorded with numpy {REFERENCE_NUMPY}, this is {np.__version__}")
     assert fingerprint(case, seed) == GOLDEN[(case, seed)]
 
 
