@@ -100,8 +100,9 @@ def test_every_velocity_decays_without_thrust_or_current() -> None:
 def test_rk4_converges_when_the_step_is_halved() -> None:
     # A 10 s manoeuvre with all three command axes, lagged thrust and a current, from a
     # tilted start.  Measured: halving dt from 0.02 s to 0.01 s changes the final state by
-    # 4.5e-7 (LoCO) and 6.0e-6 (BlueROV2), and the change shrinks by ~11x and ~20x again
-    # from 0.01 s to 0.005 s (fourth order, less where quadratic drag crosses zero).
+    # 6.7e-7 (LoCO, with its 2 cm CG offset) and 6.0e-6 (BlueROV2), and the change shrinks by
+    # ~11x and ~20x again from 0.01 s to 0.005 s (fourth order, less where quadratic drag
+    # crosses zero).
     cmd = Command(0.6, 0.3, 0.2)
     for profile, bound in ((LOCO, 1e-6), (BLUEROV2, 1e-5)):
         coarse, fine, finer = (
