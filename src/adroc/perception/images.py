@@ -10,8 +10,10 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
+from adroc.config_perception import PoseConfig
 from adroc.errors import InputError
 from adroc.perception.base import Image
+from adroc.types import BoundingBox
 
 
 class FrameError(InputError):
@@ -94,3 +96,15 @@ def crop_to_box(image: Image, x_min: float, y_min: float, x_max: float, y_max: f
     if x1 - x0 < 2 or y1 - y0 < 2:
         return image, 0, 0
     return np.ascontiguousarray(image[y0:y1, x0:x1]), x0, y0
+
+
+def pose_input(
+    image: Image, box: BoundingBox | None, config: PoseConfig
+) -> tuple[Image, int, int]:
+    """The image a pose estimator should see: cropped to the box when configured to be.
+
+    Returns the image and the offset (x, y) to add to keypoints found in it.
+    """
+    if box is None or not config.crop_to_box:
+        return image, 0, 0
+    return crop_to_box(image, box.x_min, box.y_min, box.x_max, box.y_max, config.crop_margin)

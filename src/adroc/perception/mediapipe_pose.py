@@ -21,7 +21,7 @@ from typing import Any
 from adroc.perception._deps import import_mediapipe
 from adroc.perception.base import Image
 from adroc.perception.config import PoseConfig
-from adroc.perception.images import crop_to_box
+from adroc.perception.images import pose_input
 from adroc.types import BoundingBox, Keypoint, Shoulders
 
 LEFT_SHOULDER = 11
@@ -62,10 +62,7 @@ class MediaPipePose:
         """The one person's shoulders, or () when BlazePose finds nobody."""
         if self._pose is None:
             raise RuntimeError("MediaPipePose.setup() has not been called")
-        x_off = y_off = 0
-        if box is not None and self.config.crop_to_box:
-            image, x_off, y_off = crop_to_box(image, box.x_min, box.y_min, box.x_max, box.y_max,
-                                              self.config.crop_margin)  # fmt: skip
+        image, x_off, y_off = pose_input(image, box, self.config)
         result = self._pose.process(image)
         landmarks = result.pose_landmarks
         if landmarks is None:

@@ -19,7 +19,7 @@ from adroc.errors import InputError
 from adroc.perception._onnx import OnnxModel, load_onnx
 from adroc.perception.base import Image
 from adroc.perception.config import PoseConfig
-from adroc.perception.images import crop_to_box
+from adroc.perception.images import pose_input
 from adroc.perception.yolo import nms
 from adroc.types import BoundingBox, Keypoint, Shoulders
 
@@ -55,10 +55,7 @@ class OnnxPose:
         """Shoulders of every person found, most confident first."""
         if self.model is None:
             raise RuntimeError("OnnxPose.setup() has not been called")
-        x_off = y_off = 0
-        if box is not None and self.config.crop_to_box:
-            image, x_off, y_off = crop_to_box(image, box.x_min, box.y_min, box.x_max, box.y_max,
-                                              self.config.crop_margin)  # fmt: skip
+        image, x_off, y_off = pose_input(image, box, self.config)
         out, transform = self.model.run(image)
         if out.ndim != 3 or out.shape[1] != POSE_CHANNELS:
             raise InputError(
