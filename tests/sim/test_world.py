@@ -121,3 +121,15 @@ def test_the_cheap_distance_equals_the_true_distance():
     for _ in range(40):
         env.step(Command(surge=0.4, yaw=0.2))
     assert env.distance_m() == pytest.approx(env.truth()[0], rel=1e-12)
+
+
+def test_a_written_log_reads_back_to_the_same_bytes(tmp_path):
+    from adroc.sim.log import read_log_csv
+
+    r = run_adroc(Scenario(distance_m=3.0, time_limit_s=5.0), PAPER, seed=9)
+    first = tmp_path / "a.csv"
+    r.log.write_csv(first)
+    again = tmp_path / "b.csv"
+    read_log_csv(first).write_csv(again)
+    assert again.read_bytes() == first.read_bytes()
+    assert r.image_size_px == (640, 480)

@@ -99,13 +99,14 @@ def run(args: argparse.Namespace) -> int:
 
         title = (f"{args.distance:g} m, {args.angle:g}°, {args.pool}, "
                  f"{100 * args.shoulder_width:.0f} cm, preset {config.name}, seed {args.seed}")
-        timeline_figure(result.log, out / "timeline.png", width_px=640, height_px=480,
+        width, height = result.image_size_px
+        timeline_figure(result.log, out / "timeline.png", width_px=width, height_px=height,
                         title=title)
         trajectory_figure(result.log, out / "trajectory.png",
                           ideal_distance_m=result.ideal_distance_m, title=title)
         if animate:
-            camera_animation(result.log.view, out / "camera_view.gif", width_px=640,
-                             height_px=480, keypoint_names=KEYPOINT_NAMES, fps=5.0)
+            camera_animation(result.log.view, out / "camera_view.gif", width_px=width,
+                             height_px=height, keypoint_names=KEYPOINT_NAMES, fps=5.0)
     verdict = "success" if outcome.success else f"failure ({outcome.failure})"
     print(f"{verdict}: {result.final_state.value} at {outcome.time_s:.1f} s, "
           f"distance {result.final_distance_m:.2f} m (ideal {result.ideal_distance_m:.2f} m), "

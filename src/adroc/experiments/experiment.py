@@ -129,7 +129,7 @@ def _write_outputs(name: str, config: AdrocConfig, out_dir: Path, rows: list[dic
         if name == "pool":
             success_figure(summary, out_dir / "success.png", label=f"sim ({config.name})")
         time_figure(rows, out_dir / "times.png")
-        _example_timelines(config, out_dir, rows, protocol)
+        _example_timelines(config, out_dir, rows, protocol, vehicle)
     return summary
 
 
@@ -169,7 +169,7 @@ def _limits_table(summary: dict[str, Any], seed: int, rows: Sequence[dict[str, s
 
 
 def _example_timelines(config: AdrocConfig, out_dir: Path, rows: Sequence[dict[str, str]],
-                       protocol: Sequence[TrialSpec]) -> None:
+                       protocol: Sequence[TrialSpec], vehicle: str) -> None:
     """Re-run one success and one failure with logging and draw their timelines."""
     from adroc.sim.world import run_adroc
     from adroc.viz.sim_plots import timeline_figure
@@ -184,13 +184,14 @@ def _example_timelines(config: AdrocConfig, out_dir: Path, rows: Sequence[dict[s
         if row is None:
             continue
         spec = by_key[row["key"]]
-        result = run_adroc(scenario_for(spec), config, seed=int(row["seed"]), log=True)
+        result = run_adroc(scenario_for(spec, vehicle), config, seed=int(row["seed"]), log=True)
         assert result.log is not None
         failure = row["failure"] or "success"
         title = (f"{label}: {spec.diver_id} ({100 * spec.shoulder_width_m:.1f} cm), "
                  f"{spec.pool}, {spec.distance_m:g} m, {spec.angle_deg:g}°: {failure}")
-        timeline_figure(result.log, out_dir / f"timeline_{label}.png", width_px=640,
-                        height_px=480, title=title)
+        width, height = result.image_size_px
+        timeline_figure(result.log, out_dir / f"timeline_{label}.png", width_px=width,
+                        height_px=height, title=title)
 
 
 def _pick(rows: Sequence[dict[str, str]], *, success: bool, distance: float, angle: float

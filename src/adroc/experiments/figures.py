@@ -7,6 +7,7 @@ from pathlib import Path
 from typing import Any
 
 from adroc.experiments.summary import PAPER_TABLE
+from adroc.viz.sim_plots import pyplot
 
 GROUPS = (
     ("by_distance", ("3", "6", "9"), "initial distance [m]"),
@@ -15,15 +16,9 @@ GROUPS = (
 )
 
 
-def _pyplot() -> Any:
-    from adroc.viz.sim_plots import _pyplot as get
-
-    return get()
-
-
 def success_figure(summary: dict[str, Any], path: Path, *, label: str = "simulation") -> None:
     """Success rate by distance, angle and pool: ours (with Wilson 95 % CI) beside the paper's."""
-    plt = _pyplot()
+    plt = pyplot()
     fig, axes = plt.subplots(1, 3, figsize=(11, 3.6), sharey=True)
     for ax, (section, keys, xlabel) in zip(axes, GROUPS, strict=True):
         xs = range(len(keys))
@@ -48,7 +43,7 @@ def success_figure(summary: dict[str, Any], path: Path, *, label: str = "simulat
 
 def time_figure(rows: Sequence[dict[str, Any]], path: Path) -> None:
     """Distributions of trial time and of time / physical lower bound, by initial distance."""
-    plt = _pyplot()
+    plt = pyplot()
     fig, axes = plt.subplots(1, 2, figsize=(10, 3.6))
     dists = sorted({float(r["distance_m"]) for r in rows})
     for ax, col, ylabel in ((axes[0], "time_s", "trial time [s]"),

@@ -18,7 +18,6 @@ PAPER_TABLE: dict[str, dict[str, tuple[float, float]]] = {
 PAPER_FAILURES = {"search": 12, "early_conclusion": 11, "no_conclusion": 7}
 CLOSE_PASS_M = 0.5
 """A trial whose vehicle came within this of the diver's shoulders counts as a close pass [m]."""
-PAPER_N = {"overall": 162, "clear": 108, "cloudy": 54, "distance": 54, "angle": 54}
 
 
 def wilson_interval(successes: int, n: int, z: float = 1.959963984540054) -> tuple[float, float]:

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import csv
 import math
-from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -106,8 +105,3 @@ def read_log_csv(path: Path) -> RunLog:
             log.append(tuple(v if c in text_cols else _num(v) for c, v in zip(header, values,
                                                                              strict=True)))
     return log
-
-
-def empty(n: int) -> Sequence[float]:
-    """A run of ``n`` empty numeric cells."""
-    return (math.nan,) * n

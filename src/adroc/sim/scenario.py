@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from adroc._validate import check_finite, check_in_range, check_non_negative, check_positive
+from adroc._validate import check_in_range, check_non_negative, check_positive
 from adroc.errors import ConfigError
 
 DIVER_MOTIONS = ("hover", "static", "swim")
@@ -93,7 +93,6 @@ class Scenario:
             raise ConfigError(
                 f"scenario.max_search_entries must be >= 0, got {self.max_search_entries!r}"
             )
-        check_finite(self.diver_speed_m_s, "scenario.diver_speed_m_s")
 
     @property
     def start_heading_rad(self) -> float:

@@ -20,7 +20,6 @@ from adroc.config import AdrocConfig
 from adroc.core.adroc import Adroc
 from adroc.sim.camera import CAMERA_TO_BODY, Camera, camera_to_ned
 from adroc.sim.diver import (
-    KEYPOINT_NAMES,
     LEFT_SHOULDER,
     RIGHT_SHOULDER,
     Diver,
@@ -236,6 +235,8 @@ class SimResult:
     distance_at_conclude_m: float | None
     ideal_distance_m: float
     search_entries: int
+    image_size_px: tuple[int, int]
+    """The camera's (width, height) [px], for drawing the log."""
     min_distance_m: float
     """Closest camera-to-diver distance during the run (checked at 10 Hz) [m]."""
     log: RunLog | None
@@ -357,6 +358,7 @@ def run_adroc(
         ideal_distance_m=ideal_distance_m(env.camera, scenario.shoulder_width_m,
                                           config.drp.pose_target_ratio),
         search_entries=sm.search_entries_after_approach,
+        image_size_px=(env.camera.width_px, env.camera.height_px),
         min_distance_m=min(min_distance, env.distance_m()),
         log=rl,
         rejections=dict(adroc.estimator.rejections.counts),
@@ -402,4 +404,4 @@ def _view_frame(env: DiverApproachEnv, t: float, t_start: float, box: tuple[floa
     )
 
 
-__all__ = ["KEYPOINT_NAMES", "DiverApproachEnv", "Observation", "SimResult", "run_adroc"]
+__all__ = ["DiverApproachEnv", "Observation", "SimResult", "run_adroc"]

@@ -49,7 +49,8 @@ STATE_COLOURS = {
 }
 
 
-def _pyplot() -> Any:
+def pyplot() -> Any:
+    """matplotlib.pyplot on the Agg backend, or DependencyNotInstalled naming the extra."""
     try:
         import matplotlib
 
@@ -76,7 +77,7 @@ def timeline_figure(
     log: RunLogLike, path: Path, *, width_px: int, height_px: int, title: str = ""
 ) -> None:
     """PD error, target-point errors and state bands over time, as in the paper's Fig. 4."""
-    plt = _pyplot()
+    plt = pyplot()
     t = log.column("time_s")
     pd = log.column("drp_pseudo_distance")
     tx, ty = log.column("drp_target_x"), log.column("drp_target_y")
@@ -112,7 +113,7 @@ def trajectory_figure(
     log: RunLogLike, path: Path, *, ideal_distance_m: float, title: str = ""
 ) -> None:
     """Top-down view (east right, north up): vehicle path and heading, diver and ideal ring."""
-    plt = _pyplot()
+    plt = pyplot()
     x, y, yaw = log.column("x_m"), log.column("y_m"), log.column("yaw_rad")
     dx, dy = log.column("diver_x_m"), log.column("diver_y_m")
     dpsi = log.column("diver_heading_rad")
@@ -162,7 +163,7 @@ def camera_animation(
     fps: float = 10.0,
 ) -> None:
     """An animated GIF of the camera view: diver skeleton, box, shoulders, DRP circle, state."""
-    plt = _pyplot()
+    plt = pyplot()
     from matplotlib.animation import FuncAnimation, PillowWriter
 
     index = {n: i for i, n in enumerate(keypoint_names)}
