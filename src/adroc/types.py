@@ -130,6 +130,8 @@ class DRP:
 
 
 def _unit(value: float) -> float:
+    if type(value) is float and -1.0 <= value <= 1.0:
+        return value  # already a finite float in range (the common case)
     if not math.isfinite(value):
         return 0.0
     return max(-1.0, min(1.0, float(value)))
@@ -158,6 +160,18 @@ class Command:
     def zero(cls) -> Command:
         """The neutral command."""
         return _ZERO
+
+    @classmethod
+    def _unchecked(cls, surge: float, yaw: float, pitch: float) -> Command:
+        """Build without sanitising: every axis must already be a finite float in [-1, 1].
+
+        For callers that clamp their own output (the approach controller).
+        """
+        cmd = object.__new__(cls)
+        object.__setattr__(cmd, "surge", surge)
+        object.__setattr__(cmd, "yaw", yaw)
+        object.__setattr__(cmd, "pitch", pitch)
+        return cmd
 
     def capped(self, cap: float) -> Command:
         """Return this command with every axis clamped to [-cap, cap] (itself if already)."""

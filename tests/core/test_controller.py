@@ -37,6 +37,13 @@ def test_speed_cap_applies_in_both_directions_on_every_axis():
     assert (close.surge, close.yaw, close.pitch) == (-0.6, -0.6, -0.6)
 
 
+def test_an_integer_speed_cap_still_gives_float_axes():
+    c = ApproachController(p_only(speed_cap=1, gain=10.0))
+    c.enable(True)
+    cmd = c.update(drp_at(0.0, ex=0.5, ey=-0.5, pd=-10.0), 0.0)
+    assert repr(cmd) == "Command(surge=1.0, yaw=1.0, pitch=1.0)"
+
+
 def test_computes_while_disabled_but_emits_only_when_enabled():
     c = ApproachController(p_only())
     cmd = c.update(drp_at(0.0, pd=0.5), 0.0)

@@ -202,6 +202,26 @@ def test_out_of_order_and_non_finite_frames_are_rejected_and_counted():
     assert d is not None and d.target_x_px == 150.0
 
 
+@pytest.mark.parametrize(
+    ("w", "h", "ok"),
+    [
+        (640, 480, True),
+        (640.0, 480.0, True),
+        (1, 999_999, True),
+        (0, 480, False),
+        (640, 10**6, False),
+        pytest.param(10**400, 480, False, id="int-too-large-for-a-float"),  # no OverflowError
+        (True, 480, False),
+        (float("nan"), 480, False),
+        ("640", 480, False),
+    ],
+)
+def test_image_sizes_are_validated_whatever_their_type(w, h, ok):
+    est = DRPEstimator(DRPConfig())
+    assert est.observe(frame(0.0, boxes=[box(0, 0, 1, 1)], w=w, h=h)) is ok
+    assert est.rejections.counts == ({} if ok else {"frame_image_size_invalid": 1})
+
+
 def test_errors_follow_eqs_2_to_4():
     est = DRPEstimator(DRPConfig())
     est.observe(frame(0.0, poses=[shoulders(448, 360, 512, 360)]))

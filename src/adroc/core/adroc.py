@@ -19,6 +19,10 @@ from adroc.core.filters import DRPFilter, PassThrough
 from adroc.core.state_machine import StateMachine
 from adroc.types import DRP, Command, PerceptionFrame, State
 
+# Hot-path aliases: on Python 3.11 every `State.X` lookup goes through EnumType.__getattr__
+# (several times slower than a global); 3.12 dropped that hook.
+_SEARCH, _APPROACH = State.SEARCH, State.APPROACH
+
 
 @dataclass(frozen=True, slots=True)
 class AdrocStatus:
@@ -103,7 +107,6 @@ class Adroc:
         if t < self._next_due:
             return self._command
         due, k, t0, periods = self._due, self._k, self._t0, self._periods
-        ticks = (self._drp_tick, self._state_tick, self._control_tick)
         while True:
             # Lowest time first; at equal times DRP, then state machine, then controller.
             i = 0
@@ -116,7 +119,12 @@ class Adroc:
                 break
             k[i] += 1
             due[i] = t0 + k[i] * periods[i]
-            ticks[i](tick_t)
+            if i == 0:
+                self._drp_tick(tick_t)
+            elif i == 1:
+                self._state_tick(tick_t)
+            else:
+                self._control_tick(tick_t)
         self._next_due = min(due)
         return self._command
 
@@ -133,7 +141,7 @@ class Adroc:
         before = sm.state
         state = sm.tick(t)
         if state is not before:
-            self.controller.enable(state is State.APPROACH)
+            self.controller.enable(state is _APPROACH)
         self._emit(t)
 
     def _control_tick(self, t: float) -> None:
@@ -142,13 +150,12 @@ class Adroc:
 
     def _emit(self, t: float) -> None:
         state = self.state_machine.state
-        if state is State.APPROACH:
-            cmd = self.controller.command
-        elif state is State.SEARCH:
-            cmd = self.state_machine.search_command(t)
+        if state is _APPROACH:
+            self._command = self.controller.command  # each axis already within the speed cap
+        elif state is _SEARCH:
+            self._command = self.state_machine.search_command(t).capped(self._cap)
         else:
-            cmd = Command.zero()
-        self._command = cmd.capped(self._cap)
+            self._command = Command.zero()
 
     def status(self) -> AdrocStatus:
         """A snapshot for logging."""

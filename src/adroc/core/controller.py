@@ -25,8 +25,10 @@ class ApproachController:
     """
 
     def __init__(self, config: ControllerConfig) -> None:
-        self.config = config
-        cap = config.speed_cap
+        self._config = config
+        self._drp_timeout_s = config.drp_timeout_s
+        self._min_samples = config.min_samples
+        cap = float(config.speed_cap)  # a float, so every PID output is one
         self.surge = PID(config.surge, cap)
         self.yaw = PID(config.yaw, cap)
         self.pitch = PID(config.pitch, cap)
@@ -34,6 +36,11 @@ class ApproachController:
         self._raw = Command.zero()
         self._last_t: float | None = None
         self._last_drp_t: float | None = None
+
+    @property
+    def config(self) -> ControllerConfig:
+        """The ``controller`` section of the configuration (fixed at construction)."""
+        return self._config
 
     def reset(self) -> None:
         """Reset all three axes."""
@@ -46,14 +53,13 @@ class ApproachController:
 
     def enable(self, enabled: bool) -> None:
         """Switch motion on (APPROACH) or off (every other state)."""
-        if enabled and not self.enabled and self.config.reset_on_enable:
+        if enabled and not self.enabled and self._config.reset_on_enable:
             self.reset()
         self.enabled = enabled
 
     def update(self, drp: DRP | None, t: float) -> Command:
         """Compute the command at time ``t`` [s] from the newest DRP (or None)."""
-        cfg = self.config
-        if drp is None or not (0.0 <= t - drp.timestamp_s <= cfg.drp_timeout_s):
+        if drp is None or not (0.0 <= t - drp.timestamp_s <= self._drp_timeout_s):
             self.reset()
             return self.command
         if self._last_drp_t is not None and drp.timestamp_s == self._last_drp_t:
@@ -68,10 +74,11 @@ class ApproachController:
         u_s = self.surge.update(e_fwd, dt)
         u_y = self.yaw.update(e_yaw, dt)
         u_p = self.pitch.update(e_pitch, dt)
-        if self.surge.samples < cfg.min_samples:
+        if self.surge.samples < self._min_samples:
             self._raw = Command.zero()
         else:
-            self._raw = Command(u_s, u_y, u_p).capped(cfg.speed_cap)
+            # Each PID returns a finite float within ±speed_cap (<= 1): already a safe command.
+            self._raw = Command._unchecked(u_s, u_y, u_p)
         return self.command
 
     @property

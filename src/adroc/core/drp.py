@@ -55,7 +55,9 @@ def pseudo_distance(width_px: float, image_width_px: float, target_ratio: float)
     return width_px / (image_width_px * target_ratio)
 
 
-@dataclass(frozen=True, slots=True)
+# The two observation records are never mutated, but are not frozen: a frozen dataclass
+# pays an object.__setattr__ call per field, and one of these is built for most frames.
+@dataclass(slots=True)
 class _BoxObservation:
     timestamp_s: float
     box: BoundingBox
@@ -63,7 +65,7 @@ class _BoxObservation:
     image_height_px: int
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(slots=True)
 class _PoseObservation:
     timestamp_s: float
     mid_x_px: float
@@ -74,11 +76,23 @@ class _PoseObservation:
     track_id: int | None
 
 
+# Hot-path aliases: on Python 3.11 every `DRPSource.X` lookup goes through EnumType.__getattr__
+# (several times slower than a global); 3.12 dropped that hook.
+_BOX, _POSE, _BOTH = DRPSource.BOX, DRPSource.POSE, DRPSource.BOTH
+
 _UNCHANGED = object()
 """Marker: this frame carried no output of that module."""
 
 
+def _finite_time(t: object) -> bool:
+    if type(t) is float:  # the common case first
+        return math.isfinite(t)
+    return isinstance(t, int | float) and not isinstance(t, bool) and math.isfinite(t)
+
+
 def _valid_image_size(w: object, h: object) -> bool:
+    if type(w) is int and type(h) is int:  # the common case; an int is always finite
+        return 1 <= w < 1e6 and 1 <= h < 1e6
     return (
         isinstance(w, int | float)
         and isinstance(h, int | float)
@@ -103,13 +117,25 @@ class DRPEstimator:
     """
 
     def __init__(self, config: DRPConfig) -> None:
-        self.config = config
+        self._config = config
+        # The config is frozen: read it once, not for every box, joint and estimate.
+        self._timeout_s = config.observation_timeout_s
+        self._min_box_confidence = config.min_box_confidence
+        self._min_shoulder_confidence = config.min_shoulder_confidence
+        self._label_match = config.label_match
+        self._diver_label = config.diver_label
+        self._mean_target = config.target_point == "mean"
         self.rejections = RejectionCounter()
         self._box: _BoxObservation | None = None
         self._pose: _PoseObservation | None = None
         self._newest_frame_s = -math.inf
         self._pending: deque[tuple[float, object, object]] = deque()
         self.frames_accepted = 0
+
+    @property
+    def config(self) -> DRPConfig:
+        """The ``drp`` section of the configuration (fixed at construction)."""
+        return self._config
 
     def reset(self) -> None:
         """Forget every observation (counters are kept)."""
@@ -122,18 +148,18 @@ class DRPEstimator:
     def observe(self, frame: PerceptionFrame) -> bool:
         """Take one perception frame; return False if it was rejected (and counted)."""
         t = frame.timestamp_s
-        if not isinstance(t, int | float) or isinstance(t, bool) or not math.isfinite(t):
+        if not _finite_time(t):
             self.rejections.add("frame_timestamp_not_finite")
             return False
-        if not _valid_image_size(frame.image_width_px, frame.image_height_px):
+        w, h = frame.image_width_px, frame.image_height_px
+        if not _valid_image_size(w, h):
             self.rejections.add("frame_image_size_invalid")
             return False
         if t < self._newest_frame_s:
             self.rejections.add("frame_out_of_order")
             return False
         self._newest_frame_s = t
-        w = int(frame.image_width_px)
-        h = int(frame.image_height_px)
+        w, h = int(w), int(h)
         box_obs: object = _UNCHANGED
         pose_obs: object = _UNCHANGED
         if frame.boxes is not None:
@@ -155,14 +181,14 @@ class DRPEstimator:
                 self._pose = pose_obs  # type: ignore[assignment]
 
     def _box_is_diver(self, label: object) -> bool:
-        cfg = self.config
-        if cfg.label_match == "any":
+        match = self._label_match
+        if match == "any":
             return True
         if not isinstance(label, str):
             return False
-        if cfg.label_match == "exact":
-            return label == cfg.diver_label
-        return cfg.diver_label in label
+        if match == "exact":
+            return label == self._diver_label
+        return self._diver_label in label
 
     def _clean_box(self, box: object, w: int, h: int) -> BoundingBox | None:
         """Return the box clipped to the image, or None (counted) when it is invalid."""
@@ -205,13 +231,14 @@ class DRPEstimator:
         except TypeError:
             self.rejections.add("boxes_not_a_sequence")
             return None
+        min_confidence = self._min_box_confidence
         for raw in items:
             box = self._clean_box(raw, w, h)
             if box is None:
                 continue
             if not self._box_is_diver(box.label):
                 continue
-            if box.confidence < self.config.min_box_confidence:
+            if box.confidence < min_confidence:
                 continue
             if best is None or box.confidence > best.confidence:
                 best = box
@@ -228,7 +255,7 @@ class DRPEstimator:
             return False
         if x == 0.0 and y == 0.0:  # the released pose node's "missing" marker
             return False
-        if c < self.config.min_shoulder_confidence:
+        if c < self._min_shoulder_confidence:
             return False
         return 0.0 <= x <= w and 0.0 <= y <= h
 
@@ -270,43 +297,40 @@ class DRPEstimator:
         return best
 
     # -- output --------------------------------------------------------------------------
-    def _fresh(self, obs_t: float, t: float) -> bool:
-        age = t - obs_t
-        return 0.0 <= age <= self.config.observation_timeout_s
-
     def estimate(self, t: float) -> DRP | None:
         """The DRP at time ``t`` [s] from inputs younger than the timeout, or None."""
         if self._pending:
             self._apply_pending(t)
         box, pose = self._box, self._pose
-        if box is not None and not self._fresh(box.timestamp_s, t):
-            box = None
-        if pose is not None and not self._fresh(pose.timestamp_s, t):
+        timeout_s = self._timeout_s
+        if box is not None and not 0.0 <= t - box.timestamp_s <= timeout_s:
+            box = None  # too old (or from the future)
+        if pose is not None and not 0.0 <= t - pose.timestamp_s <= timeout_s:
             pose = None
-        cfg = self.config
+        cfg = self._config
         if pose is not None:
             w, h = pose.image_width_px, pose.image_height_px
             pd = pose.width_px / (w * cfg.pose_target_ratio)
-            pd_source = DRPSource.POSE
-            if box is not None and cfg.target_point == "mean":
+            pd_source = _POSE
+            if box is not None and self._mean_target:
                 bx, by = box.box.center_px
                 # The two observations may come from images of different sizes only if the
                 # camera changed; use normalised coordinates to stay safe.
                 sx, sy = w / box.image_width_px, h / box.image_height_px
                 tx = 0.5 * (pose.mid_x_px + bx * sx)
                 ty = 0.5 * (pose.mid_y_px + by * sy)
-                target_source = DRPSource.BOTH
+                target_source = _BOTH
             else:
                 tx, ty = pose.mid_x_px, pose.mid_y_px
-                target_source = DRPSource.POSE
+                target_source = _POSE
             observed = pose.timestamp_s if box is None else max(pose.timestamp_s, box.timestamp_s)
             track = pose.track_id
         elif box is not None:
             w, h = box.image_width_px, box.image_height_px
             pd = box.box.width_px / (w * cfg.box_target_ratio)
-            pd_source = DRPSource.BOX
+            pd_source = _BOX
             tx, ty = box.box.center_px
-            target_source = DRPSource.BOX
+            target_source = _BOX
             observed = box.timestamp_s
             track = box.box.track_id
         else:

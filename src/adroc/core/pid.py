@@ -35,9 +35,25 @@ class PID:
     """
 
     def __init__(self, config: PIDConfig, output_limit: float = 1.0) -> None:
-        self.config = config
+        self._config = config
         self.output_limit = output_limit
+        # The config is frozen: read it once, not on every update.
+        self._kp, self._ki, self._kd = config.kp, config.ki, config.kd
+        self._deadzone = config.deadzone
+        self._tau_s = config.derivative_tau_s
+        self._sign = config.sign
+        self._integral_bound = config.integral_limit / config.ki if config.ki > 0.0 else math.inf
         self.reset()
+
+    @property
+    def config(self) -> PIDConfig:
+        """Gains and filter settings (fixed at construction)."""
+        return self._config
+
+    @property
+    def components(self) -> PIDComponents:
+        """The P, I and D terms of the last update (all 0 after a reset)."""
+        return PIDComponents(self._p, self._i, self._d)
 
     def reset(self) -> None:
         """Clear the integral, the derivative filter and the sample count."""
@@ -45,7 +61,7 @@ class PID:
         self._last_error: float | None = None
         self._derivative = 0.0
         self.samples = 0
-        self.components = PIDComponents(0.0, 0.0, 0.0)
+        self._p = self._i = self._d = 0.0
 
     def update(self, error: float, dt: float) -> float:
         """Advance by ``dt`` [s] with the new ``error``; return the limited output.
@@ -55,31 +71,35 @@ class PID:
         """
         if not (math.isfinite(error) and math.isfinite(dt)) or dt < 0.0:
             return 0.0
-        cfg = self.config
-        if abs(error) < cfg.deadzone:
+        if abs(error) < self._deadzone:
             error = 0.0
-        p = cfg.kp * error
-        if cfg.ki > 0.0 and dt > 0.0:
-            self._integral += error * dt
-            bound = cfg.integral_limit / cfg.ki
-            self._integral = max(-bound, min(bound, self._integral))
-        i = cfg.ki * self._integral
+        p = self._kp * error
+        if self._ki > 0.0 and dt > 0.0:
+            bound = self._integral_bound
+            self._integral = max(-bound, min(bound, self._integral + error * dt))
+        i = self._ki * self._integral
         if self._last_error is not None and dt > 0.0:
             raw = (error - self._last_error) / dt
-            tau = cfg.derivative_tau_s
+            tau = self._tau_s
             alpha = dt / (tau + dt) if tau > 0.0 else 1.0
             self._derivative += alpha * (raw - self._derivative)
-        d = cfg.kd * self._derivative
+        d = self._kd * self._derivative
         self._last_error = error
         self.samples += 1
-        self.components = PIDComponents(p, i, d)
-        out = cfg.sign * (p + i + d)
+        self._p, self._i, self._d = p, i, d
+        out = self._sign * (p + i + d)
         if not math.isfinite(out):
             return 0.0
-        return max(-self.output_limit, min(self.output_limit, out))
+        # max(-limit, min(limit, out)), written out: this runs three times per control tick.
+        limit = self.output_limit
+        if not out < limit:
+            out = limit
+        if not out > -limit:
+            out = -limit
+        return out
 
     def __repr__(self) -> str:
-        c = self.config
+        c = self._config
         return (
             f"PID(kp={c.kp}, ki={c.ki}, kd={c.kd}, sign={c.sign:+.0f}, "
             f"limit={self.output_limit})"

@@ -26,25 +26,37 @@ class PulsedYaw:
     """Yaw at ``yaw`` for ``on_s``, then hold for ``off_s``, repeated (the released code)."""
 
     def __init__(self, config: SearchConfig) -> None:
-        self.yaw = config.yaw
         self.on_s = config.on_s
         self.period_s = config.on_s + config.off_s
+        self._yaw = config.yaw
+        self._turn = Command(yaw=config.yaw)
+
+    @property
+    def yaw(self) -> float:
+        """Yaw command while turning (fixed at construction)."""
+        return self._yaw
 
     def command(self, time_in_search_s: float) -> Command:
         """Turning during the first ``on_s`` of every period, still for the rest."""
         phase = time_in_search_s % self.period_s if time_in_search_s >= 0 else 0.0
-        return Command(yaw=self.yaw) if phase < self.on_s else Command.zero()
+        return self._turn if phase < self.on_s else Command.zero()
 
 
 class ConstantYaw:
     """Turn in place at a constant ``yaw`` command."""
 
     def __init__(self, config: SearchConfig) -> None:
-        self.yaw = config.yaw
+        self._yaw = config.yaw
+        self._turn = Command(yaw=config.yaw)
+
+    @property
+    def yaw(self) -> float:
+        """Yaw command (fixed at construction)."""
+        return self._yaw
 
     def command(self, time_in_search_s: float) -> Command:
         """Always the same slow turn."""
-        return Command(yaw=self.yaw)
+        return self._turn
 
 
 SEARCH_BEHAVIOURS: dict[str, Callable[[SearchConfig], SearchBehaviour]] = {

@@ -45,26 +45,34 @@ class MeanErrorPolicy:
 
     def __init__(self, config: StabilityConfig) -> None:
         self.config = config
-        self._history: deque[tuple[float, float, float]] = deque(maxlen=config.samples)
+        # One bounded buffer per axis, so each mean is a plain sum() over floats.
+        self._x: deque[float] = deque(maxlen=config.samples)
+        self._y: deque[float] = deque(maxlen=config.samples)
+        self._pd: deque[float] = deque(maxlen=config.samples)
 
     def add(self, drp: DRP) -> None:
         """Record one DRP's errors."""
-        self._history.append(_errors(drp))
+        self._x.append(drp.error_yaw)
+        self._y.append(drp.error_pitch)
+        self._pd.append(drp.error_forward)
 
     def clear(self) -> None:
         """Forget the history."""
-        self._history.clear()
+        self._x.clear()
+        self._y.clear()
+        self._pd.clear()
 
     def is_stable(self, t: float) -> bool:
         """True when the buffer is full and each axis' mean error is within tolerance."""
-        n = len(self._history)
-        if n < self.config.samples:
-            return False
-        mx = sum(e[0] for e in self._history) / n
-        my = sum(e[1] for e in self._history) / n
-        mpd = sum(e[2] for e in self._history) / n
+        n = len(self._x)
         c = self.config
-        return abs(mx) < c.tolerance_x and abs(my) < c.tolerance_y and abs(mpd) < c.tolerance_pd
+        if n < c.samples:
+            return False
+        return (
+            abs(sum(self._x) / n) < c.tolerance_x
+            and abs(sum(self._y) / n) < c.tolerance_y
+            and abs(sum(self._pd) / n) < c.tolerance_pd
+        )
 
 
 class WindowPolicy:

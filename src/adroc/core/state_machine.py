@@ -20,6 +20,10 @@ from adroc.core.search import make_search_behaviour
 from adroc.core.stability import make_stability_policy
 from adroc.types import DRP, Command, State, Transition
 
+# Hot-path aliases: on Python 3.11 every `State.X` lookup goes through EnumType.__getattr__
+# (several times slower than a global); 3.12 dropped that hook.
+_INIT, _SEARCH, _APPROACH, _CONCLUDE = State.INIT, State.SEARCH, State.APPROACH, State.CONCLUDE
+
 
 class StateMachine:
     """The four-state ADROC machine, driven by :meth:`observe` and :meth:`tick`.
@@ -31,7 +35,9 @@ class StateMachine:
     """
 
     def __init__(self, config: StateMachineConfig) -> None:
-        self.config = config
+        self._config = config
+        self._visible_timeout_s = config.visible_timeout_s
+        self._clear_on_transition = config.stability.clear_on_transition
         self.search = make_search_behaviour(config.search)
         self.stability = make_stability_policy(config.stability)
         self.state = State.INIT
@@ -41,16 +47,21 @@ class StateMachine:
         self._last_drp: DRP | None = None
         self._state_since_s = 0.0
 
+    @property
+    def config(self) -> StateMachineConfig:
+        """The ``state_machine`` section of the configuration (fixed at construction)."""
+        return self._config
+
     def observe(self, drp: DRP) -> None:
         """Record a new DRP (kept for visibility; judged for stability in APPROACH)."""
         self._last_drp = drp
-        if self.state is State.APPROACH or not self.config.stability.clear_on_transition:
+        if self.state is _APPROACH or not self._clear_on_transition:
             self.stability.add(drp)
 
     def visible(self, t: float) -> bool:
         """Whether a diver is visible at ``t``: a DRP younger than the visibility timeout."""
         d = self._last_drp
-        return d is not None and 0.0 <= t - d.timestamp_s <= self.config.visible_timeout_s
+        return d is not None and 0.0 <= t - d.timestamp_s <= self._visible_timeout_s
 
     def _go(self, t: float, to: State, reason: str) -> None:
         self.transitions.append(Transition(t, self.state, to, reason))
@@ -58,7 +69,7 @@ class StateMachine:
             self.search_entries_after_approach += 1
         if to is State.APPROACH:
             self._approached = True
-        if self.config.stability.clear_on_transition:
+        if self._clear_on_transition:
             self.stability.clear()
         self.state = to
         self._state_since_s = t
@@ -66,18 +77,18 @@ class StateMachine:
     def tick(self, t: float) -> State:
         """Evaluate the transition conditions at time ``t`` [s]; return the state."""
         s = self.state
-        if s is State.CONCLUDE:
+        if s is _CONCLUDE:
             return s
         seen = self.visible(t)
-        if s is State.INIT:
+        if s is _INIT:
             if seen:
                 self._go(t, State.APPROACH, "diver visible at start")
             else:
                 self._go(t, State.SEARCH, "no diver visible at start")
-        elif s is State.SEARCH:
+        elif s is _SEARCH:
             if seen:
                 self._go(t, State.APPROACH, "diver found")
-        elif s is State.APPROACH:
+        elif s is _APPROACH:
             if not seen:
                 self._go(t, State.SEARCH, "diver lost")
             elif self.stability.is_stable(t):
@@ -86,7 +97,7 @@ class StateMachine:
 
     def search_command(self, t: float) -> Command:
         """The search behaviour's command at ``t`` (zero outside SEARCH)."""
-        if self.state is not State.SEARCH:
+        if self.state is not _SEARCH:
             return Command.zero()
         return self.search.command(t - self._state_since_s)
 
