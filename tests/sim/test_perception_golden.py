@@ -4,15 +4,19 @@ Each case steps a moving, rotating camera past a diver at the physics rate,
 captures and polls every step, and hashes the exact ``repr`` of everything
 perception produced: the delivered frames with their arrival times, the
 detector's and pose estimator's records (truth, probabilities, ready times)
-and the stalls.  The hashes were recorded before the hot path was optimised;
-a mismatch means the outputs (or the order and number of random draws)
-changed.  Should a change be *meant* to alter the outputs, re-record the
+and the stalls.  A mismatch means the outputs (or the order and number of
+random draws) changed.  The hashes were re-recorded when the model moved into
+the compiled kernel (``adroc.sim.perception_kernel``): its outputs then agreed
+with the earlier pure-Python model's on every event of these cases, to 4e-14
+relative (sums of products in another order than numpy's BLAS), with the
+same random draws.  Should a change be *meant* to alter the outputs, re-record the
 hashes with ``python tests/sim/test_perception_golden.py`` and say why in the
 commit.
 
-The floating-point products inside (numpy ``dot`` through BLAS) may round
-differently on another CPU or BLAS build; the hashes are those of the
-project's reference environment (OpenBLAS, x86-64).
+The kernel's arithmetic is plain IEEE double; the hashes are still only
+compared in the project's reference environment (x86-64, the numpy below),
+since another numpy may draw other random numbers and another libm may round
+``exp`` or ``sin`` differently.
 """
 
 from __future__ import annotations
@@ -109,19 +113,19 @@ def fingerprint(case: str, seed: int, duration_s: float = 20.0, dt_s: float = 0.
 
 
 GOLDEN = {
-    ("clear", 1): "8065761d9fcc31460f2bc80894a615586d7ab3353bdcf11f2e81732fcb5aa1f2",
-    ("clear", 7): "c8ec6b5b1794162d37f20037dd83f62fc1df828ce8b4527a22cd04af7aff66e7",
-    ("close", 4): "4ad26acbeae2955d7c8f41d97702afe6a3216948fbe2d7d0ce66c7ee1b789bc0",
-    ("cloudy_scuba_turned", 2): "8b888ebb89a6aed9c373284e6aec6e476a2a6e151403c64e53f28ff21355590f",
-    ("edge", 3): "b760d2f2cef9320fec20256226f351c38e7be7ad6cc28403c55a8993d6133bf0",
-    ("swim", 5): "924e871fa306ec335dd5fd87d635e34cdfde4e1ce4309a115d6c53a63a6f3917",
-    ("swim", 6): "71c75d9146a333d0cf4a4eceb03b2635a16c35cb318203ce38cac548d15db893",
+    ('clear', 1): 'c233172ce6a813d19ac3ee85803f47696a75cefa5bde9b04c8bff6cf2316de26',
+    ('clear', 7): '28edac6294ce96df9b5a77afe0fe6ee6b78d5e0e2e49e78e4c52a1c2be1ddc5b',
+    ('close', 4): '1ce7504485361b127c2971aecb61cf5709b879e88b2474209448608b0adba803',
+    ('cloudy_scuba_turned', 2): '729c8d8c57146dba7bd86403e8cf19aefd80e030156e7efa5c852095b13d8b5f',
+    ('edge', 3): 'd0534f7cca38377633b34857c9438e60a68798728ada7cd89940ffe4f9e2eb34',
+    ('swim', 5): '1f1e65bdb78d71d4325d8be095b824c8c9c6839ef0814226c184305721bf8cb0',
+    ('swim', 6): 'd08d75252762ef61d218910be1f5025b24e5730cdef2b54cdd1422c0d3463a14',
 }
 
 
 REFERENCE_NUMPY = "2.4.6"
-"""The numpy (and so OpenBLAS) build the hashes were recorded with; BLAS products may round
-differently in another build, so the hashes are only compared under this one."""
+"""The numpy the hashes were recorded with (its Generator streams and build); they are only
+compared under this one."""
 
 
 @pytest.mark.parametrize(("case", "seed"), sorted(GOLDEN))

@@ -30,7 +30,22 @@ from numpy.typing import NDArray
 
 from adroc._validate import check_finite, check_non_negative, check_positive
 from adroc.errors import ConfigError, InputError
+from adroc.sim import dynamics
 from adroc.sim.diver_motion import (
+    D_BLOCK,
+    D_DRIFT,
+    D_EVAL_T,
+    D_FIN_AMP,
+    D_FIN_HZ,
+    D_LEFT,
+    D_OUK,
+    D_POS,
+    D_POSTURE,
+    D_PSI,
+    D_STEP,
+    D_T,
+    N_DIVER_STATE,
+    NORMAL_BLOCK,
     POSTURES,
     DriftParams,
     Hover,
@@ -38,6 +53,10 @@ from adroc.sim.diver_motion import (
     Segment,
     SwimTo,
     TurnTo,
+    drift_normals_short,
+    drift_step,
+    evaluate_motion,
+    leg_swing,
     plan_legs,
     wrap_angle,
 )
@@ -48,6 +67,10 @@ __all__ = [
 ]  # fmt: skip
 
 FloatArray = NDArray[np.float64]
+
+_evaluate_motion = (
+    dynamics.jit_compile(evaluate_motion) if dynamics.NUMBA_AVAILABLE else evaluate_motion
+)
 
 KEYPOINT_NAMES: tuple[str, ...] = (
     "head", "neck", "left_shoulder", "right_shoulder", "left_elbow", "right_elbow",
@@ -201,25 +224,42 @@ class Diver:
         self.silhouette_names: tuple[str, ...] = names
         """Names of the rows of :meth:`silhouette_ned` (keypoints first)."""
         self._rng: np.random.Generator | None = None
-        self._ou_for: DriftParams | None = None  # drift whose step constants _ou_k holds
-        self._ou_k: tuple[float, ...] = (0.0,) * 13
+        self._legs_array = np.array(
+            [(leg.t0, leg.t1, *leg.p0, *leg.p1, leg.psi0, leg.psi1,
+              float(POSTURES.index(leg.posture))) for leg in self._legs]
+        )  # fmt: skip
+        width = max(c.shape[1] for c in self._columns.values())
+        self.kernel_columns = np.stack([  # padded with copies of the first point
+            np.concatenate([c, np.repeat(c[:, :1], width - c.shape[1], axis=1)], axis=1)
+            for c in (self._columns[name] for name in POSTURES)
+        ])  # fmt: skip
+        """(3, 10, S) template bases by posture index, for the perception kernel."""
         self._init_state()
 
     def _init_state(self) -> None:
-        self._t = 0.0
-        self._leg_i = 0
-        self._ou_t = 0.0
-        self._ou_prev = (0.0, 0.0, 0.0, 0.0)
-        self._ou_next = (0.0, 0.0, 0.0, 0.0)
-        self._normals: list[float] = []
-        self._eval_t = math.nan
+        ds = np.zeros(N_DIVER_STATE)
+        ds[D_EVAL_T] = math.nan
+        ds[D_POS : D_POS + 3] = self._p0
+        ds[D_PSI] = self._psi0
+        ds[D_POSTURE] = self._legs_array[0, 10]
+        ds[D_BLOCK], ds[D_LEFT] = -1.0, 0.0
+        ds[D_FIN_HZ], ds[D_FIN_AMP] = self._fin_hz, self._fin_amp
+        d = self.drift
+        if d is not None:
+            a = math.exp(-d.step_s / d.time_constant_s)
+            b = math.sqrt(1.0 - a * a)
+            sigmas = (*d.position_sigma_m, d.heading_sigma_rad)
+            ds[D_OUK : D_OUK + 13] = (a, *(k for s in sigmas for k in (b * s, -3.0 * s, 3.0 * s)))
+            ds[D_DRIFT], ds[D_STEP] = 1.0, d.step_s
+        self.kernel_state = ds
+        """The motion's state vector (offsets in :mod:`adroc.sim.diver_motion`)."""
+        self.normals = np.empty((0, NORMAL_BLOCK))
+        """The drift's standard normals, in rows drawn as needed (see :meth:`ensure_normals`)."""
         self._sil_t = math.nan
-        self._pos = self._p0
-        self._psi = self._psi0
-        self._posture: Posture = self._legs[0].posture
         self._sil = np.empty((0, 3))
         if self.drift is not None and self._rng is not None:
-            self._ou_step()
+            self.ensure_normals(0.0)
+            drift_step(ds, self.normals)
 
     def reset(self, rng: np.random.Generator) -> None:
         """Return to the start of the script at t = 0; ``rng`` drives the drift."""
@@ -229,65 +269,54 @@ class Diver:
 
     def update(self, t_s: float) -> None:
         """Advance the motion to time ``t_s`` [s] (non-decreasing)."""
-        if not t_s >= self._t:
-            raise InputError(f"diver time must not go backwards: t_s={t_s!r} < {self._t!r}")
-        self._t = t_s
+        ds = self.kernel_state
+        if not t_s >= ds[D_T]:
+            raise InputError(f"diver time must not go backwards: t_s={t_s!r} < {ds[D_T]!r}")
+        ds[D_T] = t_s
 
     @property
     def time_s(self) -> float:
         """Time the diver was last updated to [s]."""
-        return self._t
+        return float(self.kernel_state[D_T])
 
-    def _ou_step(self) -> None:
-        d = self.drift
-        if d is None or self._rng is None:
+    @property
+    def legs_array(self) -> FloatArray:
+        """The planned legs as kernel rows (see :mod:`adroc.sim.diver_motion`)."""
+        return self._legs_array
+
+    def ensure_normals(self, t_s: float) -> None:
+        """Draw enough drift normals to evaluate the motion up to ``t_s`` [s]."""
+        if self.drift is None:
+            return
+        if self._rng is None:
             raise InputError("a drifting diver needs reset(rng) before it moves")
-        if self._ou_for is not d:  # a, then b sigma, -3 sigma, 3 sigma for n, e, d, heading
-            a = math.exp(-d.step_s / d.time_constant_s)
-            b = math.sqrt(1.0 - a * a)
-            sigmas = (*d.position_sigma_m, d.heading_sigma_rad)
-            self._ou_k = (a, *(k for s in sigmas for k in (b * s, -3.0 * s, 3.0 * s)))
-            self._ou_for = d
-        a, bn, ln, hn, be, le, he, bd, ld, hd, bh, lh, hh = self._ou_k
-        if len(self._normals) < 4:
-            self._normals = self._rng.standard_normal(1024).tolist()
-        z = self._normals
-        n, e, dn, h = self._ou_prev = self._ou_next
-        # Each offset x -> a x + b sigma z, clipped to +-3 sigma.
-        self._ou_next = (
-            max(ln, min(hn, a * n + bn * z.pop())),
-            max(le, min(he, a * e + be * z.pop())),
-            max(ld, min(hd, a * dn + bd * z.pop())),
-            max(lh, min(hh, a * h + bh * z.pop())),
-        )
+        while drift_normals_short(self.kernel_state, len(self.normals), t_s):
+            more = [self._rng.standard_normal(NORMAL_BLOCK) for _ in range(4)]
+            self.normals = np.concatenate([self.normals, np.array(more)])
 
     def _evaluate(self) -> None:
-        t = self._t
-        if t == self._eval_t:
+        ds = self.kernel_state
+        if ds[D_T] == ds[D_EVAL_T]:
             return
-        self._eval_t = t
-        while t >= self._legs[self._leg_i].t1:
-            self._leg_i += 1
-        leg = self._legs[self._leg_i]
-        span = leg.t1 - leg.t0
-        f = 0.0 if not math.isfinite(span) or span <= 0.0 else (t - leg.t0) / span
-        (n0, e0, d0), (n1, e1, d1) = leg.p0, leg.p1
-        n, e, d = n0 + f * (n1 - n0), e0 + f * (e1 - e0), d0 + f * (d1 - d0)
-        psi = leg.psi0 + f * (leg.psi1 - leg.psi0)
-        if self.drift is not None:
-            if self._rng is None:
-                raise InputError("a drifting diver needs reset(rng) before it moves")
-            step = self.drift.step_s
-            while t > self._ou_t + step:
-                self._ou_t += step
-                self._ou_step()
-            w = (t - self._ou_t) / step
-            (pn, pe, pd, ph), (qn, qe, qd, qh) = self._ou_prev, self._ou_next
-            n, e, d = n + pn + w * (qn - pn), e + pe + w * (qe - pe), d + pd + w * (qd - pd)
-            psi += ph + w * (qh - ph)
-        self._pos = (n, e, d)
-        self._psi = psi
-        self._posture = leg.posture
+        self.ensure_normals(float(ds[D_T]))
+        _evaluate_motion(ds, self._legs_array, self.normals)
+
+    @property
+    def _pos(self) -> tuple[float, float, float]:
+        ds = self.kernel_state
+        return float(ds[D_POS]), float(ds[D_POS + 1]), float(ds[D_POS + 2])
+
+    @property
+    def _psi(self) -> float:
+        return float(self.kernel_state[D_PSI])
+
+    @property
+    def _posture(self) -> Posture:
+        return POSTURES[int(self.kernel_state[D_POSTURE])]
+
+    @property
+    def _t(self) -> float:
+        return float(self.kernel_state[D_T])
 
     @property
     def position_ned(self) -> FloatArray:
@@ -312,10 +341,7 @@ class Diver:
         self._evaluate()
         # NED = R(psi) (local + (cos(phi) - 1) A + sin(phi) B) + position (see _leg_basis).
         c, s = math.cos(self._psi), math.sin(self._psi)
-        cm, sn = 0.0, 0.0
-        if self._posture == "finning":
-            phi = self._fin_amp * math.sin(2.0 * math.pi * self._fin_hz * self._t)
-            cm, sn = math.cos(phi) - 1.0, math.sin(phi)
+        cm, sn = leg_swing(self.kernel_state)
         n, e, d = self._pos
         return np.array(
             [

@@ -15,6 +15,7 @@ from typing import Literal
 
 from adroc._validate import check_finite, check_non_negative, check_positive
 from adroc.errors import ConfigError
+from adroc.sim.dynamics import FloatArray, _jitable
 
 Posture = Literal["arms_side", "arms_open", "finning"]
 POSTURES: tuple[Posture, ...] = ("arms_side", "arms_open", "finning")
@@ -146,3 +147,89 @@ def plan_legs(
             raise ConfigError(f"script[{i}] must be Hover, TurnTo or SwimTo, got {seg!r}")
     legs.append(Leg(t, math.inf, p, p, psi, psi, posture))
     return legs
+
+
+# -- the motion as a kernel on flat float arrays -------------------------------------------
+# The diver's state vector (offsets).  Legs are rows (t0, t1, p0 (3), p1 (3), psi0, psi1,
+# posture index); the drift's standard normals come in rows of NORMAL_BLOCK.
+D_T, D_EVAL_T, D_LEG, D_OU_T = 0, 1, 2, 3
+D_PREV, D_NEXT = 4, 8  # drift offsets (n, e, d, heading) at the last two drift steps
+D_POS, D_PSI, D_POSTURE = 12, 15, 16  # evaluated shoulder midpoint, heading, posture index
+D_BLOCK, D_LEFT = 17, 18  # normals: current row and how many of it are unused
+D_DRIFT, D_STEP = 19, 20  # 1.0 when drifting; the drift step [s]
+D_OUK = 21  # a, then b sigma, -3 sigma, 3 sigma for n, e, d, heading (13)
+D_FIN_HZ, D_FIN_AMP = 34, 35
+N_DIVER_STATE = 36
+NORMAL_BLOCK = 1024
+LEG_COLUMNS = 11
+
+
+@_jitable
+def drift_step(ds: FloatArray, normals: FloatArray) -> None:
+    """One Ornstein-Uhlenbeck step: each offset x -> a x + b sigma z, clipped to +-3 sigma."""
+    if ds[D_LEFT] < 4.0:
+        ds[D_BLOCK] += 1.0
+        ds[D_LEFT] = NORMAL_BLOCK
+    row = normals[int(ds[D_BLOCK])]
+    k = int(ds[D_LEFT])
+    a = ds[D_OUK]
+    for j in range(4):
+        ds[D_PREV + j] = ds[D_NEXT + j]
+    for j in range(4):  # the normals are used from the end of the row
+        b, lo, hi = ds[D_OUK + 1 + 3 * j], ds[D_OUK + 2 + 3 * j], ds[D_OUK + 3 + 3 * j]
+        x = a * ds[D_PREV + j] + b * row[k - 1 - j]
+        ds[D_NEXT + j] = max(lo, min(hi, x))
+    ds[D_LEFT] = k - 4
+
+
+@_jitable
+def drift_normals_short(ds: FloatArray, n_blocks: int, t: float) -> bool:
+    """Whether evaluating the drift at ``t`` [s] could need more normals than ``n_blocks`` rows."""
+    if ds[D_DRIFT] == 0.0:
+        return False
+    steps = math.floor((t - ds[D_OU_T]) / ds[D_STEP]) + 2.0
+    left = ds[D_LEFT] // 4.0 + (n_blocks - 1.0 - ds[D_BLOCK]) * (NORMAL_BLOCK // 4)
+    return bool(steps > left)
+
+
+@_jitable
+def evaluate_motion(ds: FloatArray, legs: FloatArray, normals: FloatArray) -> None:
+    """Evaluate position, heading and posture at the time ``ds[D_T]`` (once per time)."""
+    t = ds[D_T]
+    if t == ds[D_EVAL_T]:
+        return
+    ds[D_EVAL_T] = t
+    i = int(ds[D_LEG])
+    while t >= legs[i, 1]:
+        i += 1
+    ds[D_LEG] = i
+    leg = legs[i]
+    span = leg[1] - leg[0]
+    f = 0.0 if not math.isfinite(span) or span <= 0.0 else (t - leg[0]) / span
+    n = leg[2] + f * (leg[5] - leg[2])
+    e = leg[3] + f * (leg[6] - leg[3])
+    d = leg[4] + f * (leg[7] - leg[4])
+    psi = leg[8] + f * (leg[9] - leg[8])
+    if ds[D_DRIFT] != 0.0:
+        step = ds[D_STEP]
+        while t > ds[D_OU_T] + step:
+            ds[D_OU_T] += step
+            drift_step(ds, normals)
+        w = (t - ds[D_OU_T]) / step
+        p, q = D_PREV, D_NEXT
+        n = n + ds[p] + w * (ds[q] - ds[p])
+        e = e + ds[p + 1] + w * (ds[q + 1] - ds[p + 1])
+        d = d + ds[p + 2] + w * (ds[q + 2] - ds[p + 2])
+        psi += ds[p + 3] + w * (ds[q + 3] - ds[p + 3])
+    ds[D_POS], ds[D_POS + 1], ds[D_POS + 2] = n, e, d
+    ds[D_PSI] = psi
+    ds[D_POSTURE] = leg[10]
+
+
+@_jitable
+def leg_swing(ds: FloatArray) -> tuple[float, float]:
+    """(cos phi - 1, sin phi) of the legs' finning swing phi at the evaluated time (0 if still)."""
+    if ds[D_POSTURE] != 2.0:  # POSTURES.index("finning")
+        return 0.0, 0.0
+    phi = ds[D_FIN_AMP] * math.sin(2.0 * math.pi * ds[D_FIN_HZ] * ds[D_T])
+    return math.cos(phi) - 1.0, math.sin(phi)

@@ -89,6 +89,13 @@ NUMBA_AVAILABLE: bool = _numba is not None and not _numba.config.DISABLE_JIT
 """True when numba is importable (and not disabled with NUMBA_DISABLE_JIT=1)."""
 
 
+def jit_compile(fn: F) -> F:
+    """``fn`` compiled by numba (lazily, on first call, cached on disk); needs numba."""
+    assert _numba is not None
+    compiled: F = _numba.njit(cache=True)(fn)
+    return compiled
+
+
 def _jitable(fn: F) -> F:
     """Let jitted callers compile ``fn``; ``fn`` itself stays plain Python."""
     if _numba is not None:
@@ -313,6 +320,7 @@ def rk4_step(
         state[i] += h6 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
 
 
+@_jitable
 def step_kernel(
     state: Buffer,
     thr: Rows,

@@ -25,6 +25,8 @@ from adroc._loading import parse_table, read_table
 from adroc._validate import check_finite, check_in_range, check_non_negative, check_positive
 from adroc.errors import ConfigError, DependencyNotInstalled, InputError
 from adroc.sim import dynamics
+from adroc.sim import vehicle_kernel as VK
+from adroc.sim.camera import CAMERA_TO_BODY
 from adroc.sim.dynamics import FloatArray
 from adroc.sim.thrusters import (
     MAX_THRUSTERS,
@@ -39,6 +41,7 @@ from adroc.sim.thrusters import (
 from adroc.types import Command
 
 MAX_DT_S = 0.02
+_vehicle_step_jit = dynamics.jit_compile(VK.vehicle_step) if dynamics.NUMBA_AVAILABLE else None
 Vector = Sequence[float] | FloatArray
 """Six numbers: a sequence or a numpy array."""
 
@@ -247,8 +250,6 @@ class Vehicle:
         if use_jit and dynamics.step_kernel_jit is None:
             raise DependencyNotInstalled("numba", "sim")
         self.jit = use_jit
-        kernel = dynamics.step_kernel_jit if use_jit else None
-        self._kernel: Callable[..., int] = kernel or dynamics.step_kernel
         self._mixer = Mixer([t.mixing for t in profile.thrusters], profile.mixer_saturation)
         self._max_fwd = [t.max_forward_n for t in profile.thrusters]
         self._max_rev = [t.max_reverse_n for t in profile.thrusters]
@@ -263,12 +264,18 @@ class Vehicle:
         if not use_jit:  # lists of floats are several times faster than arrays in pure Python
             arrays = [a.tolist() for a in arrays]
         self._state, self._thr, self._alloc, self._ext, self._params, self._work = arrays
-        self._yaw_inertia = float(profile.mass_matrix[5, 5])
         r = profile.camera_rpy_deg
         self._mount = dynamics.rotation_body_to_ned(*(math.radians(a) for a in r))
-        self._cam = np.array(profile.camera_position_m)
-        self._cam_floats = tuple(float(v) for v in profile.camera_position_m)
         self._mount_is_identity = all(a == 0.0 for a in r)
+        aux = np.zeros(VK.N_AUX)
+        aux[VK.A_YAW_INERTIA] = profile.mass_matrix[5, 5]
+        aux[VK.A_YAW_DLIN] = profile.linear_damping[5]
+        aux[VK.A_YAW_DQUAD] = profile.quadratic_damping[5]
+        aux[VK.A_CAM : VK.A_CAM + 3] = profile.camera_position_m
+        aux[VK.A_MOUNT : VK.A_MOUNT + 9] = (self._mount @ CAMERA_TO_BODY).ravel()
+        self._aux: Any = aux if use_jit else aux.tolist()
+        step = _vehicle_step_jit if use_jit else None
+        self._step: Callable[..., None] = step or VK.vehicle_step
         self.reset([0.0] * 6)
 
     def reset(self, eta: Vector, nu: Vector | None = None) -> None:
@@ -284,9 +291,8 @@ class Vehicle:
         for row in (0, 1):
             self._thr[row][:] = [0.0] * len(self._failed)
         self._ext[:] = [0.0] * 6
-        self._push: tuple[int, int, float] | None = None
-        self._steps = 0
-        self._pitch_limited = False
+        for i in (VK.A_STEPS, VK.A_PUSH, VK.A_PITCH_LIMITED):
+            self._aux[i] = 0.0
         self._command = Command.zero()
         self._apply_command()
 
@@ -315,15 +321,16 @@ class Vehicle:
     def step(self, current_ned_m_s: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> None:
         """Advance one ``dt_s`` in a constant ocean current (NED velocity [m/s])."""
         cn, ce, cd = current_ned_m_s
-        if self._push is not None:
-            self._ext[5] = self._push_torque()
-        clamped = self._kernel(
-            self._state, self._thr, self._alloc, self._ext, float(cn), float(ce), float(cd),
-            self.dt_s, self._params, self._work,
+        self._step(
+            self._state, self._thr, self._alloc, self._ext, self._aux, float(cn), float(ce),
+            float(cd), self.dt_s, self._params, self._work,
         )  # fmt: skip
-        self._steps += 1
-        if clamped:
-            self._pitch_limited = True
+
+    @property
+    def kernel_arrays(self) -> tuple[Any, ...]:
+        """The kernel's arrays: state, thrust rows, allocation, wrench, aux, parameters, work."""
+        return (self._state, self._thr, self._alloc, self._ext, self._aux, self._params,
+                self._work)  # fmt: skip
 
     def fail_thruster(self, index: int) -> None:
         """Fail thruster ``index`` now: its thrust drops to 0 and stays there until reset."""
@@ -356,23 +363,9 @@ class Vehicle:
         """
         angle = check_finite(angle_rad, "angle_rad")
         n_steps = max(1, round(check_positive(duration_s, "duration_s") / self.dt_s))
-        self._push = (self._steps, n_steps, angle)
-
-    def _push_torque(self) -> float:
-        assert self._push is not None
-        start, n_steps, angle = self._push
-        k = self._steps - start
-        if k >= n_steps:
-            self._push = None
-            return 0.0
-        period = n_steps * self.dt_s
-        t = (k + 0.5) * self.dt_s
-        w = math.pi / period
-        rate = 0.5 * angle * w * math.sin(w * t)
-        accel = 0.5 * angle * w * w * math.cos(w * t)
-        d_lin = self.profile.linear_damping[5]
-        d_quad = self.profile.quadratic_damping[5]
-        return self._yaw_inertia * accel + d_lin * rate + d_quad * abs(rate) * rate
+        aux = self._aux
+        aux[VK.A_PUSH], aux[VK.A_PUSH_START] = 1.0, aux[VK.A_STEPS]
+        aux[VK.A_PUSH_STEPS], aux[VK.A_PUSH_ANGLE] = float(n_steps), angle
 
     @property
     def eta(self) -> FloatArray:
@@ -397,7 +390,7 @@ class Vehicle:
     @property
     def time_s(self) -> float:
         """Simulated time since reset [s]."""
-        return self._steps * self.dt_s
+        return int(self._aux[VK.A_STEPS]) * self.dt_s
 
     @property
     def command(self) -> Command:
@@ -412,21 +405,12 @@ class Vehicle:
     @property
     def pitch_limited(self) -> bool:
         """True when the pitch guard (+-89 deg) clamped theta since reset."""
-        return self._pitch_limited
+        return bool(self._aux[VK.A_PITCH_LIMITED])
 
     def camera_position_ned(self) -> tuple[float, float, float]:
         """Camera position in NED [m] as floats (cheaper than :meth:`camera_pose`)."""
-        s = self._state
-        x, y, z, roll, pitch, yaw = (float(v) for v in s[:6])
-        cf, sf = math.cos(roll), math.sin(roll)
-        ct, st = math.cos(pitch), math.sin(pitch)
-        cp, sp = math.cos(yaw), math.sin(yaw)
-        a, b, c = self._cam_floats
-        return (
-            x + cp * ct * a + (cp * st * sf - sp * cf) * b + (cp * st * cf + sp * sf) * c,
-            y + sp * ct * a + (sp * st * sf + cp * cf) * b + (sp * st * cf - cp * sf) * c,
-            z - st * a + ct * sf * b + ct * cf * c,
-        )
+        x, y, z = VK.camera_position(self._state, self._aux)
+        return float(x), float(y), float(z)
 
     def camera_pose(self) -> tuple[FloatArray, FloatArray]:
         """Camera position in NED [m], and ``R_body_to_ned @ R_mount`` (3, 3).
@@ -437,5 +421,5 @@ class Vehicle:
         """
         s = self._state
         r = dynamics.rotation_body_to_ned(s[3], s[4], s[5])
-        position = np.array(s[:3], dtype=float) + r @ self._cam
+        position = np.array(self.camera_position_ned())
         return position, (r if self._mount_is_identity else r @ self._mount)

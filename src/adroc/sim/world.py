@@ -18,6 +18,8 @@ import numpy as np
 
 from adroc.config import AdrocConfig
 from adroc.core.adroc import Adroc
+from adroc.sim import vehicle_kernel as VK
+from adroc.sim import world_kernel as WK
 from adroc.sim.camera import CAMERA_TO_BODY, Camera, camera_to_ned
 from adroc.sim.diver import (
     LEFT_SHOULDER,
@@ -35,6 +37,7 @@ from adroc.sim.vehicle import Vehicle, load_vehicle_profile
 from adroc.sim.water import load_water_profile
 from adroc.types import DRP, Command, PerceptionFrame, State, Transition
 
+_run_ticks = WK.run_ticks_jit if WK.run_ticks_jit is not None else WK.run_ticks
 _C2B_COLUMNS = np.argmax(CAMERA_TO_BODY, axis=0)
 """CAMERA_TO_BODY is a permutation: camera axis j is body axis _C2B_COLUMNS[j]."""
 
@@ -109,6 +112,10 @@ class DiverApproachEnv:
         self._current = (float(cn), float(ce), float(cd))
         self._fail_at_s: float | None = None
         self._pushed = False
+        self._ctl = np.zeros(WK.N_CONTROL)
+        self._ctl[WK.C_CURRENT : WK.C_CURRENT + 3] = self._current
+        self._ctl[WK.C_DT] = self.vehicle.dt_s
+        self._kernel_args: tuple[Any, ...] = ()
 
     # -- Gymnasium-style API -------------------------------------------------------------
     def reset(
@@ -132,6 +139,11 @@ class DiverApproachEnv:
         self.perception.reset()
         self._fail_at_s = None if s.thruster_failure is None else s.thruster_failure_time_s
         self._pushed = False
+        ctl = self._ctl
+        ctl[WK.C_MD_MIN], ctl[WK.C_MD_EVERY] = math.inf, 0.0
+        ctl[WK.C_HALF_WIDTH] = 0.5 * self.diver.shoulder_width_m
+        ctl[WK.C_RADIUS] = self.diver.bounding_radius_m
+        self._kernel_args = ()
         self._capture(0.0)
         return Observation(0.0, self._poll(0.0)), self.info()
 
@@ -148,17 +160,72 @@ class DiverApproachEnv:
 
     def advance(self, action: Command) -> tuple[float, list[PerceptionFrame]]:
         """:meth:`step` without the observation and info objects: (time, arrived frames)."""
-        v = self.vehicle
-        if self._fail_at_s is not None and v.time_s >= self._fail_at_s:
-            assert self.scenario.thruster_failure is not None
-            v.fail_thruster(self.scenario.thruster_failure)
-            self._fail_at_s = None
+        return self._run(action, self.vehicle.kernel_arrays[4][VK.A_STEPS] + 1.0, math.inf, True)
+
+    def advance_until(
+        self, action: Command, t_stop_s: float, *, stop_on_frames: bool = True
+    ) -> tuple[float, list[PerceptionFrame]]:
+        """Apply ``action`` for steps until the time reaches ``t_stop_s`` [s], in one compiled loop.
+
+        At least one step is made.  With ``stop_on_frames`` it also stops in the
+        step where frames arrive: the same as calling :meth:`advance` until it
+        returns frames or a time at or after ``t_stop_s``.  Without, the frames
+        that arrived on the way come at the end, in the order they arrived
+        (those arriving in one step in capture order), just as the
+        :meth:`advance` calls would have returned them one after the other.
+        """
+        return self._run(action, math.inf, t_stop_s, stop_on_frames)
+
+    def track_closest_approach(self, every_steps: int = 5) -> None:
+        """From now on, record the camera-to-diver distance every ``every_steps`` steps."""
+        ctl = self._ctl
+        ctl[WK.C_MD_MIN], ctl[WK.C_MD_EVERY] = self.distance_m(), float(every_steps)
+        ctl[WK.C_MD_ORIGIN] = self.vehicle.kernel_arrays[4][VK.A_STEPS]
+
+    @property
+    def closest_approach_m(self) -> float:
+        """Smallest distance seen by :meth:`track_closest_approach` (inf before it) [m]."""
+        return float(self._ctl[WK.C_MD_MIN])
+
+    def _run(self, action: Command, until_steps: float, t_stop_s: float, stop_on_frames: bool
+             ) -> tuple[float, list[PerceptionFrame]]:  # fmt: skip
+        v, perception = self.vehicle, self.perception
+        assert self.diver is not None and perception is not None
         v.set_command(action)
-        v.step(self._current)
+        ctl = self._ctl
+        ctl[WK.C_UNTIL], ctl[WK.C_T_STOP] = until_steps, t_stop_s
+        ctl[WK.C_STOP_ON_FRAMES] = 1.0 if stop_on_frames else 0.0
+        ctl[WK.C_FAIL_AT] = math.inf if self._fail_at_s is None else self._fail_at_s
+        kernel = _run_ticks if v.jit else WK.run_ticks
+        while True:
+            args = self._kernel_args or self._pack_kernel_args()
+            code = kernel(*args)
+            if code == WK.DONE or code == WK.FRAMES or code == WK.TIME:
+                break
+            if code == WK.FAILURE_DUE:
+                assert self.scenario.thruster_failure is not None
+                v.fail_thruster(self.scenario.thruster_failure)
+                self._fail_at_s = None
+                ctl[WK.C_FAIL_AT] = math.inf
+            elif code == WK.SHORT_NORMALS:
+                self.diver.ensure_normals(v.time_s + v.dt_s)
+            else:
+                perception.supply(code - WK.SHORT_PERCEPTION, v.time_s + v.dt_s)
+            self._kernel_args = ()  # arrays may have been replaced
         t = v.time_s
-        self._capture(t)
-        assert self.perception is not None
-        return t, self.perception.poll(t)
+        return t, perception.poll(t)
+
+    def _pack_kernel_args(self) -> tuple[Any, ...]:
+        diver, perception, ctl = self.diver, self.perception, self._ctl
+        assert diver is not None and perception is not None
+        ctl[WK.C_N_STALLS] = len(perception.stall_schedule)
+        ctl[WK.C_DET_COVERED], ctl[WK.C_POSE_COVERED], _ = perception.coverage
+        self._kernel_args = (
+            ctl, *self.vehicle.kernel_arrays, diver.kernel_state, diver.legs_array,
+            diver.normals, diver.kernel_columns, perception.state, perception.stall_schedule,
+            perception.det_queue, perception.pose_queue, perception.outbox, *perception.streams,
+        )  # fmt: skip
+        return self._kernel_args
 
     def push(self) -> None:
         """Start the scenario's yaw push now (positive ``push_deg``: to port)."""
@@ -287,8 +354,7 @@ def run_adroc(
     last_sh: tuple[float, ...] = (math.nan,) * 4
     prev_drp: DRP | None = None
     cmd = Command.zero()
-    min_distance = math.inf
-    tick = 0
+    env.track_closest_approach(every_steps=5)  # 10 Hz
     t, frames = obs.time_s, obs.frames
     t_end = env.end_time_s
     push_deg, push_delay_s = scenario.push_deg, scenario.push_delay_s
@@ -323,9 +389,6 @@ def run_adroc(
             t >= approach_t + push_delay_s
         ):
             env.push()
-        if tick % 5 == 0:  # closest approach, at 10 Hz
-            min_distance = min(min_distance, env.distance_m())
-        tick += 1
         if rl is not None:
             info = env.info()
             new_drp = adroc.last_drp if adroc.last_drp is not prev_drp else None
@@ -341,7 +404,15 @@ def run_adroc(
         if max_searches is not None and sm.search_entries_after_approach > max_searches:
             reason = "search_limit"
             break
-        t, frames = env.advance(cmd)
+        if rl is not None:
+            t, frames = env.advance(cmd)
+        else:
+            # Nothing changes before ADROC's next tick: frames take effect at the ticks, in
+            # the order they arrived, so they can wait for it.  Run to it in one call.
+            t_stop = min(adroc.next_tick_s, t_end)
+            if push_deg and approach_t is not None and not env._pushed:
+                t_stop = min(t_stop, approach_t + push_delay_s)
+            t, frames = env.advance_until(cmd, t_stop, stop_on_frames=False)
         if t >= t_end:
             break
     assert env.diver is not None
@@ -359,7 +430,7 @@ def run_adroc(
                                           config.drp.pose_target_ratio),
         search_entries=sm.search_entries_after_approach,
         image_size_px=(env.camera.width_px, env.camera.height_px),
-        min_distance_m=min(min_distance, env.distance_m()),
+        min_distance_m=min(env.closest_approach_m, env.distance_m()),
         log=rl,
         rejections=dict(adroc.estimator.rejections.counts),
     )

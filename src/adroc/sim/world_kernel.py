@@ -1,0 +1,173 @@
+"""The closed-loop world's physics steps, between two visits to Python, as one kernel.
+
+:func:`run_ticks` steps the vehicle, moves the diver, offers every image to
+the simulated perception and tracks the closest approach, until something
+needs Python: a given time comes (the core's next tick, a scripted push, the
+end), a frame arrives (if asked to stop for that), a thruster failure is
+due, or a random-number block or queue row is missing (the owner supplies it
+and calls again; nothing has changed in that case).  One call replaces many
+``DiverApproachEnv.advance`` calls with the same result; numba compiles it,
+and without numba the same code runs as plain Python.
+"""
+
+from __future__ import annotations
+
+import math
+
+from adroc.sim import dynamics
+from adroc.sim import perception_kernel as PK
+from adroc.sim import vehicle_kernel as VK
+from adroc.sim.diver_motion import (
+    D_POS,
+    D_POSTURE,
+    D_PSI,
+    D_T,
+    drift_normals_short,
+    evaluate_motion,
+    leg_swing,
+)
+from adroc.sim.dynamics import Buffer, FloatArray, Rows
+
+# Return codes of run_ticks.
+DONE = 0
+"""The requested number of steps was made."""
+FRAMES = 1
+"""Frames have arrived (poll the perception); only with ``ctl[C_STOP_ON_FRAMES]``."""
+TIME = 2
+"""The step reached ``t_stop``."""
+FAILURE_DUE = 3
+"""The thruster failure is due before the next step (fail it, call again)."""
+SHORT_NORMALS = 4
+"""The diver's drift needs more normals (``Diver.ensure_normals``, call again)."""
+SHORT_PERCEPTION = 10
+"""Plus a ``perception_kernel.SHORT_*`` code: supply it (``SimPerception.supply``), call again."""
+
+# The control vector ``ctl``: the call's arguments and the world's own state.
+C_UNTIL, C_T_STOP, C_FAIL_AT = 0, 1, 2  # step to stop at; time to stop at [s]; failure due [s]
+C_CURRENT = 3  # current, NED [m/s] (3)
+C_DT, C_HALF_WIDTH, C_RADIUS = 6, 7, 8  # physics step [s]; diver half shoulder width, reach [m]
+C_N_STALLS, C_DET_COVERED, C_POSE_COVERED = 9, 10, 11  # what the perception arrays cover
+C_MD_MIN, C_MD_ORIGIN, C_MD_EVERY = 12, 13, 14  # closest approach [m]; from step; every steps
+C_STOP_ON_FRAMES = 15  # 1.0: return when frames arrive; 0.0: let them wait for t_stop
+C_CAM_R = 16  # scratch: camera-to-NED rotation (9)
+N_CONTROL = 25
+
+
+def run_ticks(
+    ctl: FloatArray,
+    state: Buffer,
+    thr: Rows,
+    alloc: Rows,
+    ext: Buffer,
+    aux: Buffer,
+    params: Buffer,
+    work: Rows,
+    ds: FloatArray,
+    legs: FloatArray,
+    normals: FloatArray,
+    cols: FloatArray,
+    ps: FloatArray,
+    stalls: FloatArray,
+    det_q: FloatArray,
+    pose_q: FloatArray,
+    outbox: FloatArray,
+    det_u: FloatArray,
+    det_n: FloatArray,
+    fp_u: FloatArray,
+    pose_u: FloatArray,
+    pose_n: FloatArray,
+) -> int:
+    """Step the world until step ``ctl[C_UNTIL]`` or an event (the module's return codes).
+
+    One step is what ``DiverApproachEnv.advance`` does: the vehicle steps at
+    ``dt`` [s] in the current, the diver moves to the new time, the perception
+    captures if a module is due, frames ready by the new time arrive (they wait
+    in the outbox for ``SimPerception.poll``), and every ``ctl[C_MD_EVERY]`` steps from
+    ``ctl[C_MD_ORIGIN]`` the camera-to-diver distance updates ``ctl[C_MD_MIN]``.
+    The vehicle, diver and perception arrays are their owners' (``kernel_arrays``).
+    """
+    until_steps, t_stop, fail_at_s = ctl[C_UNTIL], ctl[C_T_STOP], ctl[C_FAIL_AT]
+    cur_n, cur_e, cur_d, dt = ctl[C_CURRENT], ctl[C_CURRENT + 1], ctl[C_CURRENT + 2], ctl[C_DT]
+    half_width, radius = ctl[C_HALF_WIDTH], ctl[C_RADIUS]
+    n_stalls, det_covered, pose_covered = (
+        int(ctl[C_N_STALLS]),
+        int(ctl[C_DET_COVERED]),
+        int(ctl[C_POSE_COVERED]),
+    )
+    cam_r = ctl[C_CAM_R : C_CAM_R + 9]
+    n_normal_rows = normals.shape[0]
+    n_fp_rows = fp_u.shape[0]
+    while aux[VK.A_STEPS] < until_steps:
+        if aux[VK.A_STEPS] * dt >= fail_at_s:
+            return FAILURE_DUE
+        t_next = (aux[VK.A_STEPS] + 1.0) * dt
+        if t_next >= ps[PK.NEXT_EVENT]:
+            short = PK.shortage(
+                ps,
+                stalls,
+                n_stalls,
+                det_q,
+                pose_q,
+                outbox,
+                det_covered,
+                pose_covered,
+                n_fp_rows,
+                t_next,
+            )
+            if short:
+                return SHORT_PERCEPTION + short
+        if drift_normals_short(ds, n_normal_rows, t_next):
+            return SHORT_NORMALS
+        VK.vehicle_step(state, thr, alloc, ext, aux, cur_n, cur_e, cur_d, dt, params, work)
+        t = aux[VK.A_STEPS] * dt
+        ds[D_T] = t
+        if t >= ps[PK.NEXT_EVENT]:
+            evaluate_motion(ds, legs, normals)
+            cm, sn = leg_swing(ds)
+            c0, c1, c2 = VK.camera_position(state, aux)
+            VK.camera_rotation(state, aux, cam_r)
+            PK.capture(
+                ps,
+                t,
+                c0,
+                c1,
+                c2,
+                cam_r,
+                ds[D_POS],
+                ds[D_POS + 1],
+                ds[D_POS + 2],
+                ds[D_PSI],
+                int(ds[D_POSTURE]),
+                cm,
+                sn,
+                half_width,
+                radius,
+                cols,
+                stalls,
+                det_q,
+                pose_q,
+                det_u,
+                det_n,
+                fp_u,
+                pose_u,
+                pose_n,
+            )
+        every = ctl[C_MD_EVERY]
+        if every > 0.0 and (aux[VK.A_STEPS] - ctl[C_MD_ORIGIN]) % every == 0.0:
+            evaluate_motion(ds, legs, normals)
+            x, y, z = VK.camera_position(state, aux)
+            n, e, d = ds[D_POS], ds[D_POS + 1], ds[D_POS + 2]
+            dist = math.sqrt((n - x) ** 2 + (e - y) ** 2 + (d - z) ** 2)
+            if dist < ctl[C_MD_MIN]:
+                ctl[C_MD_MIN] = dist
+        if t >= ps[PK.NEXT_READY]:
+            PK.mark_arrivals(ps, det_q, pose_q, outbox, t)
+            if ctl[C_STOP_ON_FRAMES] != 0.0:
+                return FRAMES
+        if t >= t_stop:
+            return TIME
+    return DONE
+
+
+run_ticks_jit = dynamics.jit_compile(run_ticks) if dynamics.NUMBA_AVAILABLE else None
+""":func:`run_ticks` compiled by numba (on first call, cached on disk), or None without numba."""
