@@ -21,6 +21,7 @@ Ornstein-Uhlenbeck drift in position and heading (:class:`DriftParams`).
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Sequence
 from types import MappingProxyType
@@ -166,6 +167,40 @@ def _leg_basis(tpl: FloatArray, left: list[int], right: list[int]) -> FloatArray
     return out
 
 
+_Body = tuple[dict[str, FloatArray], dict[str, FloatArray], FloatArray, float, tuple[str, ...]]
+
+
+@functools.lru_cache(maxsize=64)
+def _body(height_m: float, shoulder_width_m: float, scuba: bool) -> _Body:
+    """A body's posture templates, their kernel stack, its reach and the point names.
+
+    Each posture's template basis (S, 10) and its transpose (10, S), the
+    kernel's (3, 10, S) stack of those (padded with copies of the first
+    point), the bounding radius [m] and the names of the points.  Built once
+    per body; the arrays are read-only, shared by every diver of that body.
+    """
+    templates: dict[str, FloatArray] = {}
+    columns: dict[str, FloatArray] = {}  # the same, transposed and contiguous
+    radius = 0.0
+    names: tuple[str, ...] = ()
+    for name in POSTURES:
+        tpl, names, left, right = _body_template(height_m, shoulder_width_m, name, scuba)
+        templates[name] = _leg_basis(tpl, left, right)
+        columns[name] = np.ascontiguousarray(templates[name].T)
+        reach = np.linalg.norm(tpl, axis=1)
+        for rows, hip in ((left, _LEFT_HIP), (right, _RIGHT_HIP)):  # legs swing about hips
+            reach[rows] = np.linalg.norm(tpl[rows] - tpl[hip], axis=1) + np.linalg.norm(tpl[hip])
+        radius = max(radius, float(reach.max()))
+    width = max(c.shape[1] for c in columns.values())
+    stack = np.stack([
+        np.concatenate([c, np.repeat(c[:, :1], width - c.shape[1], axis=1)], axis=1)
+        for c in (columns[name] for name in POSTURES)
+    ])  # fmt: skip
+    for a in (*templates.values(), *columns.values(), stack):
+        a.setflags(write=False)
+    return templates, columns, stack, radius, names
+
+
 class Diver:
     """A diver with a body, a posture, scuba gear or not, and a scripted, drifting motion.
 
@@ -206,19 +241,10 @@ class Diver:
         self._fin_hz = check_non_negative(finning_frequency_hz, "diver.finning_frequency_hz")
         self._fin_amp = check_non_negative(finning_amplitude_rad, "diver.finning_amplitude_rad")
         self._legs = plan_legs(tuple(script), self._p0, self._psi0, posture)
-        self._templates: dict[str, FloatArray] = {}
-        self._columns: dict[str, FloatArray] = {}  # the same, transposed and contiguous
-        radius = 0.0
-        for name in POSTURES:
-            tpl, names, left, right = _body_template(height_m, shoulder_width_m, name, self.scuba)
-            self._templates[name] = _leg_basis(tpl, left, right)
-            self._columns[name] = np.ascontiguousarray(self._templates[name].T)
-            reach = np.linalg.norm(tpl, axis=1)
-            for rows, hip in ((left, _LEFT_HIP), (right, _RIGHT_HIP)):  # legs swing about hips
-                reach[rows] = np.linalg.norm(tpl[rows] - tpl[hip], axis=1) + np.linalg.norm(
-                    tpl[hip]
-                )
-            radius = max(radius, float(reach.max()))
+        body = _body(height_m, shoulder_width_m, self.scuba)
+        self._templates, self._columns, _, radius, names = body
+        self.kernel_columns: FloatArray = body[2]
+        """(3, 10, S) template bases by posture index, for the perception kernel (read-only)."""
         self.bounding_radius_m = radius
         """No silhouette point is ever farther than this from ``position_ned`` [m]."""
         self.silhouette_names: tuple[str, ...] = names
@@ -228,12 +254,6 @@ class Diver:
             [(leg.t0, leg.t1, *leg.p0, *leg.p1, leg.psi0, leg.psi1,
               float(POSTURES.index(leg.posture))) for leg in self._legs]
         )  # fmt: skip
-        width = max(c.shape[1] for c in self._columns.values())
-        self.kernel_columns = np.stack([  # padded with copies of the first point
-            np.concatenate([c, np.repeat(c[:, :1], width - c.shape[1], axis=1)], axis=1)
-            for c in (self._columns[name] for name in POSTURES)
-        ])  # fmt: skip
-        """(3, 10, S) template bases by posture index, for the perception kernel."""
         self._init_state()
 
     def _init_state(self) -> None:

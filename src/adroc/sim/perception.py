@@ -296,7 +296,7 @@ class SimPerception:
             n = int(r[K.R_DET_COUNT])
             record = DetectionRecord(
                 r[K.R_CAPTURE], None if r[K.R_READY] != r[K.R_READY] else r[K.R_READY],
-                _boxes(r[K.R_DET_BOXES :], n),
+                _boxes(r, K.R_DET_BOXES, n),
                 _truth(r), r[K.R_DET_P], r[K.R_DET_CONTRAST], r[K.R_DET_RANGE],
             )  # fmt: skip
             self._det_cache = (seq, record)
@@ -312,7 +312,7 @@ class SimPerception:
             r = self.pose_record.tolist()
             record = PoseRecord(
                 r[K.R_CAPTURE], None if r[K.R_READY] != r[K.R_READY] else r[K.R_READY],
-                _pairs(r[K.R_POSE_PAIR :], int(r[K.R_POSE_COUNT])),
+                _pairs(r, K.R_POSE_PAIR, int(r[K.R_POSE_COUNT])),
                 _truth(r), r[K.R_POSE_WIDTH], r[K.R_POSE_P], r[K.R_POSE_CONTRAST],
                 r[K.R_POSE_RANGE],
             )  # fmt: skip
@@ -391,19 +391,23 @@ class SimPerception:
             capture_s, module, count = values[at], values[at + 1], int(values[at + 2])
             at += 3
             if module == 0.0:
-                out.append(PerceptionFrame(capture_s, w_img, h_img, _boxes(values[at:], count)))
+                out.append(PerceptionFrame(capture_s, w_img, h_img, _boxes(values, at, count)))
                 at += 5 * count
             else:
-                pairs = _pairs(values[at:], count)
+                pairs = _pairs(values, at, count)
                 out.append(PerceptionFrame(capture_s, w_img, h_img, None, pairs))
                 at += 6 * count
         return out
 
 
-def _boxes(v: list[float], n: int) -> tuple[BoundingBox, ...]:
-    """``n`` boxes from (x0, y0, x1, y1, confidence) quintuples."""
+def _boxes(v: list[float], at: int, n: int) -> tuple[BoundingBox, ...]:
+    """``n`` boxes from the (x0, y0, x1, y1, confidence) quintuples at ``v[at:]``."""
+    if n == 1:  # the usual case, without the generator
+        return (BoundingBox(v[at], v[at + 1], v[at + 2], v[at + 3], v[at + 4]),)
     box = BoundingBox
-    return tuple(box(v[i], v[i + 1], v[i + 2], v[i + 3], v[i + 4]) for i in range(0, 5 * n, 5))
+    return tuple(
+        box(v[i], v[i + 1], v[i + 2], v[i + 3], v[i + 4]) for i in range(at, at + 5 * n, 5)
+    )
 
 
 def _truth(record: list[float]) -> _Box | None:
@@ -414,8 +418,9 @@ def _truth(record: list[float]) -> _Box | None:
     return (a, b, c, d)
 
 
-def _pairs(values: list[float], n: int) -> tuple[Shoulders, ...]:
+def _pairs(v: list[float], at: int, n: int) -> tuple[Shoulders, ...]:
+    """The shoulder pair (left x, y, confidence, right x, y, confidence) at ``v[at:]``, if any."""
     if not n:
         return ()
-    lx, ly, lc, rx, ry, rc = values[:6]
-    return (Shoulders(Keypoint(lx, ly, lc), Keypoint(rx, ry, rc)),)
+    return (Shoulders(Keypoint(v[at], v[at + 1], v[at + 2]),
+                      Keypoint(v[at + 3], v[at + 4], v[at + 5])),)  # fmt: skip

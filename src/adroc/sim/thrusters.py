@@ -31,6 +31,7 @@ from numpy.typing import NDArray
 
 from adroc._validate import check_finite, check_non_negative, check_positive
 from adroc.errors import ConfigError
+from adroc.sim.dynamics import Buffer, Rows, _jitable
 from adroc.types import Command
 
 FloatArray = NDArray[np.float64]
@@ -160,14 +161,45 @@ class Mixer:
 
     def setpoints(self, cmd: Command) -> list[float]:
         """Normalised setpoint of each thruster, in [-1, 1]."""
-        su, ya, pi = cmd.surge, cmd.yaw, cmd.pitch
-        raw = [a * su + b * ya + c * pi for a, b, c in self._rows]
-        peak = max(map(abs, raw), default=0.0)
-        if peak <= 1.0:
-            return raw
-        if self.saturation == "scale":
-            return [s / peak for s in raw]
-        return [max(-1.0, min(1.0, s)) for s in raw]
+        out = [0.0] * len(self._rows)
+        mix(self._rows, cmd.surge, cmd.yaw, cmd.pitch, self.saturation == "clip", out)
+        return out
+
+
+@_jitable
+def mix(
+    rows: Sequence[Sequence[float]] | FloatArray, surge: float, yaw: float, pitch: float,
+    clip: bool, out: Buffer,
+) -> None:  # fmt: skip
+    """``out``: each thruster's normalised setpoint for a command, saturated (see :class:`Mixer`).
+
+    ``rows`` holds each thruster's mixing (surge, yaw, pitch) weights.
+    """
+    peak = 0.0
+    for i in range(len(rows)):
+        row = rows[i]
+        s = row[0] * surge + row[1] * yaw + row[2] * pitch
+        out[i] = s
+        peak = abs(s) if abs(s) > peak else peak
+    if peak <= 1.0:
+        return
+    for i in range(len(rows)):
+        out[i] = max(-1.0, min(1.0, out[i])) if clip else out[i] / peak
+
+
+@_jitable
+def set_thrust(thr: Rows, rows: Rows, limits: Rows, surge: float, yaw: float, pitch: float,
+               clip: bool) -> None:  # fmt: skip
+    """``thr[1]``: each thruster's thrust setpoint [N] for a command (0 for a failed one).
+
+    ``limits`` rows are (forward thrust [N], reverse thrust [N], 1.0 if failed).
+    """
+    setpoint = thr[1]
+    mix(rows, surge, yaw, pitch, clip, setpoint)
+    for i in range(len(rows)):
+        s = setpoint[i]
+        lim = limits[i]
+        setpoint[i] = 0.0 if lim[2] != 0.0 else s * (lim[0] if s >= 0.0 else lim[1])
 
 
 def command_wrench(thrusters: Sequence[ThrusterSpec], mixer: Mixer, cmd: Command) -> FloatArray:

@@ -12,6 +12,7 @@ a path.
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
@@ -37,11 +38,13 @@ from adroc.sim.thrusters import (
     command_wrench,
     float_tuple,
     lag_coefficients,
+    set_thrust,
 )
 from adroc.types import Command
 
 MAX_DT_S = 0.02
 _vehicle_step_jit = dynamics.jit_compile(VK.vehicle_step) if dynamics.NUMBA_AVAILABLE else None
+_set_thrust_jit = dynamics.jit_compile(set_thrust) if dynamics.NUMBA_AVAILABLE else None
 Vector = Sequence[float] | FloatArray
 """Six numbers: a sequence or a numpy array."""
 
@@ -178,12 +181,17 @@ def vehicle_profile_from_dict(data: Mapping[str, Any]) -> VehicleProfile:
 
 def profile_names() -> list[str]:
     """Names of the packaged vehicle profiles (the folder also holds ``water_*`` profiles)."""
+    return list(_packaged_names())
+
+
+@functools.cache
+def _packaged_names() -> tuple[str, ...]:
     folder = resources.files("adroc.sim").joinpath("profiles")
-    return sorted(
+    return tuple(sorted(
         p.name[:-5]
         for p in folder.iterdir()
         if p.name.endswith(".toml") and not p.name.startswith("water_")
-    )
+    ))  # fmt: skip
 
 
 def load_vehicle_profile(name_or_path: str | Path) -> VehicleProfile:
@@ -193,13 +201,19 @@ def load_vehicle_profile(name_or_path: str | Path) -> VehicleProfile:
         return vehicle_profile_from_dict(
             read_table(name_or_path, what="vehicle profile", suffixes=(".toml",))
         )
-    if text not in profile_names():
+    if text not in _packaged_names():
         raise ConfigError(
             f"unknown vehicle profile {text!r}; available: {', '.join(profile_names())}"
         )
-    raw = resources.files("adroc.sim").joinpath("profiles", f"{text}.toml").read_text("utf-8")
+    return _packaged_profile(text)
+
+
+@functools.cache
+def _packaged_profile(name: str) -> VehicleProfile:
+    """A packaged profile, parsed once per process (profiles are frozen)."""
+    raw = resources.files("adroc.sim").joinpath("profiles", f"{name}.toml").read_text("utf-8")
     return vehicle_profile_from_dict(
-        parse_table(raw, suffix=".toml", what="vehicle profile", where=text)
+        parse_table(raw, suffix=".toml", what="vehicle profile", where=name)
     )
 
 
@@ -251,8 +265,6 @@ class Vehicle:
             raise DependencyNotInstalled("numba", "sim")
         self.jit = use_jit
         self._mixer = Mixer([t.mixing for t in profile.thrusters], profile.mixer_saturation)
-        self._max_fwd = [t.max_forward_n for t in profile.thrusters]
-        self._max_rev = [t.max_reverse_n for t in profile.thrusters]
         n = len(profile.thrusters)
         thr = np.zeros((4, n))
         for i, t in enumerate(profile.thrusters):
@@ -276,6 +288,13 @@ class Vehicle:
         self._aux: Any = aux if use_jit else aux.tolist()
         step = _vehicle_step_jit if use_jit else None
         self._step: Callable[..., None] = step or VK.vehicle_step
+        mixing = [t.mixing for t in profile.thrusters]
+        limits = [[t.max_forward_n, t.max_reverse_n, 0.0] for t in profile.thrusters]
+        self._mix_rows: Any = np.array(mixing, dtype=float) if use_jit else mixing
+        self._limits: Any = np.array(limits) if use_jit else limits
+        self._clip = profile.mixer_saturation == "clip"
+        thrust = _set_thrust_jit if use_jit else None
+        self._set_thrust: Callable[..., None] = thrust or set_thrust
         self.reset([0.0] * 6)
 
     def reset(self, eta: Vector, nu: Vector | None = None) -> None:
@@ -288,6 +307,8 @@ class Vehicle:
         nu_ = self._vector([0.0] * 6 if nu is None else nu, 6, "nu")
         self._state[:] = [*eta_, *nu_]
         self._failed = [t.failed for t in self.profile.thrusters]
+        for i, failed in enumerate(self._failed):
+            self._limits[i][2] = 1.0 if failed else 0.0
         for row in (0, 1):
             self._thr[row][:] = [0.0] * len(self._failed)
         self._ext[:] = [0.0] * 6
@@ -310,13 +331,9 @@ class Vehicle:
             self._apply_command()
 
     def _apply_command(self) -> None:
-        setpoints = self._mixer.setpoints(self._command)
-        self._thr[1][:] = [
-            0.0 if failed else s * (fwd if s >= 0.0 else rev)
-            for s, fwd, rev, failed in zip(
-                setpoints, self._max_fwd, self._max_rev, self._failed, strict=True
-            )
-        ]
+        c = self._command
+        self._set_thrust(self._thr, self._mix_rows, self._limits, c.surge, c.yaw, c.pitch,
+                         self._clip)  # fmt: skip
 
     def step(self, current_ned_m_s: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> None:
         """Advance one ``dt_s`` in a constant ocean current (NED velocity [m/s])."""
@@ -337,6 +354,7 @@ class Vehicle:
         if not 0 <= index < len(self._failed):
             raise InputError(f"thruster index must be in [0, {len(self._failed)}), got {index!r}")
         self._failed[index] = True
+        self._limits[index][2] = 1.0
         self._thr[0][index] = 0.0
         self._apply_command()
 

@@ -16,6 +16,7 @@ with the camera's width (the networks resize their input to a fixed size).
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import tomllib
 from collections.abc import Mapping
@@ -280,12 +281,17 @@ def water_profile_from_dict(data: Mapping[str, Any]) -> WaterProfile:
 
 def water_profile_names() -> list[str]:
     """Names of the bundled profiles (``clear``, ``cloudy``)."""
+    return list(_bundled_names())
+
+
+@functools.cache
+def _bundled_names() -> tuple[str, ...]:
     root = resources.files("adroc") / "sim" / "profiles"
-    return sorted(
+    return tuple(sorted(
         p.name[len("water_") : -len(".toml")]
         for p in root.iterdir()
         if p.name.startswith("water_") and p.name.endswith(".toml")
-    )
+    ))
 
 
 def _bundled(name: str) -> dict[str, Any]:
@@ -294,6 +300,12 @@ def _bundled(name: str) -> dict[str, Any]:
         raise ConfigError(f"unknown water profile {name!r}; available: {', '.join(names)}")
     res = resources.files("adroc") / "sim" / "profiles" / f"water_{name}.toml"
     return tomllib.loads(res.read_text(encoding="utf-8"))
+
+
+@functools.cache
+def _bundled_profile(name: str) -> WaterProfile:
+    """A bundled profile, parsed once per process (profiles are frozen)."""
+    return water_profile_from_dict(_bundled(name))
 
 
 def load_water_profile(name_or_path: str | Path) -> WaterProfile:
@@ -305,8 +317,8 @@ def load_water_profile(name_or_path: str | Path) -> WaterProfile:
         For an unknown name, an unreadable or malformed file, or an unknown,
         missing or out-of-range key (the message names the key and value).
     """
-    if isinstance(name_or_path, str) and name_or_path in water_profile_names():
-        return water_profile_from_dict(_bundled(name_or_path))
+    if isinstance(name_or_path, str) and name_or_path in _bundled_names():
+        return _bundled_profile(name_or_path)
     path = Path(name_or_path)
     if path.suffix.lower() != ".toml":
         raise ConfigError(
