@@ -90,6 +90,35 @@ class Adroc:
         """
         return self._next_due
 
+    @property
+    def next_command_tick_s(self) -> float:
+        """When the command can next change: the next state-machine or controller tick [s].
+
+        ``-inf`` before the first step.  Before it only DRP ticks run (see
+        :meth:`drp_ticks_before`); they update the DRP and the state machine's
+        view of it, but not the command.
+        """
+        if self._t0 is None:
+            return -math.inf
+        due = self._due
+        return due[1] if due[1] < due[2] else due[2]
+
+    def drp_ticks_before(self, t: float) -> list[float]:
+        """Due times [s] of the DRP ticks not yet run that come strictly before ``t``.
+
+        A caller that batches its input can use them to step to each of these
+        ticks with the frames that had arrived by then (empty before the first step).
+        """
+        if self._t0 is None:
+            return []
+        out: list[float] = []
+        k, due, t0, period = self._k[0], self._due[0], self._t0, self._periods[0]
+        while due < t:
+            out.append(due)
+            k += 1
+            due = t0 + k * period
+        return out
+
     def step(self, t: float) -> Command:
         """Run every component tick due up to time ``t`` [s]; return the command.
 

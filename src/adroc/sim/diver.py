@@ -31,7 +31,7 @@ from numpy.typing import NDArray
 
 from adroc._validate import check_finite, check_non_negative, check_positive
 from adroc.errors import ConfigError, InputError
-from adroc.sim import dynamics
+from adroc.sim._jit import NUMBA_AVAILABLE, jit_compile
 from adroc.sim.diver_motion import (
     D_BLOCK,
     D_DRIFT,
@@ -70,7 +70,7 @@ __all__ = [
 FloatArray = NDArray[np.float64]
 
 _evaluate_motion = (
-    dynamics.jit_compile(evaluate_motion) if dynamics.NUMBA_AVAILABLE else evaluate_motion
+    jit_compile(evaluate_motion) if NUMBA_AVAILABLE else evaluate_motion
 )
 
 KEYPOINT_NAMES: tuple[str, ...] = (

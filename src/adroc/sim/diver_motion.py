@@ -15,7 +15,8 @@ from typing import Literal
 
 from adroc._validate import check_finite, check_non_negative, check_positive
 from adroc.errors import ConfigError
-from adroc.sim.dynamics import FloatArray, _jitable
+from adroc.sim._jit import jitable
+from adroc.sim.dynamics import FloatArray
 
 Posture = Literal["arms_side", "arms_open", "finning"]
 POSTURES: tuple[Posture, ...] = ("arms_side", "arms_open", "finning")
@@ -164,7 +165,7 @@ NORMAL_BLOCK = 1024
 LEG_COLUMNS = 11
 
 
-@_jitable
+@jitable
 def drift_step(ds: FloatArray, normals: FloatArray) -> None:
     """One Ornstein-Uhlenbeck step: each offset x -> a x + b sigma z, clipped to +-3 sigma."""
     if ds[D_LEFT] < 4.0:
@@ -182,7 +183,7 @@ def drift_step(ds: FloatArray, normals: FloatArray) -> None:
     ds[D_LEFT] = k - 4
 
 
-@_jitable
+@jitable
 def drift_normals_short(ds: FloatArray, n_blocks: int, t: float) -> bool:
     """Whether evaluating the drift at ``t`` [s] could need more normals than ``n_blocks`` rows."""
     if ds[D_DRIFT] == 0.0:
@@ -192,7 +193,7 @@ def drift_normals_short(ds: FloatArray, n_blocks: int, t: float) -> bool:
     return bool(steps > left)
 
 
-@_jitable
+@jitable
 def evaluate_motion(ds: FloatArray, legs: FloatArray, normals: FloatArray) -> None:
     """Evaluate position, heading and posture at the time ``ds[D_T]`` (once per time)."""
     t = ds[D_T]
@@ -226,7 +227,7 @@ def evaluate_motion(ds: FloatArray, legs: FloatArray, normals: FloatArray) -> No
     ds[D_POSTURE] = leg[10]
 
 
-@_jitable
+@jitable
 def leg_swing(ds: FloatArray) -> tuple[float, float]:
     """(cos phi - 1, sin phi) of the legs' finning swing phi at the evaluated time (0 if still)."""
     if ds[D_POSTURE] != 2.0:  # POSTURES.index("finning")

@@ -33,19 +33,20 @@ is outside the model.
 
 Performance: :func:`step_kernel` (and the :func:`derivative` and
 :func:`rk4_step` it calls) use only indexing and scalar ``math``, so numba
-compiles them (``njit(cache=True)``, see :data:`step_kernel_jit`) when it is
+compiles them (:func:`adroc.sim._jit.jit_compile`, see :data:`step_kernel_jit`) when it is
 importable, and the very same functions run as plain Python on lists otherwise.
 """
 
 from __future__ import annotations
 
-import importlib
 import math
 from collections.abc import Callable, MutableSequence, Sequence
-from typing import Any, TypeVar
 
 import numpy as np
 from numpy.typing import NDArray
+
+from adroc.sim._jit import NUMBA_AVAILABLE as NUMBA_AVAILABLE
+from adroc.sim._jit import jit_compile, jitable
 
 FloatArray = NDArray[np.float64]
 Buffer = MutableSequence[float] | FloatArray
@@ -53,7 +54,6 @@ Buffer = MutableSequence[float] | FloatArray
 Rows = Sequence[MutableSequence[float]] | FloatArray
 """A 2-D float container: a numpy array or a list of lists."""
 
-F = TypeVar("F", bound=Callable[..., Any])
 
 GRAVITY_M_S2 = 9.81
 PITCH_LIMIT_RAD = math.radians(89.0)
@@ -75,32 +75,6 @@ N_PARAMS = 66
 WORK_ROWS = 8
 """Scratch rows: k1..k4, stage state, and the wrench at the start, midpoint and end of a step."""
 WORK_COLS = 12
-
-
-def _load_numba() -> Any:
-    try:
-        return importlib.import_module("numba")
-    except ImportError:
-        return None
-
-
-_numba = _load_numba()
-NUMBA_AVAILABLE: bool = _numba is not None and not _numba.config.DISABLE_JIT
-"""True when numba is importable (and not disabled with NUMBA_DISABLE_JIT=1)."""
-
-
-def jit_compile(fn: F) -> F:
-    """``fn`` compiled by numba (lazily, on first call, cached on disk); needs numba."""
-    assert _numba is not None
-    compiled: F = _numba.njit(cache=True)(fn)
-    return compiled
-
-
-def _jitable(fn: F) -> F:
-    """Let jitted callers compile ``fn``; ``fn`` itself stays plain Python."""
-    if _numba is not None:
-        importlib.import_module("numba.extending").register_jitable(fn)
-    return fn
 
 
 def mass_matrix(
@@ -162,7 +136,7 @@ def rotation_body_to_ned(roll_rad: float, pitch_rad: float, yaw_rad: float) -> F
     )
 
 
-@_jitable
+@jitable
 def derivative(
     x: Buffer, tau: Buffer, cur_n: float, cur_e: float, cur_d: float, p: Buffer, out: Buffer
 ) -> None:
@@ -279,7 +253,7 @@ def derivative(
     out[8] -= pr * vc - q * uc
 
 
-@_jitable
+@jitable
 def rk4_step(
     state: Buffer,
     tau0: Buffer,
@@ -320,7 +294,7 @@ def rk4_step(
         state[i] += h6 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
 
 
-@_jitable
+@jitable
 def step_kernel(
     state: Buffer,
     thr: Rows,
@@ -400,6 +374,6 @@ def step_kernel(
 
 
 step_kernel_jit: Callable[..., int] | None = (
-    _numba.njit(cache=True)(step_kernel) if NUMBA_AVAILABLE else None
+    jit_compile(step_kernel) if NUMBA_AVAILABLE else None
 )
 """:func:`step_kernel` compiled by numba (lazily, on first call), or None without numba."""

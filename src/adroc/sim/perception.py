@@ -35,8 +35,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from adroc.sim import dynamics
 from adroc.sim import perception_kernel as K
+from adroc.sim._jit import NUMBA_AVAILABLE, jit_compile
 from adroc.sim.camera import Camera
 from adroc.sim.diver import Diver
 from adroc.sim.diver_motion import D_POSTURE, leg_swing
@@ -45,9 +45,9 @@ from adroc.types import BoundingBox, Keypoint, PerceptionFrame, Shoulders
 
 FloatArray = NDArray[np.float64]
 _Box = tuple[float, float, float, float]
-_capture = dynamics.jit_compile(K.capture) if dynamics.NUMBA_AVAILABLE else K.capture
+_capture = jit_compile(K.capture) if NUMBA_AVAILABLE else K.capture
 _mark_arrivals = (
-    dynamics.jit_compile(K.mark_arrivals) if dynamics.NUMBA_AVAILABLE else K.mark_arrivals
+    jit_compile(K.mark_arrivals) if NUMBA_AVAILABLE else K.mark_arrivals
 )
 
 
@@ -376,6 +376,10 @@ class SimPerception:
         an earlier capture time can arrive after a later one of the other
         module (the two run independently).
         """
+        return [frame for _, frame in self.poll_timed(t_s)]
+
+    def poll_timed(self, t_s: float) -> list[tuple[float, PerceptionFrame]]:
+        """:meth:`poll`, each frame with the time it arrived [s] (the step that found it ready)."""
         ps = self.state
         if t_s >= ps[K.NEXT_READY]:
             _mark_arrivals(ps, self.det_queue, self.pose_queue, self.outbox, float(t_s))
@@ -385,18 +389,19 @@ class SimPerception:
         values = self.outbox[:n].tolist()
         ps[K.OUTBOX_LEN] = 0.0
         w_img, h_img = self.camera.width_px, self.camera.height_px
-        out: list[PerceptionFrame] = []
+        out: list[tuple[float, PerceptionFrame]] = []
         at = 0
         while at < n:
-            capture_s, module, count = values[at], values[at + 1], int(values[at + 2])
-            at += 3
+            capture_s, module, arrival_s = values[at], values[at + 1], values[at + 2]
+            count = int(values[at + 3])
+            at += 4
             if module == 0.0:
-                out.append(PerceptionFrame(capture_s, w_img, h_img, _boxes(values, at, count)))
+                frame = PerceptionFrame(capture_s, w_img, h_img, _boxes(values, at, count))
                 at += 5 * count
             else:
-                pairs = _pairs(values, at, count)
-                out.append(PerceptionFrame(capture_s, w_img, h_img, None, pairs))
+                frame = PerceptionFrame(capture_s, w_img, h_img, None, _pairs(values, at, count))
                 at += 6 * count
+            out.append((arrival_s, frame))
         return out
 
 

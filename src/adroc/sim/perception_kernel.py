@@ -24,7 +24,7 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
-from adroc.sim.dynamics import _jitable
+from adroc.sim._jit import jitable
 
 FloatArray = NDArray[np.float64]
 
@@ -68,7 +68,8 @@ Q_READY, Q_CAPTURE, Q_COUNT, Q_BOXES = 0, 1, 2, 3
 DET_ROW = Q_BOXES + 5 * MAX_BOXES
 # Pose: ready, capture, pair count (0 or 1), then left x, y, conf, right x, y, conf.
 POSE_ROW = Q_BOXES + 6
-# Outbox entries, in delivery order: capture time, module (0 detector, 1 pose), count, values.
+# Outbox entries, in delivery order: capture time, module (0 detector, 1 pose), arrival time,
+# count, values.
 # Records (the latest result of each module, delivered or not, with the truth).
 # Detector: capture, ready (NaN: dropped), has truth, true box (4), probability, contrast,
 # range, box count, boxes.
@@ -95,7 +96,7 @@ SHORT_DET, SHORT_POSE, SHORT_FP, SHORT_STALLS, SHORT_DET_QUEUE, SHORT_POSE_QUEUE
 SHORT_OUTBOX = 7
 
 
-@_jitable
+@jitable
 def _take(ps: FloatArray, at: int, k: int) -> int:
     """Start index of ``k`` numbers in the current block of the stream at ``ps[at]``."""
     left = ps[at + 1] - k
@@ -106,7 +107,7 @@ def _take(ps: FloatArray, at: int, k: int) -> int:
     return int(left)
 
 
-@_jitable
+@jitable
 def _logistic2(x: float, y: float) -> float:
     """The product of two logistics."""
     return (1.0 / (1.0 + math.exp(-x if x > -50.0 else 50.0))) * (
@@ -114,7 +115,7 @@ def _logistic2(x: float, y: float) -> float:
     )
 
 
-@_jitable
+@jitable
 def _due(ps: FloatArray, m: int, t: float) -> bool:
     """Whether module ``m`` processes the image at ``t``; slots are start + k period."""
     if t < ps[m + M_NEXT]:
@@ -132,7 +133,7 @@ def _due(ps: FloatArray, m: int, t: float) -> bool:
     return True
 
 
-@_jitable
+@jitable
 def _ready(
     ps: FloatArray,
     m: int,
@@ -157,24 +158,25 @@ def _ready(
     return ready
 
 
-@_jitable
+@jitable
 def _move_to_outbox(
-    ps: FloatArray, q: FloatArray, head_at: int, module: int, width: int, outbox: FloatArray
-) -> None:
-    """Move the head frame of queue ``q`` (``width`` numbers per item) to the outbox."""
+    ps: FloatArray, q: FloatArray, head_at: int, module: int, width: int, outbox: FloatArray,
+    t: float,
+) -> None:  # fmt: skip
+    """Move the head frame of queue ``q`` (``width`` numbers per item) to the outbox at ``t``."""
     head = int(ps[head_at])
     row = q[head]
     n = int(row[Q_COUNT])
     at = int(ps[OUTBOX_LEN])
-    outbox[at], outbox[at + 1], outbox[at + 2] = row[Q_CAPTURE], module, n
+    outbox[at], outbox[at + 1], outbox[at + 2], outbox[at + 3] = row[Q_CAPTURE], module, t, n
     for j in range(width * n):
-        outbox[at + 3 + j] = row[Q_BOXES + j]
-    ps[OUTBOX_LEN] = at + 3 + width * n
+        outbox[at + 4 + j] = row[Q_BOXES + j]
+    ps[OUTBOX_LEN] = at + 4 + width * n
     ps[head_at] = (head + 1) % len(q)
     ps[head_at + 1] -= 1.0
 
 
-@_jitable
+@jitable
 def mark_arrivals(
     ps: FloatArray, det_q: FloatArray, pose_q: FloatArray, outbox: FloatArray, t: float
 ) -> None:
@@ -197,15 +199,15 @@ def mark_arrivals(
         else:
             break
         if d_first:
-            _move_to_outbox(ps, det_q, DET_Q_HEAD, 0, 5, outbox)
+            _move_to_outbox(ps, det_q, DET_Q_HEAD, 0, 5, outbox, t)
         else:
-            _move_to_outbox(ps, pose_q, POSE_Q_HEAD, 1, 6, outbox)
+            _move_to_outbox(ps, pose_q, POSE_Q_HEAD, 1, 6, outbox, t)
     a = det_q[int(ps[DET_Q_HEAD]), Q_READY] if ps[DET_Q_COUNT] > 0.0 else math.inf
     b = pose_q[int(ps[POSE_Q_HEAD]), Q_READY] if ps[POSE_Q_COUNT] > 0.0 else math.inf
     ps[NEXT_READY] = a if a < b else b
 
 
-@_jitable
+@jitable
 def _enqueue(ps: FloatArray, q: FloatArray, head_at: int, ready: float) -> int:
     """Row index of a new entry at the back of queue ``q``; updates the next arrival."""
     cap = len(q)
@@ -217,7 +219,7 @@ def _enqueue(ps: FloatArray, q: FloatArray, head_at: int, ready: float) -> int:
     return row
 
 
-@_jitable
+@jitable
 def _detect(
     ps: FloatArray,
     t: float,
@@ -319,7 +321,7 @@ def _detect(
             row[Q_BOXES + j] = rec[R_DET_BOXES + j]
 
 
-@_jitable
+@jitable
 def _false_positives(
     ps: FloatArray, u: float, rec: FloatArray, n_boxes: int, fp_u: FloatArray
 ) -> int:
@@ -355,7 +357,7 @@ def _false_positives(
     return n_boxes
 
 
-@_jitable
+@jitable
 def _estimate_pose(
     ps: FloatArray,
     t: float,
@@ -441,7 +443,7 @@ def _estimate_pose(
             row[Q_BOXES + j] = rec[R_POSE_PAIR + j]
 
 
-@_jitable
+@jitable
 def shortage(
     ps: FloatArray,
     stalls: FloatArray,
@@ -467,13 +469,13 @@ def shortage(
         return SHORT_DET_QUEUE
     if ps[POSE_Q_COUNT] >= len(pose_q):
         return SHORT_POSE_QUEUE
-    worst = (ps[DET_Q_COUNT] + 1.0) * (3 + 5 * MAX_BOXES) + (ps[POSE_Q_COUNT] + 1.0) * 9
+    worst = (ps[DET_Q_COUNT] + 1.0) * (4 + 5 * MAX_BOXES) + (ps[POSE_Q_COUNT] + 1.0) * 10
     if ps[OUTBOX_LEN] + worst > len(outbox):  # every queued frame could arrive now
         return SHORT_OUTBOX
     return 0
 
 
-@_jitable
+@jitable
 def capture(
     ps: FloatArray,
     t: float,
@@ -583,7 +585,7 @@ def capture(
         )
 
 
-@_jitable
+@jitable
 def _silhouette_map(
     ps: FloatArray,
     r: FloatArray,

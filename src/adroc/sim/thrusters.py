@@ -31,7 +31,8 @@ from numpy.typing import NDArray
 
 from adroc._validate import check_finite, check_non_negative, check_positive
 from adroc.errors import ConfigError
-from adroc.sim.dynamics import Buffer, Rows, _jitable
+from adroc.sim._jit import jitable
+from adroc.sim.dynamics import Buffer, Rows
 from adroc.types import Command
 
 FloatArray = NDArray[np.float64]
@@ -166,7 +167,7 @@ class Mixer:
         return out
 
 
-@_jitable
+@jitable
 def mix(
     rows: Sequence[Sequence[float]] | FloatArray, surge: float, yaw: float, pitch: float,
     clip: bool, out: Buffer,
@@ -187,7 +188,7 @@ def mix(
         out[i] = max(-1.0, min(1.0, out[i])) if clip else out[i] / peak
 
 
-@_jitable
+@jitable
 def set_thrust(thr: Rows, rows: Rows, limits: Rows, surge: float, yaw: float, pitch: float,
                clip: bool) -> None:  # fmt: skip
     """``thr[1]``: each thruster's thrust setpoint [N] for a command (0 for a failed one).

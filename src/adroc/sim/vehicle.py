@@ -27,6 +27,7 @@ from adroc._validate import check_finite, check_in_range, check_non_negative, ch
 from adroc.errors import ConfigError, DependencyNotInstalled, InputError
 from adroc.sim import dynamics
 from adroc.sim import vehicle_kernel as VK
+from adroc.sim._jit import NUMBA_AVAILABLE, jit_compile
 from adroc.sim.camera import CAMERA_TO_BODY
 from adroc.sim.dynamics import FloatArray
 from adroc.sim.thrusters import (
@@ -43,8 +44,8 @@ from adroc.sim.thrusters import (
 from adroc.types import Command
 
 MAX_DT_S = 0.02
-_vehicle_step_jit = dynamics.jit_compile(VK.vehicle_step) if dynamics.NUMBA_AVAILABLE else None
-_set_thrust_jit = dynamics.jit_compile(set_thrust) if dynamics.NUMBA_AVAILABLE else None
+_vehicle_step_jit = jit_compile(VK.vehicle_step) if NUMBA_AVAILABLE else None
+_set_thrust_jit = jit_compile(set_thrust) if NUMBA_AVAILABLE else None
 Vector = Sequence[float] | FloatArray
 """Six numbers: a sequence or a numpy array."""
 
@@ -260,7 +261,7 @@ class Vehicle:
     def __init__(self, profile: VehicleProfile, dt_s: float = 0.02, *, jit: bool | None = None):
         self.profile = profile
         self.dt_s = check_in_range(dt_s, "dt_s", 0.0, MAX_DT_S, low_open=True)
-        use_jit = dynamics.NUMBA_AVAILABLE if jit is None else bool(jit)
+        use_jit = NUMBA_AVAILABLE if jit is None else bool(jit)
         if use_jit and dynamics.step_kernel_jit is None:
             raise DependencyNotInstalled("numba", "sim")
         self.jit = use_jit

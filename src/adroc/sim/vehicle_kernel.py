@@ -13,7 +13,8 @@ from __future__ import annotations
 
 import math
 
-from adroc.sim.dynamics import Buffer, Rows, _jitable, step_kernel
+from adroc.sim._jit import jitable
+from adroc.sim.dynamics import Buffer, Rows, step_kernel
 
 A_STEPS = 0  # physics steps since reset
 A_PUSH, A_PUSH_START, A_PUSH_STEPS, A_PUSH_ANGLE = 1, 2, 3, 4  # push on (1.0), its schedule
@@ -24,7 +25,7 @@ A_MOUNT = 12  # R_mount @ CAMERA_TO_BODY, row-major (9)
 N_AUX = 21
 
 
-@_jitable
+@jitable
 def push_torque(aux: Buffer, dt: float) -> float:
     """Yaw torque of the push in progress at this step [N·m] (see ``Vehicle.push_yaw``)."""
     k = aux[A_STEPS] - aux[A_PUSH_START]
@@ -41,7 +42,7 @@ def push_torque(aux: Buffer, dt: float) -> float:
     return aux[A_YAW_INERTIA] * accel + aux[A_YAW_DLIN] * rate + aux[A_YAW_DQUAD] * abs(rate) * rate
 
 
-@_jitable
+@jitable
 def vehicle_step(
     state: Buffer,
     thr: Rows,
@@ -63,7 +64,7 @@ def vehicle_step(
     aux[A_STEPS] += 1.0
 
 
-@_jitable
+@jitable
 def camera_position(state: Buffer, aux: Buffer) -> tuple[float, float, float]:
     """Camera position in NED [m]: ``eta[:3] + R_body_to_ned @ camera offset``."""
     x, y, z, roll, pitch, yaw = state[0], state[1], state[2], state[3], state[4], state[5]
@@ -78,7 +79,7 @@ def camera_position(state: Buffer, aux: Buffer) -> tuple[float, float, float]:
     )
 
 
-@_jitable
+@jitable
 def camera_rotation(state: Buffer, aux: Buffer, out: Buffer) -> None:
     """``out`` (9, row-major): the camera-to-NED rotation.
 

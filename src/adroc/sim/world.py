@@ -160,7 +160,9 @@ class DiverApproachEnv:
 
     def advance(self, action: Command) -> tuple[float, list[PerceptionFrame]]:
         """:meth:`step` without the observation and info objects: (time, arrived frames)."""
-        return self._run(action, self.vehicle.kernel_arrays[4][VK.A_STEPS] + 1.0, math.inf, True)
+        next_step = self.vehicle.kernel_arrays[4][VK.A_STEPS] + 1.0
+        t, timed = self._run(action, next_step, math.inf, True)
+        return t, [frame for _, frame in timed]
 
     def advance_until(
         self, action: Command, t_stop_s: float, *, stop_on_frames: bool = True
@@ -174,7 +176,27 @@ class DiverApproachEnv:
         (those arriving in one step in capture order), just as the
         :meth:`advance` calls would have returned them one after the other.
         """
-        return self._run(action, math.inf, t_stop_s, stop_on_frames)
+        t, timed = self._run(action, math.inf, t_stop_s, stop_on_frames)
+        return t, [frame for _, frame in timed]
+
+    def run_until(
+        self, action: Command, t_stop_s: float
+    ) -> tuple[float, list[tuple[float, PerceptionFrame]]]:
+        """``advance_until(action, t_stop_s, stop_on_frames=False)``, with arrival times.
+
+        Each frame comes with the time of the step in which it arrived [s].
+        """
+        return self._run(action, math.inf, t_stop_s, False)
+
+    def step_time_s(self, t_s: float) -> float:
+        """The time of the first physics step at or after ``t_s`` [s] (steps are k * dt)."""
+        dt = self.vehicle.dt_s
+        k = max(0, math.ceil(t_s / dt))
+        while k * dt < t_s:
+            k += 1
+        while k > 0 and (k - 1) * dt >= t_s:
+            k -= 1
+        return k * dt
 
     def track_closest_approach(self, every_steps: int = 5) -> None:
         """From now on, record the camera-to-diver distance every ``every_steps`` steps."""
@@ -188,7 +210,7 @@ class DiverApproachEnv:
         return float(self._ctl[WK.C_MD_MIN])
 
     def _run(self, action: Command, until_steps: float, t_stop_s: float, stop_on_frames: bool
-             ) -> tuple[float, list[PerceptionFrame]]:  # fmt: skip
+             ) -> tuple[float, list[tuple[float, PerceptionFrame]]]:  # fmt: skip
         v, perception = self.vehicle, self.perception
         assert self.diver is not None and perception is not None
         v.set_command(action)
@@ -213,7 +235,7 @@ class DiverApproachEnv:
                 perception.supply(code - WK.SHORT_PERCEPTION, v.time_s + v.dt_s)
             self._kernel_args = ()  # arrays may have been replaced
         t = v.time_s
-        return t, perception.poll(t)
+        return t, perception.poll_timed(t)
 
     def _pack_kernel_args(self) -> tuple[Any, ...]:
         diver, perception, ctl = self.diver, self.perception, self._ctl
@@ -407,12 +429,22 @@ def run_adroc(
         if rl is not None:
             t, frames = env.advance(cmd)
         else:
-            # Nothing changes before ADROC's next tick: frames take effect at the ticks, in
-            # the order they arrived, so they can wait for it.  Run to it in one call.
-            t_stop = min(adroc.next_tick_s, t_end)
+            # The command cannot change before ADROC's next state-machine or controller
+            # tick, so run the world to it in one call.  The frames that arrived on the
+            # way are handed in (in arrival order) as the step-by-step loop would have:
+            # those that had arrived by each DRP tick on the way, then that tick.
+            t_stop = min(adroc.next_command_tick_s, t_end)
             if push_deg and approach_t is not None and not env._pushed:
                 t_stop = min(t_stop, approach_t + push_delay_s)
-            t, frames = env.advance_until(cmd, t_stop, stop_on_frames=False)
+            t, timed = env.run_until(cmd, t_stop)
+            i = 0
+            for tick_s in adroc.drp_ticks_before(t_stop):
+                t_tick = env.step_time_s(tick_s)
+                while i < len(timed) and timed[i][0] <= t_tick:
+                    adroc.observe(timed[i][1])
+                    i += 1
+                cmd = adroc.step(t_tick)
+            frames = [frame for _, frame in timed[i:]]
         if t >= t_end:
             break
     assert env.diver is not None

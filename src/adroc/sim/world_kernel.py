@@ -14,9 +14,9 @@ from __future__ import annotations
 
 import math
 
-from adroc.sim import dynamics
 from adroc.sim import perception_kernel as PK
 from adroc.sim import vehicle_kernel as VK
+from adroc.sim._jit import NUMBA_AVAILABLE, jit_compile
 from adroc.sim.diver_motion import (
     D_POS,
     D_POSTURE,
@@ -169,5 +169,5 @@ def run_ticks(
     return DONE
 
 
-run_ticks_jit = dynamics.jit_compile(run_ticks) if dynamics.NUMBA_AVAILABLE else None
+run_ticks_jit = jit_compile(run_ticks) if NUMBA_AVAILABLE else None
 """:func:`run_ticks` compiled by numba (on first call, cached on disk), or None without numba."""

@@ -1,0 +1,85 @@
+"""Numba plumbing for the simulator's kernels: optional import, jitable helpers, a safe cache.
+
+Kernels are plain Python functions on flat arrays.  :func:`jitable` lets a
+compiled caller inline one; :func:`jit_compile` compiles an entry point with
+numba (lazily, on first call) and caches the machine code on disk.
+
+Numba keys its disk cache on the entry point's own file only, so a change to
+a kernel it calls in another file would leave stale machine code in use.
+The cache therefore lives in a directory named after a hash of every kernel
+source file (and the numba version): any change to any of them starts a
+fresh cache.  The directory is ``$ADROC_CACHE_DIR`` if set, else
+``$XDG_CACHE_HOME/adroc`` or ``~/.cache/adroc``; where it cannot be written,
+numba falls back to its usual ``__pycache__`` locations.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import importlib
+import os
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any, TypeVar
+
+F = TypeVar("F", bound=Callable[..., Any])
+
+KERNEL_SOURCES = (
+    "dynamics.py", "thrusters.py", "vehicle_kernel.py", "diver_motion.py",
+    "perception_kernel.py", "world_kernel.py",
+)  # fmt: skip
+"""The files of ``adroc.sim`` whose functions compiled code may contain."""
+
+
+def _load_numba() -> Any:
+    try:
+        return importlib.import_module("numba")
+    except ImportError:
+        return None
+
+
+_numba = _load_numba()
+NUMBA_AVAILABLE: bool = _numba is not None and not _numba.config.DISABLE_JIT
+"""True when numba is importable (and not disabled with NUMBA_DISABLE_JIT=1)."""
+
+
+def jitable(fn: F) -> F:
+    """Let jitted callers compile ``fn``; ``fn`` itself stays plain Python."""
+    if _numba is not None:
+        importlib.import_module("numba.extending").register_jitable(fn)
+    return fn
+
+
+def kernel_fingerprint() -> str:
+    """A hash of the kernel sources and the numba version (names the cache directory)."""
+    h = hashlib.sha256(str(getattr(_numba, "__version__", "")).encode())
+    here = Path(__file__).parent
+    for name in KERNEL_SOURCES:
+        h.update(name.encode())
+        h.update((here / name).read_bytes())
+    return h.hexdigest()[:16]
+
+
+def cache_dir() -> Path:
+    """Where compiled kernels are cached (see the module docstring)."""
+    root = os.environ.get("ADROC_CACHE_DIR")
+    if root:
+        base = Path(root)
+    else:
+        xdg = os.environ.get("XDG_CACHE_HOME")
+        base = (Path(xdg) if xdg else Path.home() / ".cache") / "adroc"
+    return base / f"numba-{kernel_fingerprint()}"
+
+
+def jit_compile(fn: F) -> F:
+    """``fn`` compiled by numba (lazily, on first call, cached on disk); needs numba."""
+    if _numba is None:
+        raise RuntimeError("jit_compile needs numba")
+    config = _numba.core.config
+    saved = config.CACHE_DIR
+    config.CACHE_DIR = str(cache_dir())  # read once, when the dispatcher sets up its cache
+    try:
+        compiled: F = _numba.njit(cache=True)(fn)
+    finally:
+        config.CACHE_DIR = saved
+    return compiled
