@@ -93,3 +93,44 @@ def test_released_code_preset_runs(paper):
     a.observe(centred_frame(0.0, pd=0.2))
     a.step(0.0)
     assert a.state is State.APPROACH
+
+
+def test_the_schedule_tells_when_the_command_can_next_change(paper):
+    a = Adroc(paper)  # DRP at 20 Hz, state machine and controller at 10 Hz
+    assert a.next_command_tick_s == float("-inf") and a.drp_ticks_before(1.0) == []
+    a.observe(centred_frame(0.0))
+    a.step(0.0)
+    assert a.next_tick_s == pytest.approx(0.05)
+    assert a.next_command_tick_s == pytest.approx(0.1)
+    assert a.drp_ticks_before(a.next_command_tick_s) == [pytest.approx(0.05)]
+    assert len(a.drp_ticks_before(0.5)) == 9  # 0.05 ... 0.45
+    before = a.command
+    a.step(0.07)  # only the DRP tick at 0.05 runs: the command cannot change
+    assert a.command is before and a.last_drp.timestamp_s == pytest.approx(0.05)
+
+
+def test_stepping_each_drp_tick_with_the_frames_then_in_gives_the_per_frame_result(paper):
+    # What a batching caller (the simulator) does: hand in the frames that had arrived
+    # by each DRP tick, step to it, and so on up to the command tick.
+    frames = [centred_frame(0.03 * k, pd=0.3 + 0.004 * k, dx=(-1) ** k * 20) for k in range(300)]
+    direct, batched = Adroc(paper), Adroc(paper)
+    for f in frames:
+        direct.observe(f)
+        direct.step(f.timestamp_s)
+    pending = list(frames)
+    batched.observe(pending.pop(0))
+    batched.step(0.0)
+    while pending:
+        t_stop = batched.next_command_tick_s
+        for tick in batched.drp_ticks_before(t_stop):
+            while pending and pending[0].timestamp_s <= tick:
+                f = pending.pop(0)
+                batched.observe(f)
+            batched.step(tick)
+        while pending and pending[0].timestamp_s <= t_stop:
+            batched.observe(pending.pop(0))
+        batched.step(t_stop)
+    direct.step(t_stop)  # the same ticks run in both
+    assert batched.state_machine.transitions == direct.state_machine.transitions
+    assert batched.last_drp == direct.last_drp and batched.command == direct.command
+    assert len(batched.state_machine.transitions) >= 1

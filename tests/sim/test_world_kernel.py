@@ -1,0 +1,170 @@
+"""The compiled world loop gives what the step-by-step loop gives, however it is called."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import subprocess
+import sys
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from adroc.config import load_preset
+from adroc.sim import _jit
+from adroc.sim import perception_kernel as PK
+from adroc.sim.scenario import Scenario
+from adroc.sim.water import load_water_profile
+from adroc.sim.world import DiverApproachEnv, run_adroc
+from adroc.types import Command
+
+CASES = [
+    (Scenario(distance_m=9.0, angle_deg=0.0), "paper", 1),
+    (Scenario(distance_m=6.0, angle_deg=90.0, pool="cloudy", shoulder_width_m=0.33), "paper", 2),
+    (Scenario(distance_m=3.0, angle_deg=45.0, scuba=True, push_deg=30.0, push_delay_s=1.0),
+     "released-code", 3),
+    (Scenario(distance_m=12.0, angle_deg=90.0, diver_motion="swim",
+              current_ned_m_s=(0.1, 0.2, 0.0)), "paper", 4),
+    (Scenario(distance_m=6.0, vehicle="bluerov2", time_limit_s=30.0), "paper", 5),
+    (Scenario(distance_m=6.0, thruster_failure=0, thruster_failure_time_s=2.0,
+              time_limit_s=20.0), "paper", 6),
+]  # fmt: skip
+
+
+def _outcome(scenario: Scenario, preset: str, seed: int, log: bool) -> dict[str, object]:
+    r = run_adroc(scenario, load_preset(preset), seed=seed, log=log)
+    return {
+        "transitions": [(t.time_s, t.from_state, t.to_state) for t in r.transitions],
+        "end": (r.end_reason, r.end_time_s, r.final_state),
+        "distances": (r.final_distance_m, r.min_distance_m, r.distance_at_conclude_m),
+        "search_entries": r.search_entries,
+        "rejections": r.rejections,
+    }
+
+
+@pytest.mark.parametrize(("scenario", "preset", "seed"), CASES)
+def test_running_to_each_command_tick_equals_stepping_every_physics_step(scenario, preset, seed):
+    # log=True steps the world one physics step at a time and hands frames in as they
+    # arrive; log=False runs it to ADROC's next command tick in one compiled call.
+    assert _outcome(scenario, preset, seed, log=False) == _outcome(scenario, preset, seed, True)
+
+
+def _per_step(env: DiverApproachEnv, cmd: Command, t_stop: float) -> list[tuple[float, object]]:
+    out = []
+    while True:
+        t, frames = env.advance(cmd)
+        out += [(t, f) for f in frames]
+        if t >= t_stop:
+            return out
+
+
+def _rough_env(seed: int, **water: float) -> DiverApproachEnv:
+    env = DiverApproachEnv(Scenario(distance_m=5.0, time_limit_s=200.0, warmup_s=0.0))
+    w = env.water
+    env.water = replace(
+        w,
+        detector=replace(w.detector, false_positives_per_frame=water.get("fp", 2.0),
+                         latency_s=water.get("latency", w.detector.latency_s)),
+        lag=replace(w.lag, stall_rate_per_s=0.3, spike_probability=0.3),
+    )  # fmt: skip
+    env.reset(seed=seed)
+    return env
+
+
+def test_one_long_call_delivers_the_frames_of_many_steps_in_the_same_order():
+    # 90 s in one call: the queues, the outbox, the random blocks and the stall schedule
+    # all run out and are refilled on the way; many false positives, spikes and stalls.
+    a, b = _rough_env(3), _rough_env(3)
+    cmd = Command(0.05, 0.02, 0.0)
+    t_a, timed = a.run_until(cmd, 90.0)
+    stepped = _per_step(b, cmd, 90.0)
+    assert t_a == b.vehicle.time_s
+    assert len(timed) == len(stepped) > 1500
+    assert timed == stepped  # same frames, same arrival steps, same order
+    assert a.perception.stalls == b.perception.stalls and a.perception.stalls
+
+
+def test_frames_held_up_by_a_long_latency_grow_the_queue():
+    env = _rough_env(1, latency=8.0, fp=0.0)  # ~120 detector frames in flight at once
+    rows = len(env.perception.det_queue)
+    t, timed = env.run_until(Command.zero(), 20.0)
+    assert len(env.perception.det_queue) > rows
+    assert timed and all(arrival <= t for arrival, _ in timed)
+    assert env.perception.pending > 64
+
+
+def test_advance_until_stops_when_frames_arrive_unless_told_not_to():
+    env = DiverApproachEnv(Scenario(distance_m=5.0, warmup_s=0.0))
+    env.reset(seed=0)
+    t, frames = env.advance_until(Command.zero(), 30.0)
+    assert frames and t < 1.0
+    t2, frames2 = env.advance_until(Command.zero(), 30.0, stop_on_frames=False)
+    assert t2 == pytest.approx(30.0, abs=0.021) and len(frames2) > 100
+
+
+def test_step_times_are_the_physics_grid():
+    env = DiverApproachEnv(Scenario())
+    assert env.step_time_s(0.05) == 3 * 0.02
+    assert env.step_time_s(0.06) == 3 * 0.02
+    assert env.step_time_s(0.0600001) == 4 * 0.02
+    assert env.step_time_s(-1.0) == 0.0
+
+
+def test_the_kernel_cache_is_named_after_every_kernel_source(tmp_path, monkeypatch):
+    monkeypatch.setenv("ADROC_CACHE_DIR", str(tmp_path))
+    path = _jit.cache_dir()
+    assert path.parent == tmp_path and path.name == f"numba-{_jit.kernel_fingerprint()}"
+    assert _jit.kernel_fingerprint() == _jit.kernel_fingerprint()
+    assert "perception_kernel.py" in _jit.KERNEL_SOURCES and "world_kernel.py" in _jit.KERNEL_SOURCES
+
+
+_FALLBACK = """
+import json, sys
+from adroc.config import load_preset
+from adroc.sim.scenario import Scenario
+from adroc.sim.world import run_adroc
+from adroc.sim import _jit
+r = run_adroc(Scenario(distance_m=6.0, angle_deg=45.0, time_limit_s=15.0),
+              load_preset("paper"), seed=7, log=False)
+json.dump({"jit": _jit.NUMBA_AVAILABLE, "end": [r.end_reason, r.end_time_s],
+           "d": [r.final_distance_m, r.min_distance_m],
+           "tr": [[t.time_s, t.to_state.value] for t in r.transitions]}, sys.stdout)
+"""
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(not _jit.NUMBA_AVAILABLE, reason="compares the compiled and plain runs")
+def test_the_plain_python_kernels_give_the_compiled_result():
+    runs = {}
+    for disable in ("0", "1"):
+        env = {**os.environ, "NUMBA_DISABLE_JIT": disable}
+        out = subprocess.run([sys.executable, "-c", _FALLBACK], env=env, check=True,
+                             capture_output=True, text=True, timeout=600).stdout  # fmt: skip
+        runs[disable] = json.loads(out)
+    assert runs["0"]["jit"] and not runs["1"]["jit"]
+    assert runs["0"]["end"] == runs["1"]["end"] and runs["0"]["tr"] == runs["1"]["tr"]
+    assert runs["0"]["d"] == pytest.approx(runs["1"]["d"], rel=1e-9)
+
+
+def test_shortage_reports_what_the_arrays_lack():
+    env = DiverApproachEnv(Scenario())
+    env.reset(seed=0)
+    p = env.perception
+    det, pose, fp = p.coverage
+
+    def short(t: float, det_cov: int = det, pose_cov: int = pose, n_fp: int = fp) -> int:
+        return PK.shortage(p.state, p.stall_schedule, len(p.stall_schedule), p.det_queue,
+                           p.pose_queue, p.outbox, det_cov, pose_cov, n_fp, t)  # fmt: skip
+
+    assert short(0.1) == 0
+    assert short(0.1, det_cov=int(p.state[PK.DET_FRAMES])) == PK.SHORT_DET
+    assert short(0.1, pose_cov=int(p.state[PK.POSE_FRAMES])) == PK.SHORT_POSE
+    assert short(0.1, n_fp=int(p.state[PK.FP_U]) + 1) == PK.SHORT_FP
+    assert short(math.inf) == PK.SHORT_STALLS
+
+
+def test_water_profiles_are_parsed_once_and_shared():
+    assert load_water_profile("clear") is load_water_profile("clear")
+    assert np.isfinite(load_water_profile("cloudy").beam_attenuation_per_m)
