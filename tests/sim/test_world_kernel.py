@@ -117,7 +117,7 @@ def test_the_kernel_cache_is_named_after_every_kernel_source(tmp_path, monkeypat
     path = _jit.cache_dir()
     assert path.parent == tmp_path and path.name == f"numba-{_jit.kernel_fingerprint()}"
     assert _jit.kernel_fingerprint() == _jit.kernel_fingerprint()
-    assert "perception_kernel.py" in _jit.KERNEL_SOURCES and "world_kernel.py" in _jit.KERNEL_SOURCES
+    assert {"perception_kernel.py", "world_kernel.py"} <= set(_jit.KERNEL_SOURCES)
 
 
 _FALLBACK = """
