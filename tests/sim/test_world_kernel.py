@@ -14,7 +14,7 @@ import pytest
 
 from adroc.config import load_preset
 from adroc.sim import _jit
-from adroc.sim import perception_kernel as PK
+from adroc.sim import perception_state as PS
 from adroc.sim.scenario import Scenario
 from adroc.sim.water import load_water_profile
 from adroc.sim.world import DiverApproachEnv, run_adroc
@@ -155,14 +155,14 @@ def test_shortage_reports_what_the_arrays_lack():
     det, pose, fp = p.coverage
 
     def short(t: float, det_cov: int = det, pose_cov: int = pose, n_fp: int = fp) -> int:
-        return PK.shortage(p.state, p.stall_schedule, len(p.stall_schedule), p.det_queue,
+        return PS.shortage(p.state, p.stall_schedule, len(p.stall_schedule), p.det_queue,
                            p.pose_queue, p.outbox, det_cov, pose_cov, n_fp, t)  # fmt: skip
 
     assert short(0.1) == 0
-    assert short(0.1, det_cov=int(p.state[PK.DET_FRAMES])) == PK.SHORT_DET
-    assert short(0.1, pose_cov=int(p.state[PK.POSE_FRAMES])) == PK.SHORT_POSE
-    assert short(0.1, n_fp=int(p.state[PK.FP_U]) + 1) == PK.SHORT_FP
-    assert short(math.inf) == PK.SHORT_STALLS
+    assert short(0.1, det_cov=int(p.state[PS.DET_FRAMES])) == PS.SHORT_DET
+    assert short(0.1, pose_cov=int(p.state[PS.POSE_FRAMES])) == PS.SHORT_POSE
+    assert short(0.1, n_fp=int(p.state[PS.FP_U]) + 1) == PS.SHORT_FP
+    assert short(math.inf) == PS.SHORT_STALLS
 
 
 def test_water_profiles_are_parsed_once_and_shared():

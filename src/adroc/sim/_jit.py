@@ -26,7 +26,7 @@ F = TypeVar("F", bound=Callable[..., Any])
 
 KERNEL_SOURCES = (
     "dynamics.py", "thrusters.py", "vehicle_kernel.py", "diver_motion.py",
-    "perception_kernel.py", "world_kernel.py",
+    "perception_state.py", "perception_kernel.py", "world_kernel.py",
 )  # fmt: skip
 """The files of ``adroc.sim`` whose functions compiled code may contain."""
 

@@ -22,7 +22,8 @@ Randomness comes from streams spawned from the Generator at :meth:`SimPerception
 one per module, each drawing a fixed count per frame, so runs are reproducible
 and two profiles under one seed share their random numbers.
 
-The model itself is :mod:`adroc.sim.perception_kernel`, compiled when numba is
+The model itself is :mod:`adroc.sim.perception_kernel` (its books in
+:mod:`adroc.sim.perception_state`), compiled when numba is
 importable; this class owns its arrays, draws the random blocks it needs and
 turns delivered rows into :class:`~adroc.types.PerceptionFrame` objects.
 """
@@ -36,6 +37,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from adroc.sim import perception_kernel as K
+from adroc.sim import perception_state as S
 from adroc.sim._jit import NUMBA_AVAILABLE, jit_compile
 from adroc.sim.camera import Camera
 from adroc.sim.diver import Diver
@@ -47,7 +49,7 @@ FloatArray = NDArray[np.float64]
 _Box = tuple[float, float, float, float]
 _capture = jit_compile(K.capture) if NUMBA_AVAILABLE else K.capture
 _mark_arrivals = (
-    jit_compile(K.mark_arrivals) if NUMBA_AVAILABLE else K.mark_arrivals
+    jit_compile(S.mark_arrivals) if NUMBA_AVAILABLE else S.mark_arrivals
 )
 
 
@@ -60,8 +62,8 @@ class _PairStream:
 
     def __init__(self, rng: np.random.Generator, n_uniform: int, n_normal: int) -> None:
         self._rng, self._k = rng, (n_uniform, n_normal)
-        self.uniforms = np.empty((0, K.BLOCK))
-        self.normals = np.empty((0, K.BLOCK))
+        self.uniforms = np.empty((0, S.BLOCK))
+        self.normals = np.empty((0, S.BLOCK))
         self.frames = 0
         """Frames the blocks drawn so far are enough for."""
         self._left_u = self._left_n = 0
@@ -73,11 +75,11 @@ class _PairStream:
         new_n: list[FloatArray] = []
         while self.frames < frames:
             if self._left_u < k_u:
-                new_u.append(self._rng.random(K.BLOCK))
-                self._left_u = K.BLOCK
+                new_u.append(self._rng.random(S.BLOCK))
+                self._left_u = S.BLOCK
             if self._left_n < k_n:
-                new_n.append(self._rng.standard_normal(K.BLOCK))
-                self._left_n = K.BLOCK
+                new_n.append(self._rng.standard_normal(S.BLOCK))
+                self._left_n = S.BLOCK
             self._left_u -= k_u
             self._left_n -= k_n
             self.frames += 1
@@ -155,38 +157,38 @@ class SimPerception:
         self.reset()
 
     def _pack_constants(self) -> FloatArray:
-        """The kernel state with the model's constants filled in (see perception_kernel)."""
+        """The kernel state with the model's constants filled in (see perception_state)."""
         camera, w = self.camera, self.profile
         d, p = w.detector, w.pose
         k = camera.width_px / w.reference_image_width_px  # pixel figures scale with the width
-        ps = np.zeros(K.N_STATE)
-        ps[K.DET_K : K.DET_K + 10] = (
+        ps = np.zeros(S.N_STATE)
+        ps[S.DET_K : S.DET_K + 10] = (
             d.max_probability, d.size_50_px * k, d.size_scale_px * k, math.log(d.contrast_50),
             d.log_contrast_scale, d.corner_sigma_px * k, d.corner_sigma_fraction,
             d.confidence_low, d.confidence_high - d.confidence_low, d.confidence_sigma,
         )  # fmt: skip
-        ps[K.POSE_K : K.POSE_K + 14] = (
+        ps[S.POSE_K : S.POSE_K + 14] = (
             p.max_probability, p.shoulder_width_50_px * k, p.shoulder_width_scale_px * k,
             math.log(p.contrast_50), p.log_contrast_scale, p.joint_sigma_px * k,
             p.joint_sigma_fraction, p.confidence_low, p.confidence_high - p.confidence_low,
             p.confidence_sigma, p.outlier_probability, p.outlier_sigma_fraction,
             p.outlier_confidence_factor, p.swap_probability,
         )  # fmt: skip
-        ps[K.FP_K : K.FP_K + 4] = (
+        ps[S.FP_K : S.FP_K + 4] = (
             d.false_positive_size_min_px * k, d.false_positive_size_max_px * k,
             0.5 * d.confidence_low, d.false_positive_confidence_max,
         )  # fmt: skip
-        ps[K.P_NO_FP] = math.exp(-d.false_positives_per_frame)
-        ps[K.FP_MEAN] = d.false_positives_per_frame
+        ps[S.P_NO_FP] = math.exp(-d.false_positives_per_frame)
+        ps[S.FP_MEAN] = d.false_positives_per_frame
         f, cx, cy = camera.focal_length_px, camera.cx_px, camera.cy_px
-        ps[K.IMG : K.IMG + 6] = (camera.width_px, camera.height_px, camera.near_m, f, cx, cy)
-        ps[K.LN_C0], ps[K.ATTENUATION] = math.log(w.inherent_contrast), w.beam_attenuation_per_m
+        ps[S.IMG : S.IMG + 6] = (camera.width_px, camera.height_px, camera.near_m, f, cx, cy)
+        ps[S.LN_C0], ps[S.ATTENUATION] = math.log(w.inherent_contrast), w.beam_attenuation_per_m
         kk = [[f, 0.0, cx], [0.0, f, cy], [-f, 0.0, -cx], [0.0, -f, -cy], [0.0, 0.0, 1.0]]
-        ps[K.KK : K.KK + 15] = np.array(kk).T.ravel()  # camera (x, y, z) -> (u z, v z, -u z, ...)
-        ps[K.DET_LAG : K.DET_LAG + 7] = _lag_constants(d, w.lag)
-        ps[K.POSE_LAG : K.POSE_LAG + 7] = _lag_constants(p, w.lag)
-        ps[K.DET + K.M_PERIOD] = 1.0 / d.rate_hz
-        ps[K.POSE + K.M_PERIOD] = 1.0 / p.rate_hz
+        ps[S.KK : S.KK + 15] = np.array(kk).T.ravel()  # camera (x, y, z) -> (u z, v z, -u z, ...)
+        ps[S.DET_LAG : S.DET_LAG + 7] = _lag_constants(d, w.lag)
+        ps[S.POSE_LAG : S.POSE_LAG + 7] = _lag_constants(p, w.lag)
+        ps[S.DET + S.M_PERIOD] = 1.0 / d.rate_hz
+        ps[S.POSE + S.M_PERIOD] = 1.0 / p.rate_hz
         return ps
 
     def reset(self, rng: np.random.Generator | None = None) -> None:
@@ -198,27 +200,27 @@ class SimPerception:
         self._det_stream = _PairStream(det, 4, 6)  # detect, drop, spike, size | corners, conf, lag
         self._pose_stream = _PairStream(pose, 7, 9)
         self._fp_rng, self._lag_rng = fp, lag
-        self.fp_uniforms = np.empty((0, K.BLOCK))
+        self.fp_uniforms = np.empty((0, S.BLOCK))
         ps = self._constants.copy()
-        ps[K.NEXT_EVENT], ps[K.NEXT_READY] = -math.inf, math.inf
-        for m in (K.DET, K.POSE):
-            ps[m + K.M_START], ps[m + K.M_NEXT] = math.nan, -math.inf
-            ps[m + K.M_LAST_READY] = -math.inf
-        for at in (K.DET_U, K.DET_N, K.FP_U, K.POSE_U, K.POSE_N):
+        ps[S.NEXT_EVENT], ps[S.NEXT_READY] = -math.inf, math.inf
+        for m in (S.DET, S.POSE):
+            ps[m + S.M_START], ps[m + S.M_NEXT] = math.nan, -math.inf
+            ps[m + S.M_LAST_READY] = -math.inf
+        for at in (S.DET_U, S.DET_N, S.FP_U, S.POSE_U, S.POSE_N):
             ps[at] = -1.0  # no block yet
         self.state = ps
-        """The kernel's state vector (offsets in :mod:`adroc.sim.perception_kernel`)."""
-        self.det_queue = np.zeros((_QUEUE_ROWS, K.DET_ROW))
-        self.pose_queue = np.zeros((_QUEUE_ROWS, K.POSE_ROW))
-        self.outbox = np.zeros(_QUEUE_ROWS * (K.DET_ROW + K.POSE_ROW))
-        """Arrived frames waiting for :meth:`poll` (layout in perception_kernel)."""
-        self.det_record = ps[K.DET_REC : K.DET_REC + K.DET_RECORD]  # views into the state
-        self.pose_record = ps[K.POSE_REC : K.POSE_REC + K.POSE_RECORD]
-        self._lag_u = np.empty((0, K.BLOCK))
+        """The kernel's state vector (offsets in :mod:`adroc.sim.perception_state`)."""
+        self.det_queue = np.zeros((_QUEUE_ROWS, S.DET_ROW))
+        self.pose_queue = np.zeros((_QUEUE_ROWS, S.POSE_ROW))
+        self.outbox = np.zeros(_QUEUE_ROWS * (S.DET_ROW + S.POSE_ROW))
+        """Arrived frames waiting for :meth:`poll` (layout in perception_state)."""
+        self.det_record = ps[S.DET_REC : S.DET_REC + S.DET_RECORD]  # views into the state
+        self.pose_record = ps[S.POSE_REC : S.POSE_REC + S.POSE_RECORD]
+        self._lag_u = np.empty((0, S.BLOCK))
         self._lag_at = np.array([-1.0, 0.0])  # block, numbers left: as the kernel's streams
         self._stall_list: list[tuple[float, float]] = []
         self._extend_stalls(0.0)
-        ps[K.STALL_START], ps[K.STALL_END] = self._stall_list[0]
+        ps[S.STALL_START], ps[S.STALL_END] = self._stall_list[0]
         self._det_cache: tuple[float, DetectionRecord | None] = (0.0, None)
         self._pose_cache: tuple[float, PoseRecord | None] = (0.0, None)
 
@@ -228,8 +230,8 @@ class SimPerception:
         end = stalls[-1][1] if stalls else 0.0
         while not stalls or stalls[-1][0] <= t_s:
             if self._lag_at[0] + 1.0 >= len(self._lag_u):
-                self._lag_u = np.concatenate([self._lag_u, self._lag_rng.random((4, K.BLOCK))])
-            i = K._take(self._lag_at, 0, 2)
+                self._lag_u = np.concatenate([self._lag_u, self._lag_rng.random((4, S.BLOCK))])
+            i = S.take(self._lag_at, 0, 2)
             u_gap, u_len = self._lag_u[int(self._lag_at[0]), i : i + 2].tolist()
             rate = lag.stall_rate_per_s
             start = end + (-math.log(1.0 - u_gap) / rate if rate else math.inf)
@@ -240,7 +242,7 @@ class SimPerception:
 
     def prepare(self, t_s: float) -> None:
         """Give the kernel what it needs for one more capture at ``t_s`` [s]."""
-        while code := K.shortage(
+        while code := S.shortage(
             self.state, self.stall_schedule, len(self._stall_list), self.det_queue,
             self.pose_queue, self.outbox, self._det_stream.frames, self._pose_stream.frames,
             len(self.fp_uniforms), t_s,
@@ -248,20 +250,20 @@ class SimPerception:
             self.supply(code, t_s)
 
     def supply(self, code: int, t_s: float) -> None:
-        """Make up the shortage ``code`` (a ``perception_kernel.SHORT_*``) found at ``t_s``."""
-        if code == K.SHORT_DET:
+        """Make up the shortage ``code`` (a ``perception_state.SHORT_*``) found at ``t_s``."""
+        if code == S.SHORT_DET:
             self._det_stream.cover(self._det_stream.frames + 256)
-        elif code == K.SHORT_POSE:
+        elif code == S.SHORT_POSE:
             self._pose_stream.cover(self._pose_stream.frames + 256)
-        elif code == K.SHORT_FP:
-            self.fp_uniforms = np.concatenate([self.fp_uniforms, self._fp_rng.random((4, K.BLOCK))])
-        elif code == K.SHORT_STALLS:
+        elif code == S.SHORT_FP:
+            self.fp_uniforms = np.concatenate([self.fp_uniforms, self._fp_rng.random((4, S.BLOCK))])
+        elif code == S.SHORT_STALLS:
             self._extend_stalls(t_s + 60.0)
-        elif code == K.SHORT_DET_QUEUE:
-            self.det_queue = self._grown(self.det_queue, K.DET_Q_HEAD)
-        elif code == K.SHORT_POSE_QUEUE:
-            self.pose_queue = self._grown(self.pose_queue, K.POSE_Q_HEAD)
-        elif code == K.SHORT_OUTBOX:
+        elif code == S.SHORT_DET_QUEUE:
+            self.det_queue = self._grown(self.det_queue, S.DET_Q_HEAD)
+        elif code == S.SHORT_POSE_QUEUE:
+            self.pose_queue = self._grown(self.pose_queue, S.POSE_Q_HEAD)
+        elif code == S.SHORT_OUTBOX:
             self.outbox = np.concatenate([self.outbox, np.zeros_like(self.outbox)])
         else:
             raise ValueError(f"unknown shortage code {code!r}")
@@ -288,16 +290,16 @@ class SimPerception:
     @property
     def last_detection(self) -> DetectionRecord | None:
         """The detector's latest result (whether or not delivered yet)."""
-        seq = self.state[K.DET_SEQ]
+        seq = self.state[S.DET_SEQ]
         if seq == 0.0:
             return None
         if self._det_cache[0] != seq:
             r = self.det_record.tolist()
-            n = int(r[K.R_DET_COUNT])
+            n = int(r[S.R_DET_COUNT])
             record = DetectionRecord(
-                r[K.R_CAPTURE], None if r[K.R_READY] != r[K.R_READY] else r[K.R_READY],
-                _boxes(r, K.R_DET_BOXES, n),
-                _truth(r), r[K.R_DET_P], r[K.R_DET_CONTRAST], r[K.R_DET_RANGE],
+                r[S.R_CAPTURE], None if r[S.R_READY] != r[S.R_READY] else r[S.R_READY],
+                _boxes(r, S.R_DET_BOXES, n),
+                _truth(r), r[S.R_DET_P], r[S.R_DET_CONTRAST], r[S.R_DET_RANGE],
             )  # fmt: skip
             self._det_cache = (seq, record)
         return self._det_cache[1]
@@ -305,16 +307,16 @@ class SimPerception:
     @property
     def last_pose(self) -> PoseRecord | None:
         """The pose estimator's latest result (whether or not delivered yet)."""
-        seq = self.state[K.POSE_SEQ]
+        seq = self.state[S.POSE_SEQ]
         if seq == 0.0:
             return None
         if self._pose_cache[0] != seq:
             r = self.pose_record.tolist()
             record = PoseRecord(
-                r[K.R_CAPTURE], None if r[K.R_READY] != r[K.R_READY] else r[K.R_READY],
-                _pairs(r, K.R_POSE_PAIR, int(r[K.R_POSE_COUNT])),
-                _truth(r), r[K.R_POSE_WIDTH], r[K.R_POSE_P], r[K.R_POSE_CONTRAST],
-                r[K.R_POSE_RANGE],
+                r[S.R_CAPTURE], None if r[S.R_READY] != r[S.R_READY] else r[S.R_READY],
+                _pairs(r, S.R_POSE_PAIR, int(r[S.R_POSE_COUNT])),
+                _truth(r), r[S.R_POSE_WIDTH], r[S.R_POSE_P], r[S.R_POSE_CONTRAST],
+                r[S.R_POSE_RANGE],
             )  # fmt: skip
             self._pose_cache = (seq, record)
         return self._pose_cache[1]
@@ -322,7 +324,7 @@ class SimPerception:
     @property
     def stalls(self) -> list[tuple[float, float]]:
         """(start, end) [s] of the stalls met so far."""
-        return self._stall_list[: int(self.state[K.STALL_I])]
+        return self._stall_list[: int(self.state[S.STALL_I])]
 
     @property
     def next_capture_s(self) -> float:
@@ -331,17 +333,17 @@ class SimPerception:
         A world may skip computing the camera pose (and calling ``capture``)
         before then; calling it anyway is harmless.
         """
-        return float(self.state[K.NEXT_EVENT])
+        return float(self.state[S.NEXT_EVENT])
 
     @property
     def next_delivery_s(self) -> float:
         """Earliest ready time among queued frames not yet arrived [s] (inf if none)."""
-        return float(self.state[K.NEXT_READY])
+        return float(self.state[S.NEXT_READY])
 
     @property
     def pending(self) -> int:
         """Frames captured but not yet arrived (arrived ones wait for :meth:`poll`)."""
-        return int(self.state[K.DET_Q_COUNT] + self.state[K.POSE_Q_COUNT])
+        return int(self.state[S.DET_Q_COUNT] + self.state[S.POSE_Q_COUNT])
 
     def capture(
         self, t_s: float, cam_pos_ned: FloatArray, r_cam_to_ned: FloatArray, diver: Diver
@@ -351,7 +353,7 @@ class SimPerception:
         Call at every physics step with the camera pose (position [m] in NED,
         camera-to-NED rotation) and a diver already updated to ``t_s``.
         """
-        if t_s < self.state[K.NEXT_EVENT]:
+        if t_s < self.state[S.NEXT_EVENT]:
             return
         self.prepare(t_s)
         n, e, d, psi = diver.state()
@@ -381,13 +383,13 @@ class SimPerception:
     def poll_timed(self, t_s: float) -> list[tuple[float, PerceptionFrame]]:
         """:meth:`poll`, each frame with the time it arrived [s] (the step that found it ready)."""
         ps = self.state
-        if t_s >= ps[K.NEXT_READY]:
+        if t_s >= ps[S.NEXT_READY]:
             _mark_arrivals(ps, self.det_queue, self.pose_queue, self.outbox, float(t_s))
-        n = int(ps[K.OUTBOX_LEN])
+        n = int(ps[S.OUTBOX_LEN])
         if not n:
             return []
         values = self.outbox[:n].tolist()
-        ps[K.OUTBOX_LEN] = 0.0
+        ps[S.OUTBOX_LEN] = 0.0
         w_img, h_img = self.camera.width_px, self.camera.height_px
         out: list[tuple[float, PerceptionFrame]] = []
         at = 0
@@ -417,9 +419,9 @@ def _boxes(v: list[float], at: int, n: int) -> tuple[BoundingBox, ...]:
 
 def _truth(record: list[float]) -> _Box | None:
     """The noise-free box or shoulder pair of a record, None if there was none."""
-    if not record[K.R_HAS_TRUE]:
+    if not record[S.R_HAS_TRUE]:
         return None
-    a, b, c, d = record[K.R_TRUE : K.R_TRUE + 4]
+    a, b, c, d = record[S.R_TRUE : S.R_TRUE + 4]
     return (a, b, c, d)
 
 

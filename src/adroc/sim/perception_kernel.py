@@ -7,14 +7,9 @@ compiled code between two visits to Python.  The functions use only indexing
 and scalar ``math``, so numba compiles them when it is importable and the
 very same functions run as plain Python otherwise.
 
-State vector ``ps`` (offsets below): the schedule (next event, next delivery,
-the current stall), each module's slots, the random streams' positions, the
-two delivery queues' heads and counts, and the model's constants.
-
-Random numbers come in blocks of :data:`BLOCK` (rows of a 2-D array per
-stream).  A draw takes its numbers off the end of the current block's unused
-part; when too few are left the next block is started and the rest is lost.
-The owner appends blocks before the kernels need them (:func:`shortage`).
+The state vector ``ps`` and the queues, the outbox and the records are laid
+out in :mod:`adroc.sim.perception_state`, which also keeps the books (random
+draws, slots, latency, delivery).
 """
 
 from __future__ import annotations
@@ -25,86 +20,68 @@ import numpy as np
 from numpy.typing import NDArray
 
 from adroc.sim._jit import jitable
+from adroc.sim.perception_state import (
+    ATTENUATION,
+    DET,
+    DET_FRAMES,
+    DET_K,
+    DET_LAG,
+    DET_N,
+    DET_Q_HEAD,
+    DET_REC,
+    DET_RECORD,
+    DET_SEQ,
+    DET_U,
+    FP_K,
+    FP_MEAN,
+    FP_U,
+    IMG,
+    KK,
+    LN_C0,
+    M_NEXT,
+    MAX_FALSE_POSITIVES,
+    NEXT_EVENT,
+    P_NO_FP,
+    POSE,
+    POSE_FRAMES,
+    POSE_K,
+    POSE_LAG,
+    POSE_N,
+    POSE_Q_HEAD,
+    POSE_REC,
+    POSE_RECORD,
+    POSE_SEQ,
+    POSE_U,
+    Q_BOXES,
+    Q_CAPTURE,
+    Q_COUNT,
+    Q_READY,
+    R_CAPTURE,
+    R_DET_BOXES,
+    R_DET_CONTRAST,
+    R_DET_COUNT,
+    R_DET_P,
+    R_DET_RANGE,
+    R_HAS_TRUE,
+    R_POSE_CONTRAST,
+    R_POSE_COUNT,
+    R_POSE_P,
+    R_POSE_PAIR,
+    R_POSE_RANGE,
+    R_POSE_WIDTH,
+    R_READY,
+    R_TRUE,
+    SCRATCH,
+    STALL_END,
+    STALL_I,
+    STALL_START,
+    due,
+    enqueue,
+    ready_time,
+    take,
+)
 
 FloatArray = NDArray[np.float64]
-
-BLOCK = 1024
-"""Random numbers per block."""
-MAX_BOXES = 21
-"""Boxes one detector frame can hold: the diver and up to 20 false positives."""
-MAX_FALSE_POSITIVES = MAX_BOXES - 1
-SLOT_TOLERANCE_S = 1e-9
-
-# -- ps offsets -------------------------------------------------------------------------
-NEXT_EVENT = 0  # earliest time capture() does anything [s]
-NEXT_READY = 1  # earliest ready time among queued frames not yet arrived [s]
-STALL_I = 2  # index of the current stall in the schedule
-STALL_START = 3
-STALL_END = 4
-DET = 5  # detector module: period, start, slot, next, last ready (5)
-POSE = 10  # pose module, the same five
-M_PERIOD, M_START, M_SLOT, M_NEXT, M_LAST_READY = 0, 1, 2, 3, 4
-DET_LAG = 15  # latency, jitter, latency floor, spike p, spike min, spike span, drop p (7)
-POSE_LAG = 22
-DET_K = 29  # detector constants (10, see SimPerception)
-POSE_K = 39  # pose constants (14)
-FP_K = 53  # false-positive size low, high, confidence low, high (4)
-P_NO_FP = 57
-FP_MEAN = 58
-IMG = 59  # width, height, near, focal length, cx, cy (6)
-LN_C0 = 65
-ATTENUATION = 66
-KK = 67  # (3, 5) map camera (x, y, z) -> (u z, v z, -u z, -v z, z), row-major (15)
-# Random streams: the block and the count of unused numbers left in it.
-DET_U, DET_N, FP_U, POSE_U, POSE_N = 82, 84, 86, 88, 90
-DET_FRAMES, POSE_FRAMES = 92, 93  # frames each module has drawn for
-DET_Q_HEAD, DET_Q_COUNT, POSE_Q_HEAD, POSE_Q_COUNT = 94, 95, 96, 97
-DET_SEQ, POSE_SEQ = 98, 99  # counts of records written
-OUTBOX_LEN = 100  # numbers in the outbox: arrived frames waiting for the owner
-DET_REC = 101  # the records (layouts below) and the kernels' scratch follow
-
-# Queue rows.  Detector: ready, capture time, box count, then boxes (x0, y0, x1, y1, conf).
-Q_READY, Q_CAPTURE, Q_COUNT, Q_BOXES = 0, 1, 2, 3
-DET_ROW = Q_BOXES + 5 * MAX_BOXES
-# Pose: ready, capture, pair count (0 or 1), then left x, y, conf, right x, y, conf.
-POSE_ROW = Q_BOXES + 6
-# Outbox entries, in delivery order: capture time, module (0 detector, 1 pose), arrival time,
-# count, values.
-# Records (the latest result of each module, delivered or not, with the truth).
-# Detector: capture, ready (NaN: dropped), has truth, true box (4), probability, contrast,
-# range, box count, boxes.
-R_CAPTURE, R_READY, R_HAS_TRUE, R_TRUE = 0, 1, 2, 3
-R_DET_P, R_DET_CONTRAST, R_DET_RANGE, R_DET_COUNT, R_DET_BOXES = 7, 8, 9, 10, 11
-DET_RECORD = R_DET_BOXES + 5 * MAX_BOXES
-# Pose: capture, ready, has truth, true shoulders (4), width, probability, contrast, range,
-# pair count, left x, y, conf, right x, y, conf.
-R_POSE_WIDTH, R_POSE_P, R_POSE_CONTRAST, R_POSE_RANGE, R_POSE_COUNT, R_POSE_PAIR = (
-    7,
-    8,
-    9,
-    10,
-    11,
-    12,
-)
-POSE_RECORD = R_POSE_PAIR + 6
-POSE_REC = DET_REC + DET_RECORD
-SCRATCH = POSE_REC + POSE_RECORD
-N_STATE = SCRATCH + 70
-
-# Shortage codes of :func:`shortage` (0: none).
-SHORT_DET, SHORT_POSE, SHORT_FP, SHORT_STALLS, SHORT_DET_QUEUE, SHORT_POSE_QUEUE = 1, 2, 3, 4, 5, 6
-SHORT_OUTBOX = 7
-
-
-@jitable
-def _take(ps: FloatArray, at: int, k: int) -> int:
-    """Start index of ``k`` numbers in the current block of the stream at ``ps[at]``."""
-    left = ps[at + 1] - k
-    if left < 0.0:
-        ps[at] += 1.0
-        left = BLOCK - k
-    ps[at + 1] = left
-    return int(left)
 
 
 @jitable
@@ -113,110 +90,6 @@ def _logistic2(x: float, y: float) -> float:
     return (1.0 / (1.0 + math.exp(-x if x > -50.0 else 50.0))) * (
         1.0 / (1.0 + math.exp(-y if y > -50.0 else 50.0))
     )
-
-
-@jitable
-def _due(ps: FloatArray, m: int, t: float) -> bool:
-    """Whether module ``m`` processes the image at ``t``; slots are start + k period."""
-    if t < ps[m + M_NEXT]:
-        return False
-    if ps[m + M_START] != ps[m + M_START]:  # the first capture sets the phase
-        ps[m + M_START] = t
-    start, period = ps[m + M_START], ps[m + M_PERIOD]
-    slot = ps[m + M_SLOT]
-    # Skip the slots a coarse world step missed; a nanosecond of tolerance keeps a
-    # world stepping at the module's own period from slipping a step.
-    while start + slot * period <= t + SLOT_TOLERANCE_S:
-        slot += 1.0
-    ps[m + M_SLOT] = slot
-    ps[m + M_NEXT] = start + slot * period - SLOT_TOLERANCE_S
-    return True
-
-
-@jitable
-def _ready(
-    ps: FloatArray,
-    m: int,
-    lag: int,
-    t: float,
-    u_drop: float,
-    u_spike: float,
-    u_size: float,
-    z: float,
-) -> float:
-    """When a frame captured at ``t`` arrives [s]; NaN if it is dropped."""
-    latency = ps[lag] + ps[lag + 1] * z
-    latency = ps[lag + 2] if latency < ps[lag + 2] else latency
-    if u_spike < ps[lag + 3]:
-        latency += ps[lag + 4] + ps[lag + 5] * u_size
-    if u_drop < ps[lag + 6]:
-        return math.nan
-    ready = t + latency
-    last: float = ps[m + M_LAST_READY]
-    ready = last if ready < last else ready
-    ps[m + M_LAST_READY] = ready
-    return ready
-
-
-@jitable
-def _move_to_outbox(
-    ps: FloatArray, q: FloatArray, head_at: int, module: int, width: int, outbox: FloatArray,
-    t: float,
-) -> None:  # fmt: skip
-    """Move the head frame of queue ``q`` (``width`` numbers per item) to the outbox at ``t``."""
-    head = int(ps[head_at])
-    row = q[head]
-    n = int(row[Q_COUNT])
-    at = int(ps[OUTBOX_LEN])
-    outbox[at], outbox[at + 1], outbox[at + 2], outbox[at + 3] = row[Q_CAPTURE], module, t, n
-    for j in range(width * n):
-        outbox[at + 4 + j] = row[Q_BOXES + j]
-    ps[OUTBOX_LEN] = at + 4 + width * n
-    ps[head_at] = (head + 1) % len(q)
-    ps[head_at + 1] -= 1.0
-
-
-@jitable
-def mark_arrivals(
-    ps: FloatArray, det_q: FloatArray, pose_q: FloatArray, outbox: FloatArray, t: float
-) -> None:
-    """Frames ready by ``t`` [s] arrive: they move to the outbox, in capture order.
-
-    Frames of one module never overtake each other; frames that arrive
-    together are ordered by capture time (the detector's first on a tie), and
-    after every frame that arrived before.  ``ps[NEXT_READY]`` becomes the
-    ready time of the next frame on its way.
-    """
-    while True:
-        d_ok = ps[DET_Q_COUNT] > 0.0 and det_q[int(ps[DET_Q_HEAD]), Q_READY] <= t
-        p_ok = ps[POSE_Q_COUNT] > 0.0 and pose_q[int(ps[POSE_Q_HEAD]), Q_READY] <= t
-        if d_ok and p_ok:
-            d_first = (
-                det_q[int(ps[DET_Q_HEAD]), Q_CAPTURE] <= pose_q[int(ps[POSE_Q_HEAD]), Q_CAPTURE]
-            )
-        elif d_ok or p_ok:
-            d_first = d_ok
-        else:
-            break
-        if d_first:
-            _move_to_outbox(ps, det_q, DET_Q_HEAD, 0, 5, outbox, t)
-        else:
-            _move_to_outbox(ps, pose_q, POSE_Q_HEAD, 1, 6, outbox, t)
-    a = det_q[int(ps[DET_Q_HEAD]), Q_READY] if ps[DET_Q_COUNT] > 0.0 else math.inf
-    b = pose_q[int(ps[POSE_Q_HEAD]), Q_READY] if ps[POSE_Q_COUNT] > 0.0 else math.inf
-    ps[NEXT_READY] = a if a < b else b
-
-
-@jitable
-def _enqueue(ps: FloatArray, q: FloatArray, head_at: int, ready: float) -> int:
-    """Row index of a new entry at the back of queue ``q``; updates the next arrival."""
-    cap = len(q)
-    count = int(ps[head_at + 1])
-    row = (int(ps[head_at]) + count) % cap
-    ps[head_at + 1] = count + 1
-    if ready < ps[NEXT_READY]:
-        ps[NEXT_READY] = ready
-    return row
 
 
 @jitable
@@ -245,8 +118,8 @@ def _detect(
     max_p, s50, s_scale, ln_c50, c_scale = ps[k], ps[k + 1], ps[k + 2], ps[k + 3], ps[k + 4]
     floor, frac, c_low, c_span, c_sigma = ps[k + 5], ps[k + 6], ps[k + 7], ps[k + 8], ps[k + 9]
     w_img, h_img, near = ps[IMG], ps[IMG + 1], ps[IMG + 2]
-    iu = _take(ps, DET_U, 4)  # drop, spike, spike size, detect
-    i_n = _take(ps, DET_N, 6)  # 4 corners, confidence, latency
+    iu = take(ps, DET_U, 4)  # drop, spike, spike size, detect
+    i_n = take(ps, DET_N, 6)  # 4 corners, confidence, latency
     ps[DET_FRAMES] += 1.0
     u = det_u[int(ps[DET_U])]
     z = det_n[int(ps[DET_N])]
@@ -302,11 +175,11 @@ def _detect(
                 rec[boxes + 3] = h_img if d > h_img else d
                 rec[boxes + 4] = 0.0 if conf < 0.0 else 1.0 if conf > 1.0 else conf
                 n_boxes = 1
-    i_fp = _take(ps, FP_U, 1)
+    i_fp = take(ps, FP_U, 1)
     u_fp = fp_u[int(ps[FP_U]), i_fp]
     if u_fp > ps[P_NO_FP]:
         n_boxes = _false_positives(ps, u_fp, rec, n_boxes, fp_u)
-    ready = _ready(ps, DET, DET_LAG, t, u[iu], u[iu + 1], u[iu + 2], z[i_n + 5])
+    ready = ready_time(ps, DET, DET_LAG, t, u[iu], u[iu + 1], u[iu + 2], z[i_n + 5])
     rec[R_CAPTURE], rec[R_READY], rec[R_DET_COUNT] = t, ready, n_boxes
     rec[R_DET_P], rec[R_DET_CONTRAST], rec[R_DET_RANGE] = (
         probability,
@@ -315,7 +188,7 @@ def _detect(
     )
     ps[DET_SEQ] += 1.0
     if ready == ready:
-        row = det_q[_enqueue(ps, det_q, DET_Q_HEAD, ready)]
+        row = det_q[enqueue(ps, det_q, DET_Q_HEAD, ready)]
         row[Q_READY], row[Q_CAPTURE], row[Q_COUNT] = ready, t, n_boxes
         for j in range(5 * n_boxes):
             row[Q_BOXES + j] = rec[R_DET_BOXES + j]
@@ -339,7 +212,7 @@ def _false_positives(
         term *= mean / k
         cdf += term
     for _ in range(k):
-        i = _take(ps, FP_U, 5)
+        i = take(ps, FP_U, 5)
         row = fp_u[int(ps[FP_U])]
         a, bb, c, d, e = row[i], row[i + 1], row[i + 2], row[i + 3], row[i + 4]
         bw, bh = lo * (hi / lo) ** a, lo * (hi / lo) ** bb
@@ -387,8 +260,8 @@ def _estimate_pose(
         ps[IMG + 4],
         ps[IMG + 5],
     )
-    iu = _take(ps, POSE_U, 7)  # available, outlier, side, swap, drop, spike, size
-    i_n = _take(ps, POSE_N, 9)
+    iu = take(ps, POSE_U, 7)  # available, outlier, side, swap, drop, spike, size
+    i_n = take(ps, POSE_N, 9)
     ps[POSE_FRAMES] += 1.0
     u = pose_u[int(ps[POSE_U])]
     z = pose_n[int(ps[POSE_N])]
@@ -431,48 +304,16 @@ def _estimate_pose(
                     rec[at], rec[at + 1], rec[at + 2] = left_x, left_y, left_c
                     rec[at + 3], rec[at + 4], rec[at + 5] = right_x, right_y, right_c
                 n_pairs = 1
-    ready = _ready(ps, POSE, POSE_LAG, t, u[iu + 4], u[iu + 5], u[iu + 6], z[i_n + 8])
+    ready = ready_time(ps, POSE, POSE_LAG, t, u[iu + 4], u[iu + 5], u[iu + 6], z[i_n + 8])
     rec[R_CAPTURE], rec[R_READY], rec[R_POSE_COUNT] = t, ready, n_pairs
     rec[R_POSE_WIDTH], rec[R_POSE_P] = width_px, probability
     rec[R_POSE_CONTRAST], rec[R_POSE_RANGE] = math.exp(ln_contrast), range_m
     ps[POSE_SEQ] += 1.0
     if ready == ready:
-        row = pose_q[_enqueue(ps, pose_q, POSE_Q_HEAD, ready)]
+        row = pose_q[enqueue(ps, pose_q, POSE_Q_HEAD, ready)]
         row[Q_READY], row[Q_CAPTURE], row[Q_COUNT] = ready, t, n_pairs
         for j in range(6 * n_pairs):
             row[Q_BOXES + j] = rec[R_POSE_PAIR + j]
-
-
-@jitable
-def shortage(
-    ps: FloatArray,
-    stalls: FloatArray,
-    n_stalls: int,
-    det_q: FloatArray,
-    pose_q: FloatArray,
-    outbox: FloatArray,
-    det_covered: int,
-    pose_covered: int,
-    n_fp_blocks: int,
-    t: float,
-) -> int:
-    """What the arrays lack for one more capture at ``t`` (a SHORT_* code), 0 if nothing."""
-    if ps[DET_FRAMES] + 1.0 > det_covered:
-        return SHORT_DET
-    if ps[POSE_FRAMES] + 1.0 > pose_covered:
-        return SHORT_POSE
-    if ps[FP_U] + 1.0 >= n_fp_blocks:  # a frame draws at most 101 numbers: one block change
-        return SHORT_FP
-    if not stalls[n_stalls - 1, 0] > t:
-        return SHORT_STALLS
-    if ps[DET_Q_COUNT] >= len(det_q):
-        return SHORT_DET_QUEUE
-    if ps[POSE_Q_COUNT] >= len(pose_q):
-        return SHORT_POSE_QUEUE
-    worst = (ps[DET_Q_COUNT] + 1.0) * (4 + 5 * MAX_BOXES) + (ps[POSE_Q_COUNT] + 1.0) * 10
-    if ps[OUTBOX_LEN] + worst > len(outbox):  # every queued frame could arrive now
-        return SHORT_OUTBOX
-    return 0
 
 
 @jitable
@@ -515,8 +356,8 @@ def capture(
     while t >= ps[STALL_END]:  # stalls that ended before now
         i = int(ps[STALL_I]) + 1
         ps[STALL_I], ps[STALL_START], ps[STALL_END] = i, stalls[i, 0], stalls[i, 1]
-    det_due = t >= ps[DET + M_NEXT] and _due(ps, DET, t)
-    pose_due = t >= ps[POSE + M_NEXT] and _due(ps, POSE, t)
+    det_due = t >= ps[DET + M_NEXT] and due(ps, DET, t)
+    pose_due = t >= ps[POSE + M_NEXT] and due(ps, POSE, t)
     nd, np_ = ps[DET + M_NEXT], ps[POSE + M_NEXT]
     next_s = nd if nd < np_ else np_
     if t >= ps[STALL_START]:  # in a stall: the slots pass unprocessed

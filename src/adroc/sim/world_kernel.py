@@ -15,6 +15,7 @@ from __future__ import annotations
 import math
 
 from adroc.sim import perception_kernel as PK
+from adroc.sim import perception_state as PS
 from adroc.sim import vehicle_kernel as VK
 from adroc.sim._jit import NUMBA_AVAILABLE, jit_compile
 from adroc.sim.diver_motion import (
@@ -40,7 +41,7 @@ FAILURE_DUE = 3
 SHORT_NORMALS = 4
 """The diver's drift needs more normals (``Diver.ensure_normals``, call again)."""
 SHORT_PERCEPTION = 10
-"""Plus a ``perception_kernel.SHORT_*`` code: supply it (``SimPerception.supply``), call again."""
+"""Plus a ``perception_state.SHORT_*`` code: supply it (``SimPerception.supply``), call again."""
 
 # The control vector ``ctl``: the call's arguments and the world's own state.
 C_UNTIL, C_T_STOP, C_FAIL_AT = 0, 1, 2  # step to stop at; time to stop at [s]; failure due [s]
@@ -101,8 +102,8 @@ def run_ticks(
         if aux[VK.A_STEPS] * dt >= fail_at_s:
             return FAILURE_DUE
         t_next = (aux[VK.A_STEPS] + 1.0) * dt
-        if t_next >= ps[PK.NEXT_EVENT]:
-            short = PK.shortage(
+        if t_next >= ps[PS.NEXT_EVENT]:
+            short = PS.shortage(
                 ps,
                 stalls,
                 n_stalls,
@@ -121,7 +122,7 @@ def run_ticks(
         VK.vehicle_step(state, thr, alloc, ext, aux, cur_n, cur_e, cur_d, dt, params, work)
         t = aux[VK.A_STEPS] * dt
         ds[D_T] = t
-        if t >= ps[PK.NEXT_EVENT]:
+        if t >= ps[PS.NEXT_EVENT]:
             evaluate_motion(ds, legs, normals)
             cm, sn = leg_swing(ds)
             c0, c1, c2 = VK.camera_position(state, aux)
@@ -160,8 +161,8 @@ def run_ticks(
             dist = math.sqrt((n - x) ** 2 + (e - y) ** 2 + (d - z) ** 2)
             if dist < ctl[C_MD_MIN]:
                 ctl[C_MD_MIN] = dist
-        if t >= ps[PK.NEXT_READY]:
-            PK.mark_arrivals(ps, det_q, pose_q, outbox, t)
+        if t >= ps[PS.NEXT_READY]:
+            PS.mark_arrivals(ps, det_q, pose_q, outbox, t)
             if ctl[C_STOP_ON_FRAMES] != 0.0:
                 return FRAMES
         if t >= t_stop:
