@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import statistics
 import time
 from typing import Any
 
@@ -18,33 +19,36 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
     preset with the stability tolerance made unreachable so that the run lasts
     the full 60 s (physics at 50 Hz, detector 15 Hz, pose 10 Hz, DRP 20 Hz,
     state machine and controller 10 Hz).  Numba's compilation is excluded by a
-    warm-up run; the best of several repeats is reported.
+    warm-up run.  ``realtime_factor`` is from the fastest of the repeats (the
+    least disturbed by other load on the machine); the median is reported too.
     """
     cfg = load_preset("paper").replace(**{"state_machine.stability.tolerance_pd": 1e-9})
     scenario = Scenario(distance_m=9.0, angle_deg=0.0, vehicle="loco", time_limit_s=60.0,
                         warmup_s=0.0, max_search_entries=None)
     run_adroc(scenario, cfg, seed=0, log=False)  # warm-up: JIT compile, caches
-    repeats = 2 if getattr(args, "quick", False) else 5
-    best = float("inf")
+    repeats = 2 if getattr(args, "quick", False) else 15
+    walls = []
     simulated = 0.0
     for k in range(repeats):
         start = time.perf_counter()
         result = run_adroc(scenario, cfg, seed=k, log=False)
-        best = min(best, time.perf_counter() - start)
+        walls.append(time.perf_counter() - start)
         simulated = result.end_time_s
+    best, median = min(walls), statistics.median(walls)
     logged_start = time.perf_counter()
     run_adroc(scenario, cfg, seed=0, log=True)
     logged = time.perf_counter() - logged_start
-    from adroc.sim import dynamics
+    from adroc.sim import _jit
 
     return {
         "benchmark": "sim",
         "realtime_factor": simulated / best,
+        "realtime_factor_median": simulated / median,
         "simulated_s": simulated,
         "wall_s": best,
         "realtime_factor_with_log": simulated / logged,
         "repeats": repeats,
-        "numba": bool(dynamics.NUMBA_AVAILABLE),
-        "statistic": "best of repeats, one process",
+        "numba": bool(_jit.NUMBA_AVAILABLE),
+        "statistic": "fastest of repeats (median also given), one process",
         "target_realtime_factor": 1000.0,
     }

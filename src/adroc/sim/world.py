@@ -116,6 +116,7 @@ class DiverApproachEnv:
         self._ctl[WK.C_CURRENT : WK.C_CURRENT + 3] = self._current
         self._ctl[WK.C_DT] = self.vehicle.dt_s
         self._kernel_args: tuple[Any, ...] = ()
+        self._kernel: Any = _run_ticks if self.vehicle.jit else WK.run_ticks
 
     # -- Gymnasium-style API -------------------------------------------------------------
     def reset(
@@ -141,6 +142,7 @@ class DiverApproachEnv:
         self._pushed = False
         ctl = self._ctl
         ctl[WK.C_MD_MIN], ctl[WK.C_MD_EVERY] = math.inf, 0.0
+        ctl[WK.C_FAIL_AT] = math.inf if self._fail_at_s is None else self._fail_at_s
         ctl[WK.C_HALF_WIDTH] = 0.5 * self.diver.shoulder_width_m
         ctl[WK.C_RADIUS] = self.diver.bounding_radius_m
         self._kernel_args = ()
@@ -217,12 +219,10 @@ class DiverApproachEnv:
         ctl = self._ctl
         ctl[WK.C_UNTIL], ctl[WK.C_T_STOP] = until_steps, t_stop_s
         ctl[WK.C_STOP_ON_FRAMES] = 1.0 if stop_on_frames else 0.0
-        ctl[WK.C_FAIL_AT] = math.inf if self._fail_at_s is None else self._fail_at_s
-        kernel = _run_ticks if v.jit else WK.run_ticks
+        kernel = self._kernel
         while True:
-            args = self._kernel_args or self._pack_kernel_args()
-            code = kernel(*args)
-            if code == WK.DONE or code == WK.FRAMES or code == WK.TIME:
+            code = kernel(*(self._kernel_args or self._pack_kernel_args()))
+            if code < WK.FAILURE_DUE:  # done, frames or time: nothing to supply
                 break
             if code == WK.FAILURE_DUE:
                 assert self.scenario.thruster_failure is not None
