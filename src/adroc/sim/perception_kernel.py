@@ -52,10 +52,6 @@ from adroc.sim.perception_state import (
     POSE_RECORD,
     POSE_SEQ,
     POSE_U,
-    Q_BOXES,
-    Q_CAPTURE,
-    Q_COUNT,
-    Q_READY,
     R_CAPTURE,
     R_DET_BOXES,
     R_DET_CONTRAST,
@@ -188,10 +184,7 @@ def _detect(
     )
     ps[DET_SEQ] += 1.0
     if ready == ready:
-        row = det_q[enqueue(ps, det_q, DET_Q_HEAD, ready)]
-        row[Q_READY], row[Q_CAPTURE], row[Q_COUNT] = ready, t, n_boxes
-        for j in range(5 * n_boxes):
-            row[Q_BOXES + j] = rec[R_DET_BOXES + j]
+        enqueue(ps, det_q, DET_Q_HEAD, ready, t, n_boxes, 5, rec, R_DET_BOXES)
 
 
 @jitable
@@ -310,10 +303,7 @@ def _estimate_pose(
     rec[R_POSE_CONTRAST], rec[R_POSE_RANGE] = math.exp(ln_contrast), range_m
     ps[POSE_SEQ] += 1.0
     if ready == ready:
-        row = pose_q[enqueue(ps, pose_q, POSE_Q_HEAD, ready)]
-        row[Q_READY], row[Q_CAPTURE], row[Q_COUNT] = ready, t, n_pairs
-        for j in range(6 * n_pairs):
-            row[Q_BOXES + j] = rec[R_POSE_PAIR + j]
+        enqueue(ps, pose_q, POSE_Q_HEAD, ready, t, n_pairs, 6, rec, R_POSE_PAIR)
 
 
 @jitable

@@ -197,15 +197,22 @@ def mark_arrivals(
 
 
 @jitable
-def enqueue(ps: FloatArray, q: FloatArray, head_at: int, ready: float) -> int:
-    """Row index of a new entry at the back of queue ``q``; updates the next arrival."""
-    cap = len(q)
+def enqueue(
+    ps: FloatArray, q: FloatArray, head_at: int, ready: float, t: float, n: int, width: int,
+    values: FloatArray, at: int,
+) -> None:  # fmt: skip
+    """Queue a frame captured at ``t`` that is ready at ``ready``; updates the next arrival.
+
+    The frame holds ``n`` items of ``width`` numbers, copied from ``values[at:]``.
+    """
     count = int(ps[head_at + 1])
-    row = (int(ps[head_at]) + count) % cap
+    row = q[(int(ps[head_at]) + count) % len(q)]
     ps[head_at + 1] = count + 1
     if ready < ps[NEXT_READY]:
         ps[NEXT_READY] = ready
-    return row
+    row[Q_READY], row[Q_CAPTURE], row[Q_COUNT] = ready, t, n
+    for j in range(width * n):
+        row[Q_BOXES + j] = values[at + j]
 
 
 @jitable
