@@ -168,3 +168,38 @@ def test_shortage_reports_what_the_arrays_lack():
 def test_water_profiles_are_parsed_once_and_shared():
     assert load_water_profile("clear") is load_water_profile("clear")
     assert np.isfinite(load_water_profile("cloudy").beam_attenuation_per_m)
+
+
+def test_bad_times_and_poses_are_refused_before_the_kernels_see_them():
+    from adroc.errors import InputError
+    from adroc.sim.camera import Camera
+    from adroc.sim.diver import Diver
+    from adroc.sim.perception import SimPerception
+
+    diver = Diver((0.0, 0.0, 2.0), math.pi, drift=None)
+    with pytest.raises(InputError, match="finite"):
+        diver.update(math.inf)
+    sp = SimPerception(Camera.from_hfov(), load_water_profile("clear"), np.random.default_rng(0))
+    eye = np.eye(3)
+    with pytest.raises(InputError, match="capture time must be finite"):
+        sp.capture(math.nan, np.zeros(3), eye, diver)
+    with pytest.raises(InputError, match="camera pose"):
+        sp.capture(0.0, np.array([0.0, math.nan, 0.0]), eye, diver)
+    with pytest.raises(InputError, match="camera pose"):
+        sp.capture(0.0, np.zeros(2), eye, diver)
+
+
+def test_a_long_gap_between_captures_skips_the_missed_slots_at_once():
+    from adroc.sim.camera import Camera, camera_to_ned
+    from adroc.sim.diver import Diver
+    from adroc.sim.perception import SimPerception
+
+    diver = Diver((0.0, 0.0, 2.0), math.pi, drift=None)
+    sp = SimPerception(Camera.from_hfov(), load_water_profile("clear"), np.random.default_rng(0))
+    look = camera_to_ned(np.eye(3))
+    pos = np.array([-5.0, 0.0, 2.0])
+    sp.capture(0.0, pos, look, diver)
+    diver.update(1e7)  # 116 days later: one capture, not 1.5e8 loop turns
+    sp.capture(1e7, pos, look, diver)
+    assert sp.last_detection is not None and sp.last_detection.capture_s == 1e7
+    assert sp.next_capture_s > 1e7

@@ -290,6 +290,8 @@ class Diver:
     def update(self, t_s: float) -> None:
         """Advance the motion to time ``t_s`` [s] (non-decreasing)."""
         ds = self.kernel_state
+        if not math.isfinite(t_s):
+            raise InputError(f"diver time must be finite, got t_s={t_s!r}")
         if not t_s >= ds[D_T]:
             raise InputError(f"diver time must not go backwards: t_s={t_s!r} < {ds[D_T]!r}")
         ds[D_T] = t_s

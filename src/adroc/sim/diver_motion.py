@@ -201,7 +201,8 @@ def evaluate_motion(ds: FloatArray, legs: FloatArray, normals: FloatArray) -> No
         return
     ds[D_EVAL_T] = t
     i = int(ds[D_LEG])
-    while t >= legs[i, 1]:
+    last = len(legs) - 1  # the last leg lasts for ever
+    while i < last and t >= legs[i, 1]:
         i += 1
     ds[D_LEG] = i
     leg = legs[i]

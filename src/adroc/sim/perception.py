@@ -36,6 +36,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from adroc.errors import InputError
 from adroc.sim import perception_kernel as K
 from adroc.sim import perception_state as S
 from adroc.sim._jit import NUMBA_AVAILABLE, jit_compile
@@ -352,15 +353,31 @@ class SimPerception:
 
         Call at every physics step with the camera pose (position [m] in NED,
         camera-to-NED rotation) and a diver already updated to ``t_s``.
+
+        Raises
+        ------
+        InputError
+            For a non-finite time, or a camera pose that is not a finite (3,)
+            position and (3, 3) rotation.
         """
+        if not math.isfinite(t_s):
+            raise InputError(f"capture time must be finite, got t_s={t_s!r}")
         if t_s < self.state[S.NEXT_EVENT]:
             return
+        pos = np.asarray(cam_pos_ned, dtype=float)
+        r = np.array(r_cam_to_ned, dtype=float)
+        finite = np.isfinite(pos).all() and np.isfinite(r).all()
+        if pos.shape != (3,) or r.shape != (3, 3) or not finite:
+            raise InputError(
+                f"camera pose must be a finite (3,) position and (3, 3) rotation, got "
+                f"{cam_pos_ned!r} and {r_cam_to_ned!r}"
+            )
         self.prepare(t_s)
         n, e, d, psi = diver.state()
         ds = diver.kernel_state
         cm, sn = leg_swing(ds)
-        c0, c1, c2 = np.asarray(cam_pos_ned, dtype=float).tolist()
-        r = np.array(r_cam_to_ned, dtype=float).ravel()
+        c0, c1, c2 = pos.tolist()
+        r = r.ravel()
         du, dn, fu, pu, pn = self.streams
         _capture(
             self.state, float(t_s), c0, c1, c2, r, n, e, d, psi, int(ds[D_POSTURE]), float(cm),

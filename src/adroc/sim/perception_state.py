@@ -113,8 +113,11 @@ def due(ps: FloatArray, m: int, t: float) -> bool:
         ps[m + M_START] = t
     start, period = ps[m + M_START], ps[m + M_PERIOD]
     slot = ps[m + M_SLOT]
-    # Skip the slots a coarse world step missed; a nanosecond of tolerance keeps a
-    # world stepping at the module's own period from slipping a step.
+    # Skip the slots a coarse world step missed (a long gap in one jump, to a slot
+    # short of the answer); a nanosecond of tolerance keeps a world stepping at the
+    # module's own period from slipping a step.
+    jump = math.floor((t + SLOT_TOLERANCE_S - start) / period) - 1.0
+    slot = jump if jump > slot else slot
     while start + slot * period <= t + SLOT_TOLERANCE_S:
         slot += 1.0
     ps[m + M_SLOT] = slot
