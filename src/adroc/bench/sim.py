@@ -20,19 +20,22 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
     the full 60 s (physics at 50 Hz, detector 15 Hz, pose 10 Hz, DRP 20 Hz,
     state machine and controller 10 Hz).  Numba's compilation is excluded by a
     warm-up run.  ``realtime_factor`` is from the fastest of the repeats (the
-    least disturbed by other load on the machine); the median is reported too.
+    least disturbed by other load on the machine); the median is reported too,
+    and the same from the process's CPU time (on a shared VM, time the host
+    gives to others counts in the wall time but not in the CPU time).
     """
     cfg = load_preset("paper").replace(**{"state_machine.stability.tolerance_pd": 1e-9})
     scenario = Scenario(distance_m=9.0, angle_deg=0.0, vehicle="loco", time_limit_s=60.0,
                         warmup_s=0.0, max_search_entries=None)
     run_adroc(scenario, cfg, seed=0, log=False)  # warm-up: JIT compile, caches
     repeats = 2 if getattr(args, "quick", False) else 15
-    walls = []
+    walls, cpus = [], []
     simulated = 0.0
     for k in range(repeats):
-        start = time.perf_counter()
+        start, start_cpu = time.perf_counter(), time.process_time()
         result = run_adroc(scenario, cfg, seed=k, log=False)
         walls.append(time.perf_counter() - start)
+        cpus.append(time.process_time() - start_cpu)
         simulated = result.end_time_s
     best, median = min(walls), statistics.median(walls)
     logged_start = time.perf_counter()
@@ -44,6 +47,7 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
         "benchmark": "sim",
         "realtime_factor": simulated / best,
         "realtime_factor_median": simulated / median,
+        "realtime_factor_cpu": simulated / min(cpus),
         "simulated_s": simulated,
         "wall_s": best,
         "realtime_factor_with_log": simulated / logged,
