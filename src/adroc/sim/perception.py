@@ -62,32 +62,34 @@ class _PairStream:
     """
 
     def __init__(self, rng: np.random.Generator, n_uniform: int, n_normal: int) -> None:
-        self._rng, self._k = rng, (n_uniform, n_normal)
+        self._rng = rng
+        # A block serves this many frames (the rest of it is lost), uniforms then normals.
+        self._per_block = (S.BLOCK // n_uniform, S.BLOCK // n_normal)
         self.uniforms = np.empty((0, S.BLOCK))
         self.normals = np.empty((0, S.BLOCK))
         self.frames = 0
         """Frames the blocks drawn so far are enough for."""
-        self._left_u = self._left_n = 0
 
     def cover(self, frames: int) -> None:
-        """Draw blocks until the first ``frames`` frames are covered."""
-        k_u, k_n = self._k
-        new_u: list[FloatArray] = []
-        new_n: list[FloatArray] = []
-        while self.frames < frames:
-            if self._left_u < k_u:
-                new_u.append(self._rng.random(S.BLOCK))
-                self._left_u = S.BLOCK
-            if self._left_n < k_n:
-                new_n.append(self._rng.standard_normal(S.BLOCK))
-                self._left_n = S.BLOCK
-            self._left_u -= k_u
-            self._left_n -= k_n
-            self.frames += 1
-        if new_u:
-            self.uniforms = np.concatenate([self.uniforms, np.array(new_u)])
-        if new_n:
-            self.normals = np.concatenate([self.normals, np.array(new_n)])
+        """Draw blocks until the first ``frames`` frames are covered.
+
+        Block b of a kind is first needed by frame b x (frames per block), so
+        the blocks are drawn in the order of those frames, uniforms first on a tie.
+        """
+        f_u, f_n = self._per_block
+        have_u, have_n = len(self.uniforms), len(self.normals)
+        need_u, need_n = -(-frames // f_u), -(-frames // f_n)
+        order = sorted([(b * f_u, 0) for b in range(have_u, need_u)]
+                       + [(b * f_n, 1) for b in range(have_n, need_n)])  # fmt: skip
+        new: tuple[list[FloatArray], list[FloatArray]] = ([], [])
+        for _, kind in order:
+            new[kind].append(self._rng.random(S.BLOCK) if kind == 0
+                             else self._rng.standard_normal(S.BLOCK))  # fmt: skip
+        if new[0]:
+            self.uniforms = np.concatenate([self.uniforms, np.array(new[0])])
+        if new[1]:
+            self.normals = np.concatenate([self.normals, np.array(new[1])])
+        self.frames = max(self.frames, min(len(self.uniforms) * f_u, len(self.normals) * f_n))
 
 
 @dataclass(frozen=True, slots=True)

@@ -193,12 +193,12 @@ class DiverApproachEnv:
     def step_time_s(self, t_s: float) -> float:
         """The time of the first physics step at or after ``t_s`` [s] (steps are k * dt)."""
         dt = self.vehicle.dt_s
-        k = max(0, math.ceil(t_s / dt))
-        while k * dt < t_s:
+        k = math.ceil(t_s / dt)  # off by at most one step from rounding: settle it exactly
+        if k * dt < t_s:
             k += 1
-        while k > 0 and (k - 1) * dt >= t_s:
+        elif (k - 1) * dt >= t_s:
             k -= 1
-        return k * dt
+        return k * dt if k > 0 else 0.0
 
     def track_closest_approach(self, every_steps: int = 5) -> None:
         """From now on, record the camera-to-diver distance every ``every_steps`` steps."""
