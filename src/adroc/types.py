@@ -9,11 +9,48 @@ exception: it is what reaches thrusters, so it is always finite and in range.
 
 from __future__ import annotations
 
+import dataclasses
 import enum
 import math
 from dataclasses import dataclass, field
+from typing import TypeVar
+
+_T = TypeVar("_T")
 
 
+def _quick_init(cls: type[_T]) -> type[_T]:
+    """Give a frozen, slotted dataclass an ``__init__`` that sets each slot through its descriptor.
+
+    A frozen dataclass's generated ``__init__`` sets every field with
+    ``object.__setattr__`` (a lookup and a bound wrapper each); calling the
+    slots' own setters does the same in about half the time.  These value
+    objects are made thousands of times a second in the simulator and on a
+    robot, so it matters.  Signature, defaults and ``__post_init__`` are the
+    dataclass's; equality, hashing, ``repr`` and immutability are untouched.
+    """
+    fields = dataclasses.fields(cls)  # type: ignore[arg-type]
+    namespace: dict[str, object] = {}
+    params, body = [], []
+    for f in fields:
+        if f.default_factory is not dataclasses.MISSING or not f.init or f.kw_only:
+            raise TypeError(f"_quick_init does not handle field {f.name!r} of {cls.__name__}")
+        if f.default is dataclasses.MISSING:
+            params.append(f.name)
+        else:
+            namespace[f"_default_{f.name}"] = f.default
+            params.append(f"{f.name}=_default_{f.name}")
+        namespace[f"_set_{f.name}"] = cls.__dict__[f.name].__set__
+        body.append(f"    _set_{f.name}(self, {f.name})")
+    if hasattr(cls, "__post_init__"):
+        body.append("    self.__post_init__()")
+    exec(f"def __init__(self, {', '.join(params)}):\n" + "\n".join(body), namespace)  # noqa: S102
+    init = namespace["__init__"]
+    init.__qualname__ = f"{cls.__qualname__}.__init__"  # type: ignore[attr-defined]
+    setattr(cls, "__init__", init)  # noqa: B010 - mypy refuses a method assignment
+    return cls
+
+
+@_quick_init
 @dataclass(frozen=True, slots=True)
 class BoundingBox:
     """A detection box in pixels, with the detector's confidence and class label."""
@@ -43,6 +80,7 @@ class BoundingBox:
         return (0.5 * (self.x_min + self.x_max), 0.5 * (self.y_min + self.y_max))
 
 
+@_quick_init
 @dataclass(frozen=True, slots=True)
 class Keypoint:
     """One body joint in pixels with its confidence in [0, 1]."""
@@ -52,6 +90,7 @@ class Keypoint:
     confidence: float = 1.0
 
 
+@_quick_init
 @dataclass(frozen=True, slots=True)
 class Shoulders:
     """Left and right shoulder joints of one person.
@@ -66,6 +105,7 @@ class Shoulders:
     track_id: int | None = None
 
 
+@_quick_init
 @dataclass(frozen=True, slots=True)
 class PerceptionFrame:
     """What perception saw in one camera image.
@@ -94,6 +134,7 @@ class DRPSource(enum.Enum):
     """The mean of the box centroid and the shoulder midpoint (target point only)."""
 
 
+@_quick_init
 @dataclass(frozen=True, slots=True)
 class DRP:
     """A diver-relative position: target point and pseudo distance (paper §IV-B).
@@ -137,6 +178,7 @@ def _unit(value: float) -> float:
     return max(-1.0, min(1.0, float(value)))
 
 
+@_quick_init
 @dataclass(frozen=True, slots=True)
 class Command:
     """A normalised motion command, each axis in [-1, 1], body frame.
@@ -204,6 +246,7 @@ class State(enum.Enum):
     """Stable at the ideal position: stop (terminal)."""
 
 
+@_quick_init
 @dataclass(frozen=True, slots=True)
 class Transition:
     """One state-machine transition, with its time and reason."""
