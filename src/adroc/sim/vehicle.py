@@ -262,7 +262,7 @@ class Vehicle:
         self.profile = profile
         self.dt_s = check_in_range(dt_s, "dt_s", 0.0, MAX_DT_S, low_open=True)
         use_jit = NUMBA_AVAILABLE if jit is None else bool(jit)
-        if use_jit and dynamics.step_kernel_jit is None:
+        if use_jit and _vehicle_step_jit is None:
             raise DependencyNotInstalled("numba", "sim")
         self.jit = use_jit
         self._mixer = Mixer([t.mixing for t in profile.thrusters], profile.mixer_saturation)
