@@ -167,38 +167,36 @@ def _leg_basis(tpl: FloatArray, left: list[int], right: list[int]) -> FloatArray
     return out
 
 
-_Body = tuple[dict[str, FloatArray], dict[str, FloatArray], FloatArray, float, tuple[str, ...]]
+_Body = tuple[dict[str, FloatArray], FloatArray, float, tuple[str, ...]]
 
 
 @functools.lru_cache(maxsize=64)
 def _body(height_m: float, shoulder_width_m: float, scuba: bool) -> _Body:
     """A body's posture templates, their kernel stack, its reach and the point names.
 
-    Each posture's template basis (S, 10) and its transpose (10, S), the
-    kernel's (3, 10, S) stack of those (padded with copies of the first
-    point), the bounding radius [m] and the names of the points.  Built once
+    Each posture's template basis (S, 10), the kernel's (3, 10, S) stack of
+    their transposes (padded with copies of the first point), the bounding
+    radius [m] and the names of the points.  Built once
     per body; the arrays are read-only, shared by every diver of that body.
     """
     templates: dict[str, FloatArray] = {}
-    columns: dict[str, FloatArray] = {}  # the same, transposed and contiguous
     radius = 0.0
     names: tuple[str, ...] = ()
     for name in POSTURES:
         tpl, names, left, right = _body_template(height_m, shoulder_width_m, name, scuba)
         templates[name] = _leg_basis(tpl, left, right)
-        columns[name] = np.ascontiguousarray(templates[name].T)
         reach = np.linalg.norm(tpl, axis=1)
         for rows, hip in ((left, _LEFT_HIP), (right, _RIGHT_HIP)):  # legs swing about hips
             reach[rows] = np.linalg.norm(tpl[rows] - tpl[hip], axis=1) + np.linalg.norm(tpl[hip])
         radius = max(radius, float(reach.max()))
-    width = max(c.shape[1] for c in columns.values())
+    width = max(t.shape[0] for t in templates.values())
     stack = np.stack([
-        np.concatenate([c, np.repeat(c[:, :1], width - c.shape[1], axis=1)], axis=1)
-        for c in (columns[name] for name in POSTURES)
+        np.concatenate([t.T, np.repeat(t.T[:, :1], width - t.shape[0], axis=1)], axis=1)
+        for t in (templates[name] for name in POSTURES)
     ])  # fmt: skip
-    for a in (*templates.values(), *columns.values(), stack):
+    for a in (*templates.values(), stack):
         a.setflags(write=False)
-    return templates, columns, stack, radius, names
+    return templates, stack, radius, names
 
 
 class Diver:
@@ -242,8 +240,8 @@ class Diver:
         self._fin_amp = check_non_negative(finning_amplitude_rad, "diver.finning_amplitude_rad")
         self._legs = plan_legs(tuple(script), self._p0, self._psi0, posture)
         body = _body(height_m, shoulder_width_m, self.scuba)
-        self._templates, self._columns, _, radius, names = body
-        self.kernel_columns: FloatArray = body[2]
+        self._templates, _, radius, names = body
+        self.kernel_columns: FloatArray = body[1]
         """(3, 10, S) template bases by posture index, for the perception kernel (read-only)."""
         self.bounding_radius_m = radius
         """No silhouette point is ever farther than this from ``position_ned`` [m]."""
@@ -358,8 +356,8 @@ class Diver:
         self._evaluate()
         return self._posture
 
-    def _matrix(self, origin: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> FloatArray:
-        """(10, 3) map from template rows [local | A | B | 1] to NED minus ``origin``."""
+    def _matrix(self) -> FloatArray:
+        """(10, 3) map from template rows [local | A | B | 1] to NED."""
         self._evaluate()
         # NED = R(psi) (local + (cos(phi) - 1) A + sin(phi) B) + position (see _leg_basis).
         c, s = math.cos(self._psi), math.sin(self._psi)
@@ -370,7 +368,7 @@ class Diver:
                 c, s, 0.0, -s, c, 0.0, 0.0, 0.0, 1.0,
                 cm * c, cm * s, 0.0, -cm * s, cm * c, 0.0, 0.0, 0.0, cm,
                 sn * c, sn * s, 0.0, -sn * s, sn * c, 0.0, 0.0, 0.0, sn,
-                n - origin[0], e - origin[1], d - origin[2],
+                n, e, d,
             ]
         ).reshape(10, 3)  # fmt: skip
 
@@ -386,27 +384,6 @@ class Diver:
             self._sil.setflags(write=False)
             self._sil_t = self._t
         return self._sil
-
-    def silhouette_columns_in_frame(
-        self, origin_ned: FloatArray, r_frame_to_ned: FloatArray
-    ) -> FloatArray:
-        """The silhouette expressed in another frame, as columns: shape (k, S) [m].
-
-        Equals ``((silhouette_ned() - origin_ned) @ r_frame_to_ned).T``, for example
-        for a camera at ``origin_ned`` whose axes the (3, 3) ``r_frame_to_ned``
-        rotates into NED, in two small products.  A (3, k) matrix may follow the
-        rotation with any linear map (a camera's intrinsics, say).
-        """
-        o0, o1, o2 = origin_ned.tolist()
-        return self.silhouette_columns_at(o0, o1, o2, r_frame_to_ned)
-
-    def silhouette_columns_at(
-        self, origin_n_m: float, origin_e_m: float, origin_d_m: float, r_frame_to_ned: FloatArray
-    ) -> FloatArray:
-        """:meth:`silhouette_columns_in_frame` with the origin as three floats (NED [m])."""
-        m = np.dot(self._matrix((origin_n_m, origin_e_m, origin_d_m)), r_frame_to_ned)
-        out: FloatArray = np.dot(m.T, self._columns[self._posture])
-        return out
 
     def state(self) -> tuple[float, float, float, float]:
         """(north, east, down, heading) of the shoulder midpoint [m, m, m, rad] as floats.

@@ -162,7 +162,6 @@ D_OUK = 21  # a, then b sigma, -3 sigma, 3 sigma for n, e, d, heading (13)
 D_FIN_HZ, D_FIN_AMP = 34, 35
 N_DIVER_STATE = 36
 NORMAL_BLOCK = 1024
-LEG_COLUMNS = 11
 
 
 @jitable

@@ -33,20 +33,20 @@ is outside the model.
 
 Performance: :func:`step_kernel` (and the :func:`derivative` and
 :func:`rk4_step` it calls) use only indexing and scalar ``math``, so numba
-compiles them (:func:`adroc.sim._jit.jit_compile`, see :data:`step_kernel_jit`) when it is
+compiles them into their callers (``adroc.sim.vehicle_kernel``) when it is
 importable, and the very same functions run as plain Python on lists otherwise.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, MutableSequence, Sequence
+from collections.abc import MutableSequence, Sequence
 
 import numpy as np
 from numpy.typing import NDArray
 
 from adroc.sim._jit import NUMBA_AVAILABLE as NUMBA_AVAILABLE
-from adroc.sim._jit import jit_compile, jitable
+from adroc.sim._jit import jitable
 
 FloatArray = NDArray[np.float64]
 Buffer = MutableSequence[float] | FloatArray
@@ -122,18 +122,22 @@ def pack_parameters(
     return p
 
 
-def rotation_body_to_ned(roll_rad: float, pitch_rad: float, yaw_rad: float) -> FloatArray:
-    """ZYX rotation ``Rz(yaw) Ry(pitch) Rx(roll)`` (3, 3): body FRD vectors to NED."""
+@jitable
+def rotation_rows(roll_rad: float, pitch_rad: float, yaw_rad: float) -> tuple[float, ...]:
+    """The entries of :func:`rotation_body_to_ned`, row by row (9 floats), for kernels."""
     cf, sf = math.cos(roll_rad), math.sin(roll_rad)
     ct, st = math.cos(pitch_rad), math.sin(pitch_rad)
     cp, sp = math.cos(yaw_rad), math.sin(yaw_rad)
-    return np.array(
-        [
-            [cp * ct, cp * st * sf - sp * cf, cp * st * cf + sp * sf],
-            [sp * ct, sp * st * sf + cp * cf, sp * st * cf - cp * sf],
-            [-st, ct * sf, ct * cf],
-        ]
-    )
+    return (
+        cp * ct, cp * st * sf - sp * cf, cp * st * cf + sp * sf,
+        sp * ct, sp * st * sf + cp * cf, sp * st * cf - cp * sf,
+        -st, ct * sf, ct * cf,
+    )  # fmt: skip
+
+
+def rotation_body_to_ned(roll_rad: float, pitch_rad: float, yaw_rad: float) -> FloatArray:
+    """ZYX rotation ``Rz(yaw) Ry(pitch) Rx(roll)`` (3, 3): body FRD vectors to NED."""
+    return np.array(rotation_rows(roll_rad, pitch_rad, yaw_rad)).reshape(3, 3)
 
 
 @jitable
@@ -372,8 +376,3 @@ def step_kernel(
         return 1
     return 0
 
-
-step_kernel_jit: Callable[..., int] | None = (
-    jit_compile(step_kernel) if NUMBA_AVAILABLE else None
-)
-""":func:`step_kernel` compiled by numba (lazily, on first call), or None without numba."""

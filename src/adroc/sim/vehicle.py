@@ -46,6 +46,8 @@ from adroc.types import Command
 MAX_DT_S = 0.02
 _vehicle_step_jit = jit_compile(VK.vehicle_step) if NUMBA_AVAILABLE else None
 _set_thrust_jit = jit_compile(set_thrust) if NUMBA_AVAILABLE else None
+_camera_position_jit = jit_compile(VK.camera_position) if NUMBA_AVAILABLE else None
+_camera_rotation_jit = jit_compile(VK.camera_rotation) if NUMBA_AVAILABLE else None
 Vector = Sequence[float] | FloatArray
 """Six numbers: a sequence or a numpy array."""
 
@@ -265,7 +267,6 @@ class Vehicle:
         if use_jit and _vehicle_step_jit is None:
             raise DependencyNotInstalled("numba", "sim")
         self.jit = use_jit
-        self._mixer = Mixer([t.mixing for t in profile.thrusters], profile.mixer_saturation)
         n = len(profile.thrusters)
         thr = np.zeros((4, n))
         for i, t in enumerate(profile.thrusters):
@@ -278,17 +279,22 @@ class Vehicle:
             arrays = [a.tolist() for a in arrays]
         self._state, self._thr, self._alloc, self._ext, self._params, self._work = arrays
         r = profile.camera_rpy_deg
-        self._mount = dynamics.rotation_body_to_ned(*(math.radians(a) for a in r))
-        self._mount_is_identity = all(a == 0.0 for a in r)
+        mount = dynamics.rotation_body_to_ned(*(math.radians(a) for a in r))
         aux = np.zeros(VK.N_AUX)
         aux[VK.A_YAW_INERTIA] = profile.mass_matrix[5, 5]
         aux[VK.A_YAW_DLIN] = profile.linear_damping[5]
         aux[VK.A_YAW_DQUAD] = profile.quadratic_damping[5]
         aux[VK.A_CAM : VK.A_CAM + 3] = profile.camera_position_m
-        aux[VK.A_MOUNT : VK.A_MOUNT + 9] = (self._mount @ CAMERA_TO_BODY).ravel()
+        aux[VK.A_MOUNT : VK.A_MOUNT + 9] = (mount @ CAMERA_TO_BODY).ravel()
         self._aux: Any = aux if use_jit else aux.tolist()
         step = _vehicle_step_jit if use_jit else None
         self._step: Callable[..., None] = step or VK.vehicle_step
+        position = _camera_position_jit if use_jit else None
+        self._camera_position: Callable[..., tuple[float, float, float]] = (
+            position or VK.camera_position
+        )
+        rotation = _camera_rotation_jit if use_jit else None
+        self._camera_rotation: Callable[..., None] = rotation or VK.camera_rotation
         mixing = [t.mixing for t in profile.thrusters]
         limits = [[t.max_forward_n, t.max_reverse_n, 0.0] for t in profile.thrusters]
         self._mix_rows: Any = np.array(mixing, dtype=float) if use_jit else mixing
@@ -428,17 +434,21 @@ class Vehicle:
 
     def camera_position_ned(self) -> tuple[float, float, float]:
         """Camera position in NED [m] as floats (cheaper than :meth:`camera_pose`)."""
-        x, y, z = VK.camera_position(self._state, self._aux)
+        x, y, z = self._camera_position(self._state, self._aux)
         return float(x), float(y), float(z)
+
+    def camera_to_ned(self) -> FloatArray:
+        """Camera-to-NED rotation (3, 3) of the optical frame (``adroc.sim.camera``) now."""
+        out = np.empty(9)
+        self._camera_rotation(self._state, self._aux, out)
+        return out.reshape(3, 3)
 
     def camera_pose(self) -> tuple[FloatArray, FloatArray]:
         """Camera position in NED [m], and ``R_body_to_ned @ R_mount`` (3, 3).
 
         The rotation maps camera-mount axes (body-aligned FRD for a zero
         mount rotation) to NED; the optical-frame convention is the camera
-        model's (``adroc.sim.camera.CAMERA_TO_BODY``).
+        model's (``adroc.sim.camera.CAMERA_TO_BODY``, a permutation, so the
+        product with its transpose is exact).
         """
-        s = self._state
-        r = dynamics.rotation_body_to_ned(s[3], s[4], s[5])
-        position = np.array(self.camera_position_ned())
-        return position, (r if self._mount_is_identity else r @ self._mount)
+        return np.array(self.camera_position_ned()), self.camera_to_ned() @ CAMERA_TO_BODY.T

@@ -14,7 +14,7 @@ from __future__ import annotations
 import math
 
 from adroc.sim._jit import jitable
-from adroc.sim.dynamics import Buffer, Rows, step_kernel
+from adroc.sim.dynamics import Buffer, Rows, rotation_rows, step_kernel
 
 A_STEPS = 0  # physics steps since reset
 A_PUSH, A_PUSH_START, A_PUSH_STEPS, A_PUSH_ANGLE = 1, 2, 3, 4  # push on (1.0), its schedule
@@ -67,15 +67,12 @@ def vehicle_step(
 @jitable
 def camera_position(state: Buffer, aux: Buffer) -> tuple[float, float, float]:
     """Camera position in NED [m]: ``eta[:3] + R_body_to_ned @ camera offset``."""
-    x, y, z, roll, pitch, yaw = state[0], state[1], state[2], state[3], state[4], state[5]
-    cf, sf = math.cos(roll), math.sin(roll)
-    ct, st = math.cos(pitch), math.sin(pitch)
-    cp, sp = math.cos(yaw), math.sin(yaw)
+    r00, r01, r02, r10, r11, r12, r20, r21, r22 = rotation_rows(state[3], state[4], state[5])
     a, b, c = aux[A_CAM], aux[A_CAM + 1], aux[A_CAM + 2]
     return (
-        x + cp * ct * a + (cp * st * sf - sp * cf) * b + (cp * st * cf + sp * sf) * c,
-        y + sp * ct * a + (sp * st * sf + cp * cf) * b + (sp * st * cf - cp * sf) * c,
-        z - st * a + ct * sf * b + ct * cf * c,
+        state[0] + r00 * a + r01 * b + r02 * c,
+        state[1] + r10 * a + r11 * b + r12 * c,
+        state[2] + r20 * a + r21 * b + r22 * c,
     )
 
 
@@ -86,15 +83,9 @@ def camera_rotation(state: Buffer, aux: Buffer, out: Buffer) -> None:
     That is ``R_body_to_ned @ R_mount @ CAMERA_TO_BODY``, with the last two
     multiplied once in ``aux``.
     """
-    cf, sf = math.cos(state[3]), math.sin(state[3])
-    ct, st = math.cos(state[4]), math.sin(state[4])
-    cp, sp = math.cos(state[5]), math.sin(state[5])
-    r0 = (cp * ct, cp * st * sf - sp * cf, cp * st * cf + sp * sf)
-    r1 = (sp * ct, sp * st * sf + cp * cf, sp * st * cf - cp * sf)
-    r2 = (-st, ct * sf, ct * cf)
+    r = rotation_rows(state[3], state[4], state[5])
     m = A_MOUNT
-    for j in range(3):
-        a, b, c = aux[m + j], aux[m + 3 + j], aux[m + 6 + j]
-        out[j] = r0[0] * a + r0[1] * b + r0[2] * c
-        out[3 + j] = r1[0] * a + r1[1] * b + r1[2] * c
-        out[6 + j] = r2[0] * a + r2[1] * b + r2[2] * c
+    for i in range(3):
+        r0, r1, r2 = r[3 * i], r[3 * i + 1], r[3 * i + 2]
+        for j in range(3):
+            out[3 * i + j] = r0 * aux[m + j] + r1 * aux[m + 3 + j] + r2 * aux[m + 6 + j]

@@ -20,7 +20,7 @@ from adroc.config import AdrocConfig
 from adroc.core.adroc import Adroc
 from adroc.sim import vehicle_kernel as VK
 from adroc.sim import world_kernel as WK
-from adroc.sim.camera import CAMERA_TO_BODY, Camera, camera_to_ned
+from adroc.sim.camera import Camera
 from adroc.sim.diver import (
     LEFT_SHOULDER,
     RIGHT_SHOULDER,
@@ -38,8 +38,6 @@ from adroc.sim.water import load_water_profile
 from adroc.types import DRP, Command, PerceptionFrame, State, Transition
 
 _run_ticks = WK.run_ticks_jit if WK.run_ticks_jit is not None else WK.run_ticks
-_C2B_COLUMNS = np.argmax(CAMERA_TO_BODY, axis=0)
-"""CAMERA_TO_BODY is a permutation: camera axis j is body axis _C2B_COLUMNS[j]."""
 
 POSTURE_HOLD_S = (6.0, 14.0)
 """While hovering, the diver holds "arms at the sides" for a uniform 6-14 s ... (assumption)"""
@@ -104,7 +102,6 @@ class DiverApproachEnv:
         self.profile = load_vehicle_profile(scenario.vehicle)
         self.water = load_water_profile(scenario.pool)
         self.vehicle = Vehicle(self.profile, scenario.physics_dt_s)
-        self._mount_is_identity = all(a == 0.0 for a in self.profile.camera_rpy_deg)
         self.diver: Diver | None = None
         self.perception: SimPerception | None = None
         self.rng = np.random.default_rng(0)
@@ -258,11 +255,8 @@ class DiverApproachEnv:
     # -- internals ----------------------------------------------------------------------
     def _camera_pose(self) -> tuple[np.ndarray, np.ndarray]:
         """Camera position (NED) and camera-to-NED rotation, at the current state."""
-        pos, r_mount = self.vehicle.camera_pose()
-        if self._mount_is_identity:
-            # R_body @ I @ CAMERA_TO_BODY is a column permutation of R_body: no products.
-            return pos, r_mount[:, _C2B_COLUMNS]
-        return pos, camera_to_ned(r_mount)
+        v = self.vehicle
+        return np.array(v.camera_position_ned()), v.camera_to_ned()
 
     def _capture(self, t: float) -> None:
         assert self.diver is not None and self.perception is not None
