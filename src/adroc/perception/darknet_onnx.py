@@ -19,7 +19,8 @@ from typing import Any
 
 import numpy as np
 
-from adroc.errors import DependencyNotInstalled, InputError
+from adroc._optional import require
+from adroc.errors import InputError
 from adroc.perception.darknet_cfg import analyse_cfg, check_weights, weights_header_bytes
 
 BN_EPSILON = 1e-5
@@ -95,10 +96,8 @@ def _yolo_decode(g: _Graph, x: str, sec: Any, path: Path, grid: tuple[int, int],
 
 def darknet_to_onnx(cfg_path: str | Path, weights_path: str | Path, *, opset: int = 13) -> Any:
     """The ONNX ``ModelProto`` of a Darknet YOLO; its weights file is size-checked first."""
-    try:
-        from onnx import TensorProto, helper, numpy_helper
-    except ImportError as exc:
-        raise DependencyNotInstalled(f"onnx ({exc})", "perception") from exc
+    onnx = require("onnx", "perception", "onnx")
+    TensorProto, helper, numpy_helper = onnx.TensorProto, onnx.helper, onnx.numpy_helper
     net = analyse_cfg(cfg_path)
     check_weights(net, weights_path)
     raw = Path(weights_path).read_bytes()

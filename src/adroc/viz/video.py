@@ -13,18 +13,15 @@ from typing import Any
 
 import numpy as np
 
-from adroc.errors import DependencyNotInstalled, InputError
+from adroc._optional import require
+from adroc.errors import InputError
 from adroc.types import DRP, BoundingBox, Command, Shoulders, State
 from adroc.viz.overlay import drp_circle, ideal_circle
 
 
 def import_cv2() -> Any:
     """OpenCV, or DependencyNotInstalled naming the extra."""
-    try:
-        import cv2
-    except ImportError as exc:
-        raise DependencyNotInstalled(f"OpenCV (cv2: {exc})", "perception") from exc
-    return cv2
+    return require("cv2", "perception", "OpenCV", name_module=True)
 
 
 # Colours in BGR.
