@@ -30,6 +30,7 @@ import pytest
 
 from adroc.sim.camera import Camera, camera_to_ned
 from adroc.sim.diver import Diver, DriftParams, Hover, SwimTo, TurnTo
+from adroc.sim.dynamics import rotation_body_to_ned
 from adroc.sim.perception import SimPerception
 from adroc.sim.water import WaterProfile, load_water_profile
 
@@ -46,16 +47,6 @@ def _rough(water: WaterProfile) -> WaterProfile:
     )
 
 
-def _rotation(yaw: float, pitch: float, roll: float) -> list[list[float]]:
-    """Body-to-NED rotation Rz(yaw) Ry(pitch) Rx(roll), in plain floats."""
-    cy, sy, cp, sp, cr, sr = (f(a) for a in (yaw, pitch, roll) for f in (math.cos, math.sin))
-    return [
-        [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
-        [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
-        [-sp, cp * sr, cp * cr],
-    ]
-
-
 def _camera_pose(case: str, t: float) -> tuple[np.ndarray, np.ndarray]:
     """A camera that approaches, sways and rotates a little (the edge case pans across)."""
     if case == "edge":  # pans so that the diver crosses the image edge
@@ -67,7 +58,7 @@ def _camera_pose(case: str, t: float) -> tuple[np.ndarray, np.ndarray]:
     else:
         pos = [-9.0 + 0.25 * t, 0.3 * math.sin(0.6 * t), 2.0 + 0.1 * math.sin(0.4 * t)]
         yaw, pitch, roll = 0.1 * math.sin(0.8 * t), 0.04 * math.sin(1.3 * t), 0.03 * math.sin(t)
-    return np.array(pos), camera_to_ned(np.array(_rotation(yaw, pitch, roll)))
+    return np.array(pos), camera_to_ned(rotation_body_to_ned(roll, pitch, yaw))
 
 
 def _diver(case: str) -> tuple[Diver, WaterProfile, Camera]:

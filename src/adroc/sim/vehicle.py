@@ -237,9 +237,7 @@ def steady_surge_speed_m_s(profile: VehicleProfile, command: float) -> float:
     ``Command(surge=command)`` through the profile's mixer (failed thrusters
     give nothing).  Pitch and heave coupling are ignored.
     """
-    mixer = Mixer([t.mixing for t in profile.thrusters], profile.mixer_saturation)
-    force = float(command_wrench(profile.thrusters, mixer, Command(surge=command))[0])
-    return _balance(profile.linear_damping[0], profile.quadratic_damping[0], force)
+    return _steady(profile, Command(surge=command), 0)
 
 
 def steady_yaw_rate_rad_s(profile: VehicleProfile, command: float) -> float:
@@ -248,9 +246,14 @@ def steady_yaw_rate_rad_s(profile: VehicleProfile, command: float) -> float:
     Positive is a turn to starboard (nose right).  Any surge or sway force the
     command also makes (asymmetric forward/reverse thrust) is ignored.
     """
+    return _steady(profile, Command(yaw=command), 5)
+
+
+def _steady(profile: VehicleProfile, command: Command, axis: int) -> float:
+    """Steady velocity on body ``axis`` where the command's thrust balances that axis' drag."""
     mixer = Mixer([t.mixing for t in profile.thrusters], profile.mixer_saturation)
-    torque = float(command_wrench(profile.thrusters, mixer, Command(yaw=command))[5])
-    return _balance(profile.linear_damping[5], profile.quadratic_damping[5], torque)
+    load = float(command_wrench(profile.thrusters, mixer, command)[axis])
+    return _balance(profile.linear_damping[axis], profile.quadratic_damping[axis], load)
 
 
 class Vehicle:
@@ -313,11 +316,11 @@ class Vehicle:
         eta_ = self._vector(eta, 6, "eta")
         nu_ = self._vector([0.0] * 6 if nu is None else nu, 6, "nu")
         self._state[:] = [*eta_, *nu_]
-        self._failed = [t.failed for t in self.profile.thrusters]
-        for i, failed in enumerate(self._failed):
-            self._limits[i][2] = 1.0 if failed else 0.0
+        thrusters = self.profile.thrusters
+        for i, t in enumerate(thrusters):
+            self._limits[i][2] = 1.0 if t.failed else 0.0  # the failure flag
         for row in (0, 1):
-            self._thr[row][:] = [0.0] * len(self._failed)
+            self._thr[row][:] = [0.0] * len(thrusters)
         self._ext[:] = [0.0] * 6
         for i in (VK.A_STEPS, VK.A_PUSH, VK.A_PITCH_LIMITED):
             self._aux[i] = 0.0
@@ -358,9 +361,9 @@ class Vehicle:
 
     def fail_thruster(self, index: int) -> None:
         """Fail thruster ``index`` now: its thrust drops to 0 and stays there until reset."""
-        if not 0 <= index < len(self._failed):
-            raise InputError(f"thruster index must be in [0, {len(self._failed)}), got {index!r}")
-        self._failed[index] = True
+        n = len(self._limits)
+        if not 0 <= index < n:
+            raise InputError(f"thruster index must be in [0, {n}), got {index!r}")
         self._limits[index][2] = 1.0
         self._thr[0][index] = 0.0
         self._apply_command()
@@ -425,7 +428,7 @@ class Vehicle:
     @property
     def failed(self) -> tuple[bool, ...]:
         """Failure flag of each thruster."""
-        return tuple(self._failed)
+        return tuple(bool(lim[2]) for lim in self._limits)
 
     @property
     def pitch_limited(self) -> bool:

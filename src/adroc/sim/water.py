@@ -18,14 +18,13 @@ from __future__ import annotations
 import dataclasses
 import functools
 import math
-import tomllib
 from collections.abc import Mapping
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 from typing import Any, TypeVar
 
-from adroc._loading import deep_merge, read_table
+from adroc._loading import deep_merge, parse_table, read_table
 from adroc._validate import check_finite, check_in_range, check_non_negative, check_positive
 from adroc.errors import ConfigError
 
@@ -299,7 +298,8 @@ def _bundled(name: str) -> dict[str, Any]:
     if name not in names:
         raise ConfigError(f"unknown water profile {name!r}; available: {', '.join(names)}")
     res = resources.files("adroc") / "sim" / "profiles" / f"water_{name}.toml"
-    return tomllib.loads(res.read_text(encoding="utf-8"))
+    return parse_table(res.read_text(encoding="utf-8"), suffix=".toml", what="water profile",
+                       where=name)  # fmt: skip
 
 
 @functools.cache

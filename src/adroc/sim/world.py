@@ -355,12 +355,13 @@ def run_adroc(
     env = DiverApproachEnv(scenario, camera=camera, truth_in_info=log)
     adroc = Adroc(config)
     sm = adroc.state_machine
-    obs, info = env.reset(seed=seed)
-    while obs.time_s < scenario.warmup_s - 1e-9:  # perception up before ADROC starts
-        for f in obs.frames:
+    obs, _ = env.reset(seed=seed)
+    t, frames = obs.time_s, obs.frames
+    while t < scenario.warmup_s - 1e-9:  # perception up before ADROC starts
+        for f in frames:
             adroc.observe(f)
-        obs, _, _, info = env.step(Command.zero())
-    t_start = obs.time_s
+        t, frames = env.advance(Command.zero())
+    t_start = t
     next_view = t_start
     rl = RunLog() if log else None
     approach_t: float | None = None
@@ -371,7 +372,6 @@ def run_adroc(
     prev_drp: DRP | None = None
     cmd = Command.zero()
     env.track_closest_approach(every_steps=5)  # 10 Hz
-    t, frames = obs.time_s, obs.frames
     t_end = env.end_time_s
     push_deg, push_delay_s = scenario.push_deg, scenario.push_delay_s
     max_searches = scenario.max_search_entries

@@ -35,9 +35,15 @@ def drp_circle(drp: DRP) -> Circle:
     circle grows as the robot closes in and equals :func:`ideal_circle` at the
     ideal distance.
     """
-    w = drp.image_width_px
-    r = max(0.0, drp.pseudo_distance) * RADIUS_AT_IDEAL_FRACTION * w
-    return Circle(drp.target_x_px, drp.target_y_px, min(r, MAX_RADIUS_FRACTION * w))
+    return Circle(
+        drp.target_x_px, drp.target_y_px, drp_radius_px(drp.pseudo_distance, drp.image_width_px)
+    )
+
+
+def drp_radius_px(pseudo_distance: float, image_width_px: int) -> float:
+    """The DRP circle's radius [px] for a pseudo distance in an image this wide."""
+    r = max(0.0, pseudo_distance) * RADIUS_AT_IDEAL_FRACTION * image_width_px
+    return min(r, MAX_RADIUS_FRACTION * image_width_px)
 
 
 def ideal_circle(image_width_px: int, image_height_px: int) -> Circle:

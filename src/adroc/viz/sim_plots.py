@@ -15,7 +15,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from adroc.errors import DependencyNotInstalled
-from adroc.viz.overlay import MAX_RADIUS_FRACTION, RADIUS_AT_IDEAL_FRACTION
+from adroc.viz.overlay import drp_radius_px, ideal_circle
 
 
 class RunLogLike(Protocol):
@@ -187,12 +187,12 @@ def camera_animation(
             ax.add_patch(plt.Rectangle((x0, y0), x1 - x0, y1 - y0, fill=False, color="yellow"))
         if f.shoulders is not None:
             ax.plot(f.shoulders[0::2], f.shoulders[1::2], "o", color="magenta", ms=6)
-        ideal_r = RADIUS_AT_IDEAL_FRACTION * width_px
-        ax.add_patch(plt.Circle((width_px / 2, height_px / 2), ideal_r, fill=False, ls=":",
-                                color="white", alpha=0.6))
+        ideal = ideal_circle(width_px, height_px)
+        ax.add_patch(plt.Circle((ideal.x_px, ideal.y_px), ideal.radius_px, fill=False, ls=":",
+                                color="white", alpha=0.6))  # fmt: skip
         if f.drp is not None:
             tx, ty, pd = f.drp
-            r = min(max(pd, 0.0) * ideal_r, MAX_RADIUS_FRACTION * width_px)
+            r = drp_radius_px(pd, width_px)
             ax.add_patch(plt.Circle((tx, ty), r, fill=False, color="lime", lw=2))
             ax.plot([tx], [ty], "+", color="lime", ms=10)
         s, yv, p = f.command
