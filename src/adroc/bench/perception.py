@@ -25,9 +25,12 @@ import argparse
 import statistics
 import tempfile
 import time
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from adroc.config import AdrocConfig
 
 INPUT_FPS = 30.0
 WIDTH_PX, HEIGHT_PX = 640, 480
@@ -76,6 +79,7 @@ def _latency(fn: Any, frames: list[np.ndarray], warmup: int = 3) -> dict[str, fl
 
 
 def _pipeline_fps(
+    config: AdrocConfig,
     detector: Any,
     pose: Any,
     frames: list[np.ndarray],
@@ -83,54 +87,45 @@ def _pipeline_fps(
     pose_hz: float,
     input_fps: float = INPUT_FPS,
     parallel: bool = False,
-) -> tuple[float, int, int]:
-    from adroc.config import load_preset
-    from adroc.perception.pipeline import Pipeline
-
-    pipe = Pipeline(load_preset("paper"), detector, pose, detector_rate_hz=det_hz,
-                    pose_rate_hz=pose_hz, parallel=parallel)  # fmt: skip
-    start = time.perf_counter()
-    for k, f in enumerate(frames):
-        pipe.process(k / input_fps, f)
-    wall = time.perf_counter() - start
-    pipe.close()
-    return len(frames) / wall, pipe.detector_runs, pipe.pose_runs
-
-
-def _best_fps(
-    repeats: int,
-    detector: Any,
-    pose: Any,
-    frames: list[np.ndarray],
-    det_hz: float,
-    pose_hz: float,
-    input_fps: float = INPUT_FPS,
-    parallel: bool = False,
+    *,
+    repeats: int = 1,
 ) -> tuple[float, int, int]:
     """The fastest of ``repeats`` pipeline runs, with its module run counts.
 
     The machine may be shared; the fastest run is the least disturbed.
     """
-    runs = [_pipeline_fps(detector, pose, frames, det_hz, pose_hz, input_fps, parallel)
-            for _ in range(repeats)]  # fmt: skip
+    from adroc.perception.pipeline import Pipeline
+
+    runs = []
+    for _ in range(repeats):
+        pipe = Pipeline(config, detector, pose, detector_rate_hz=det_hz, pose_rate_hz=pose_hz,
+                        parallel=parallel)  # fmt: skip
+        start = time.perf_counter()
+        for k, f in enumerate(frames):
+            pipe.process(k / input_fps, f)
+        wall = time.perf_counter() - start
+        pipe.close()
+        runs.append((len(frames) / wall, pipe.detector_runs, pipe.pose_runs))
     return max(runs)
 
 
-def _variants(detector: Any, pose: Any, frames: list[np.ndarray], repeats: int
-              ) -> dict[str, float]:  # fmt: skip
+def _variants(config: AdrocConfig, detector: Any, pose: Any, frames: list[np.ndarray],
+              repeats: int) -> dict[str, tuple[float, int, int]]:  # fmt: skip
+    """Each variant's fastest run (rate, detector runs, pose runs), by its JSON key."""
     half = frames[: len(frames) // 2]
     out = {}
     for parallel in (False, True):
         prefix = "parallel_" if parallel else ""
-        fps30, _, _ = _best_fps(repeats, detector, pose, frames, 15.0, 10.0, 30.0, parallel)
-        fps15, _, _ = _best_fps(repeats, detector, pose, half, 15.0, 10.0, 15.0, parallel)
-        out[f"{prefix}input_30fps"] = round(fps30, 2)
-        out[f"{prefix}input_15fps"] = round(fps15, 2)
+        out[f"{prefix}input_30fps"] = _pipeline_fps(config, detector, pose, frames, 15.0, 10.0,
+                                                    30.0, parallel, repeats=repeats)  # fmt: skip
+        out[f"{prefix}input_15fps"] = _pipeline_fps(config, detector, pose, half, 15.0, 10.0,
+                                                    15.0, parallel, repeats=repeats)  # fmt: skip
     return out
 
 
 def run(args: argparse.Namespace) -> dict[str, Any]:
     """Measure each backend and the pipeline; return one JSON-able dict."""
+    from adroc.config import load_preset
     from adroc.perception.config import DetectorConfig, PoseConfig
     from adroc.perception.darknet import DarknetDetector
     from adroc.perception.darknet_onnx import convert
@@ -143,6 +138,7 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
     n = 30 if quick else 90
     repeats = 1 if quick else 3
     frames = _frames(n)
+    config = load_preset("paper")
     with tempfile.TemporaryDirectory(prefix="adroc-bench-") as tmp:
         cfg, weights = write_random_network(tmp, classes=1, size_px=320)
         onnx_path = convert(cfg, weights, f"{tmp}/yolov4-tiny-1c-320.onnx")
@@ -163,13 +159,18 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
             det_lat = _latency(darknet.detect, lat_frames) | {"load_ms": loads["darknet"]}
             onnx_lat = _latency(onnx.detect, lat_frames) | {"load_ms": loads["onnx"]}
             pose_lat = _latency(pose.estimate, frames)
-            fps, det_runs, pose_runs = _best_fps(repeats, darknet, pose, frames, 15.0, 10.0)
-            variants = {
-                "darknet_opencv": _variants(darknet, pose, frames, repeats),
-                "onnx_runtime": _variants(onnx, pose, frames, repeats),
+            runs = {
+                "darknet_opencv": _variants(config, darknet, pose, frames, repeats),
+                "onnx_runtime": _variants(config, onnx, pose, frames, repeats),
             }
-            every_fps, _, _ = _best_fps(repeats, darknet, pose, frames, INPUT_FPS, INPUT_FPS)
-            pose_only_fps, _, _ = _best_fps(repeats, None, pose, frames, 15.0, 10.0)
+            # The headline rate is the Darknet variant at a 30-fps input, modules in turn.
+            fps, det_runs, pose_runs = runs["darknet_opencv"]["input_30fps"]
+            variants = {backend: {key: round(best[0], 2) for key, best in by_key.items()}
+                        for backend, by_key in runs.items()}  # fmt: skip
+            every_fps, _, _ = _pipeline_fps(config, darknet, pose, frames, INPUT_FPS, INPUT_FPS,
+                                            repeats=repeats)  # fmt: skip
+            pose_only_fps, _, _ = _pipeline_fps(config, None, pose, frames, 15.0, 10.0,
+                                                repeats=repeats)  # fmt: skip
         finally:
             for backend in (darknet, onnx, pose):
                 backend.shutdown()
