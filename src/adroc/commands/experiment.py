@@ -51,7 +51,7 @@ def run(args: argparse.Namespace) -> int:
         repeats=args.repeats, scheduler=args.scheduler, progress=not args.quiet,
         figures=not args.no_figures, vehicle=args.vehicle,
     )  # fmt: skip
-    if not outcome.complete or outcome.summary is None:
+    if outcome.summary is None:
         print(f"incomplete: {len(outcome.rows)} trials recorded in {args.out}", file=sys.stderr)
         return 1
     s = outcome.summary

@@ -8,7 +8,6 @@ table.md, success.png, times.png, timeline_success.png, timeline_failure.png.
 from __future__ import annotations
 
 import json
-import os
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -20,8 +19,8 @@ from adroc.config import AdrocConfig, config_to_dict
 from adroc.errors import ConfigError
 from adroc.experiments.protocol import TrialSpec, limits_protocol, pool_protocol
 from adroc.experiments.rules import DEFAULT_TOLERANCE_M, MAX_SEARCH_ENTRIES
-from adroc.experiments.runner import run_trials
-from adroc.experiments.summary import aggregate, summarize, table_markdown
+from adroc.experiments.runner import run_trials, write_atomic
+from adroc.experiments.summary import aggregate, group, summarize, table_markdown
 from adroc.experiments.trials import TIME_LIMIT_S, TRIAL_COLUMNS, run_trial, scenario_for
 
 PROTOCOLS: dict[str, Callable[[int], list[TrialSpec]]] = {
@@ -45,7 +44,11 @@ class ExperimentOutcome:
     rows: list[dict[str, str]]
     summary: dict[str, Any] | None
     wall_s: float
-    complete: bool
+
+    @property
+    def complete(self) -> bool:
+        """Whether every trial is recorded (the outputs are written only then)."""
+        return self.summary is not None
 
 
 def run_experiment(
@@ -58,7 +61,6 @@ def run_experiment(
     repeats: int = 2,
     scheduler: str | None = None,
     progress: bool = True,
-    limit: int | None = None,
     figures: bool = True,
     vehicle: str = "loco",
     specs: Sequence[TrialSpec] | None = None,
@@ -82,23 +84,19 @@ def run_experiment(
     fn = partial(run_trial, config=config, vehicle=vehicle)
     rows = run_trials(
         protocol, fn, out_dir, columns=TRIAL_COLUMNS, experiment_seed=seed, manifest=manifest,
-        workers=workers, scheduler=scheduler, progress=progress, limit=limit,
+        workers=workers, scheduler=scheduler, progress=progress,
     )  # fmt: skip
     wall = time.perf_counter() - start
-    complete = len(rows) == len(protocol)
     summary = None
-    if complete:
+    if len(rows) == len(protocol):
         summary = _write_outputs(name, config, out_dir, rows, protocol, seed, figures, vehicle)
         summary["wall_s"] = wall
         _write_json(out_dir / "summary.json", summary)
-    return ExperimentOutcome(out_dir, rows, summary, wall, complete)
+    return ExperimentOutcome(out_dir, rows, summary, wall)
 
 
 def _write_json(path: Path, data: Any) -> None:
-    tmp = path.with_suffix(path.suffix + ".tmp")
-    tmp.write_text(json.dumps(data, indent=2, sort_keys=False, default=float) + "\n",
-                   encoding="utf-8")
-    os.replace(tmp, path)
+    write_atomic(path, json.dumps(data, indent=2, sort_keys=False, default=float) + "\n")
 
 
 def _seeds_text(seed: int, rows: Sequence[dict[str, str]]) -> str:
@@ -143,13 +141,11 @@ def _limits_table(summary: dict[str, Any], seed: int, rows: Sequence[dict[str, s
         "|---|---|---|---|---|---|",
     ]
     for part, s in summary["parts"].items():
-        groups = s["by_distance"] if part != "push" else {}
         if part == "push":
-            by_push: dict[str, list[dict[str, str]]] = {}
-            for r in rows:
-                if r["experiment"] == "push":
-                    by_push.setdefault(f"{float(r['push_deg']):g}°", []).append(r)
-            groups = {k: aggregate(v) for k, v in sorted(by_push.items())}
+            push_rows = [r for r in rows if r["experiment"] == "push"]
+            groups = group(push_rows, lambda r: f"{float(r['push_deg']):g}°")
+        else:
+            groups = s["by_distance"]
         for cond, agg in [("all", s["overall"]), *sorted(groups.items())]:
             lo, hi = agg["ci95"]
             label = cond if cond == "all" or part == "push" else f"{cond} m"

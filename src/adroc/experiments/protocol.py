@@ -15,8 +15,7 @@ identity alone, so results do not depend on worker count or order.
 from __future__ import annotations
 
 import zlib
-from dataclasses import asdict, dataclass
-from typing import Any
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -75,10 +74,6 @@ class TrialSpec:
         crc = zlib.crc32(self.key.encode())
         ss = np.random.SeedSequence(entropy=experiment_seed, spawn_key=(crc,))
         return int(ss.generate_state(1, dtype=np.uint32)[0])
-
-    def as_dict(self) -> dict[str, Any]:
-        """Plain-data form."""
-        return asdict(self)
 
 
 def pool_protocol(repeats: int = 2) -> list[TrialSpec]:

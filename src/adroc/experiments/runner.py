@@ -97,6 +97,22 @@ def _append(fh: TextIO, line: str) -> None:
     os.fsync(fh.fileno())
 
 
+def write_atomic(path: Path, text: str, *, newline: str | None = None, fsync: bool = False
+                 ) -> None:  # fmt: skip
+    """Write ``text`` to ``path`` through ``PATH.tmp`` and an atomic rename.
+
+    Readers see the old file or the whole new one, never a part.  ``newline`` is
+    :func:`open`'s; ``fsync`` forces the data to disk before the rename.
+    """
+    tmp = path.with_suffix(path.suffix + ".tmp")
+    with tmp.open("w", encoding="utf-8", newline=newline) as fh:
+        fh.write(text)
+        if fsync:
+            fh.flush()
+            os.fsync(fh.fileno())
+    os.replace(tmp, path)
+
+
 def check_run_manifest(out_dir: Path, manifest: dict[str, Any]) -> None:
     """Write ``run.json``, or check that an existing one matches ``manifest``."""
     path = out_dir / "run.json"
@@ -113,9 +129,7 @@ def check_run_manifest(out_dir: Path, manifest: dict[str, Any]) -> None:
                 "use another --out or delete the folder"
             )
         return
-    tmp = path.with_suffix(".json.tmp")
-    tmp.write_text(json.dumps(manifest, indent=2, sort_keys=True), encoding="utf-8")
-    os.replace(tmp, path)
+    write_atomic(path, json.dumps(manifest, indent=2, sort_keys=True))
 
 
 def _local_results(
@@ -230,12 +244,9 @@ def _drop_torn_tail(path: Path) -> None:
 
 
 def _write_final(path: Path, rows: Sequence[dict[str, str]], columns: Sequence[str]) -> None:
-    tmp = path.with_suffix(".csv.tmp")
-    with tmp.open("w", encoding="utf-8", newline="") as fh:
-        writer = csv.writer(fh, lineterminator="\n")
-        writer.writerow(columns)
-        for r in rows:
-            writer.writerow([r[c] for c in columns])
-        fh.flush()
-        os.fsync(fh.fileno())
-    os.replace(tmp, path)
+    buf = io.StringIO()
+    writer = csv.writer(buf, lineterminator="\n")
+    writer.writerow(columns)
+    for r in rows:
+        writer.writerow([r[c] for c in columns])
+    write_atomic(path, buf.getvalue(), newline="", fsync=True)

@@ -68,8 +68,9 @@ def aggregate(rows: Sequence[dict[str, Any]]) -> dict[str, Any]:
     }
 
 
-def _group(rows: Sequence[dict[str, Any]], key: Callable[[dict[str, Any]], str]
-           ) -> dict[str, dict[str, Any]]:
+def group(rows: Sequence[dict[str, Any]], key: Callable[[dict[str, Any]], str]
+          ) -> dict[str, dict[str, Any]]:
+    """Aggregate ``rows`` by ``key(row)``, in order of first appearance."""
     groups: dict[str, list[dict[str, Any]]] = {}
     for r in rows:
         groups.setdefault(key(r), []).append(r)
@@ -90,10 +91,10 @@ def summarize(rows: Sequence[dict[str, Any]]) -> dict[str, Any]:
     early_widths = [_num(r["shoulder_width_m"]) for r in rows if r["failure"] == "early_conclusion"]
     return {
         "overall": aggregate(rows),
-        "by_pool": _group(rows, lambda r: str(r["pool"])),
-        "by_distance": _group(rows, lambda r: _g(r["distance_m"])),
-        "by_angle": _group(rows, lambda r: _g(r["angle_deg"])),
-        "by_diver": _group(rows, _diver_label),
+        "by_pool": group(rows, lambda r: str(r["pool"])),
+        "by_distance": group(rows, lambda r: _g(r["distance_m"])),
+        "by_angle": group(rows, lambda r: _g(r["angle_deg"])),
+        "by_diver": group(rows, _diver_label),
         "failures": failures,
         "early_conclusion_shoulder_widths_m": sorted(early_widths),
     }

@@ -10,6 +10,7 @@ from adroc.config import AdrocConfig
 from adroc.experiments.protocol import TrialSpec
 from adroc.experiments.rules import (
     DEFAULT_TOLERANCE_M,
+    MAX_SEARCH_ENTRIES,
     approach_time_lower_bound_s,
     classify_trial,
 )
@@ -54,18 +55,18 @@ def scenario_for(spec: TrialSpec, vehicle: str = "loco") -> Scenario:
         push_delay_s=PUSH_DELAY_S,
         vehicle=vehicle,
         time_limit_s=TIME_LIMIT_S,
+        max_search_entries=MAX_SEARCH_ENTRIES,
     )
 
 
-def result_row(spec: TrialSpec, seed: int, result: SimResult, cap: float,
-               tolerance_m: float = DEFAULT_TOLERANCE_M) -> dict[str, Any]:
+def result_row(spec: TrialSpec, seed: int, result: SimResult, cap: float) -> dict[str, Any]:
     """Apply the trial rules to a result and lay it out as a CSV row."""
     outcome = classify_trial(
         result.transitions,
         end_time_s=result.end_time_s,
         distance_at_conclude_m=result.distance_at_conclude_m,
         ideal_distance_m=result.ideal_distance_m,
-        tolerance_m=tolerance_m,
+        tolerance_m=DEFAULT_TOLERANCE_M,
     )
     speed, rate = _capped_rates(result.scenario.vehicle, cap)
     bound = approach_time_lower_bound_s(
