@@ -108,7 +108,6 @@ def run(args: argparse.Namespace) -> int:
             f"in a {out['image_width_px']:g} px wide image"
         )
     else:
-        defaulted = out["shoulder_width_defaulted"]
         note = " (population default; pass --shoulder-width-mm)" if defaulted else ""
         print("  assumed: pinhole camera, shoulders square to the camera, no lens distortion")
         print(f"  sensor width      {out['sensor_width_mm']:g} mm")
