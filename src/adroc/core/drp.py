@@ -107,6 +107,115 @@ def _valid_image_size(w: object, h: object) -> bool:
     )
 
 
+def is_fresh(observed_s: float, t: float, timeout_s: float) -> bool:
+    """Whether an observation stamped ``observed_s`` may be used at time ``t`` [s].
+
+    The estimator's age rule: neither older than ``timeout_s`` nor from the future.
+    """
+    return 0.0 <= t - observed_s <= timeout_s
+
+
+def _label_is_diver(label: object, match: str, diver_label: str) -> bool:
+    if match == "any":
+        return True
+    if not isinstance(label, str):
+        return False
+    if match == "exact":
+        return label == diver_label
+    return diver_label in label
+
+
+def _clean_box(
+    box: object, w: int, h: int, rejections: RejectionCounter | None
+) -> BoundingBox | None:
+    """Return the box clipped to the image, or None (counted, if counting) when invalid."""
+    if not isinstance(box, BoundingBox):
+        if rejections is not None:
+            rejections.add("box_not_a_box")
+        return None
+    x0, y0, x1, y1, conf = box.x_min, box.y_min, box.x_max, box.y_max, box.confidence
+    try:
+        finite = (
+            math.isfinite(x0)
+            and math.isfinite(y0)
+            and math.isfinite(x1)
+            and math.isfinite(y1)
+            and math.isfinite(conf)
+        )
+    except TypeError:
+        finite = False
+    if not finite:
+        if rejections is not None:
+            rejections.add("box_not_finite")
+        return None
+    if not 0.0 <= conf <= 1.0:
+        if rejections is not None:
+            rejections.add("box_confidence_out_of_range")
+        return None
+    if x1 <= x0 or y1 <= y0:
+        if rejections is not None:
+            rejections.add("box_inverted_or_empty")
+        return None
+    if x0 >= 0.0 and y0 >= 0.0 and x1 <= w and y1 <= h:
+        return box  # inside the image: nothing to clip
+    cx0, cy0, cx1, cy1 = max(x0, 0.0), max(y0, 0.0), min(x1, float(w)), min(y1, float(h))
+    if cx1 <= cx0 or cy1 <= cy0:
+        if rejections is not None:
+            rejections.add("box_outside_image")
+        return None
+    return BoundingBox(cx0, cy0, cx1, cy1, conf, box.label, box.track_id)
+
+
+def _select_diver_box(
+    boxes: object,
+    w: int,
+    h: int,
+    label_match: str,
+    diver_label: str,
+    min_confidence: float,
+    rejections: RejectionCounter | None,
+) -> BoundingBox | None:
+    best: BoundingBox | None = None
+    try:
+        items: tuple[object, ...] = tuple(boxes)  # type: ignore[arg-type]
+    except TypeError:
+        if rejections is not None:
+            rejections.add("boxes_not_a_sequence")
+        return None
+    for raw in items:
+        box = _clean_box(raw, w, h, rejections)
+        if box is None:
+            continue
+        if not _label_is_diver(box.label, label_match, diver_label):
+            continue
+        if box.confidence < min_confidence:
+            continue
+        if best is None or box.confidence > best.confidence:
+            best = box
+    return best
+
+
+def select_diver_box(
+    boxes: object,
+    config: DRPConfig,
+    width: int,
+    height: int,
+    rejections: RejectionCounter | None = None,
+) -> BoundingBox | None:
+    """The box the estimator uses from one detector output (assumption A3), or None.
+
+    The most confident box that is valid (finite, confidence in [0, 1], not inverted
+    or empty, not wholly outside the ``width`` x ``height`` image), whose label
+    matches ``config.diver_label`` the ``config.label_match`` way and whose confidence
+    reaches ``config.min_box_confidence``; clipped to the image.  The first of equally
+    confident boxes wins.  Invalid boxes are counted in ``rejections`` when one is given.
+    """
+    return _select_diver_box(
+        boxes, width, height, config.label_match, config.diver_label, config.min_box_confidence,
+        rejections,
+    )  # fmt: skip
+
+
 class DRPEstimator:
     """Turns perception frames into DRPs (paper §IV-B).
 
@@ -180,69 +289,12 @@ class DRPEstimator:
             if pose_obs is not _UNCHANGED:
                 self._pose = pose_obs  # type: ignore[assignment]
 
-    def _box_is_diver(self, label: object) -> bool:
-        match = self._label_match
-        if match == "any":
-            return True
-        if not isinstance(label, str):
-            return False
-        if match == "exact":
-            return label == self._diver_label
-        return self._diver_label in label
-
-    def _clean_box(self, box: object, w: int, h: int) -> BoundingBox | None:
-        """Return the box clipped to the image, or None (counted) when it is invalid."""
-        if not isinstance(box, BoundingBox):
-            self.rejections.add("box_not_a_box")
-            return None
-        x0, y0, x1, y1, conf = box.x_min, box.y_min, box.x_max, box.y_max, box.confidence
-        try:
-            finite = (
-                math.isfinite(x0)
-                and math.isfinite(y0)
-                and math.isfinite(x1)
-                and math.isfinite(y1)
-                and math.isfinite(conf)
-            )
-        except TypeError:
-            finite = False
-        if not finite:
-            self.rejections.add("box_not_finite")
-            return None
-        if not 0.0 <= conf <= 1.0:
-            self.rejections.add("box_confidence_out_of_range")
-            return None
-        if x1 <= x0 or y1 <= y0:
-            self.rejections.add("box_inverted_or_empty")
-            return None
-        if x0 >= 0.0 and y0 >= 0.0 and x1 <= w and y1 <= h:
-            return box  # inside the image: nothing to clip
-        cx0, cy0, cx1, cy1 = max(x0, 0.0), max(y0, 0.0), min(x1, float(w)), min(y1, float(h))
-        if cx1 <= cx0 or cy1 <= cy0:
-            self.rejections.add("box_outside_image")
-            return None
-        return BoundingBox(cx0, cy0, cx1, cy1, conf, box.label, box.track_id)
-
     def _select_box(self, boxes: object, w: int, h: int) -> BoundingBox | None:
-        """The most confident valid diver box (assumption A3), or None."""
-        best: BoundingBox | None = None
-        try:
-            items: tuple[object, ...] = tuple(boxes)  # type: ignore[arg-type]
-        except TypeError:
-            self.rejections.add("boxes_not_a_sequence")
-            return None
-        min_confidence = self._min_box_confidence
-        for raw in items:
-            box = self._clean_box(raw, w, h)
-            if box is None:
-                continue
-            if not self._box_is_diver(box.label):
-                continue
-            if box.confidence < min_confidence:
-                continue
-            if best is None or box.confidence > best.confidence:
-                best = box
-        return best
+        """The most confident valid diver box (assumption A3), or None; rejections counted."""
+        return _select_diver_box(
+            boxes, w, h, self._label_match, self._diver_label, self._min_box_confidence,
+            self.rejections,
+        )  # fmt: skip
 
     def _joint_ok(self, kp: object, w: int, h: int) -> bool:
         if not isinstance(kp, Keypoint):
@@ -303,6 +355,7 @@ class DRPEstimator:
             self._apply_pending(t)
         box, pose = self._box, self._pose
         timeout_s = self._timeout_s
+        # is_fresh(), inlined: this runs for every estimate.
         if box is not None and not 0.0 <= t - box.timestamp_s <= timeout_s:
             box = None  # too old (or from the future)
         if pose is not None and not 0.0 <= t - pose.timestamp_s <= timeout_s:

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 from adroc.config import AdrocConfig
 from adroc.core.adroc import Adroc
-from adroc.core.drp import DRPEstimator
+from adroc.core.drp import DRPEstimator, is_fresh, select_diver_box
 from adroc.perception.base import Detector, Image, PoseEstimator
 from adroc.types import DRP, BoundingBox, Command, PerceptionFrame, Shoulders, State
 
@@ -130,17 +130,16 @@ class Pipeline:
         return boxes, time.perf_counter() - start
 
     def _fresh(self, item: tuple[float, object] | None, t: float) -> bool:
-        return item is not None and 0.0 <= t - item[0] <= self.config.drp.observation_timeout_s
+        """The estimator's age rule, so what is drawn is what the estimator may use."""
+        return item is not None and is_fresh(item[0], t, self.config.drp.observation_timeout_s)
 
-    def _best_diver_box(self, boxes: tuple[BoundingBox, ...]) -> BoundingBox | None:
-        cfg = self.config.drp
-        matching = [b for b in boxes if cfg.label_match == "any" or cfg.diver_label in b.label]
-        return max(matching, key=lambda b: b.confidence, default=None)
-
-    def _took_detector(self, boxes: tuple[BoundingBox, ...], elapsed: float, t: float) -> float:
+    def _took_detector(
+        self, boxes: tuple[BoundingBox, ...], elapsed: float, t: float, w: int, h: int
+    ) -> float:
         self.detector_s += elapsed
         self.detector_runs += 1
-        best = self._best_diver_box(boxes)
+        # The estimator's own choice (it counts the rejections; this call does not).
+        best = select_diver_box(boxes, self.config.drp, w, h)
         self._last_box = None if best is None else (t, best)
         return 1e3 * elapsed
 
@@ -160,7 +159,7 @@ class Pipeline:
             pending = self._executor.submit(self._timed_detect, image)
         elif det_due:
             boxes, elapsed = self._timed_detect(image)
-            det_ms = self._took_detector(boxes, elapsed, t)
+            det_ms = self._took_detector(boxes, elapsed, t, w, h)
         if pose_due and self.pose is not None:
             hint = self._last_box[1] if self._last_box and self._fresh(self._last_box, t) else None
             start = time.perf_counter()
@@ -172,7 +171,7 @@ class Pipeline:
             self._last_shoulders = (t, shoulders[0]) if shoulders else None
         if pending is not None:
             boxes, elapsed = pending.result()
-            det_ms = self._took_detector(boxes, elapsed, t)
+            det_ms = self._took_detector(boxes, elapsed, t, w, h)
         frame = PerceptionFrame(t, w, h, boxes, shoulders)
         state: State | None = None
         command: Command | None = None
