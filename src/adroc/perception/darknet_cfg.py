@@ -85,7 +85,6 @@ class DarknetNetwork:
     """What adroc needs to know about a Darknet network."""
 
     path: Path
-    sections: tuple[CfgSection, ...]
     width_px: int
     height_px: int
     channels: int
@@ -93,8 +92,6 @@ class DarknetNetwork:
     """Classes of the last yolo/region layer (0 when there is none)."""
     parameter_count: int
     """float32 parameters the weights file must hold."""
-    letter_box: bool
-    """The cfg's ``[net] letter_box=1`` (AlexeyAB Darknet's letterboxed resize)."""
     layers: tuple[LayerInfo, ...] = ()
 
 
@@ -213,10 +210,10 @@ def analyse_cfg(path: str | Path) -> DarknetNetwork:
         shapes.append((c, h, w))
         count += sum(n for _, n in blocks)
         infos.append(LayerInfo(sec, in_c, (c, h, w), tuple(blocks)))
-    return DarknetNetwork(
-        p, tuple(sections), width, height, channels, classes, count,
-        bool(net.get_int("letter_box", 0, p)), tuple(infos),
-    )  # fmt: skip
+    # ``[net] letter_box`` is not used (the detector config's ``letterbox`` decides how to
+    # resize), but a malformed value is still refused.
+    net.get_int("letter_box", 0, p)
+    return DarknetNetwork(p, width, height, channels, classes, count, tuple(infos))
 
 
 def weights_header_bytes(header: bytes) -> int:

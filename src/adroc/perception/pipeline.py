@@ -29,8 +29,6 @@ class FrameResult:
     """What the pipeline made of one frame."""
 
     timestamp_s: float
-    width_px: int
-    height_px: int
     boxes: tuple[BoundingBox, ...] | None
     """Detector output on this frame, None if the detector did not run on it."""
     shoulders: tuple[Shoulders, ...] | None
@@ -189,5 +187,5 @@ class Pipeline:
             if self._last_shoulders and self._fresh(self._last_shoulders, t)
             else None
         )
-        return FrameResult(t, w, h, boxes, shoulders, drp, state, command, det_ms, pose_ms,
-                           last_box, last_sh)  # fmt: skip
+        return FrameResult(t, boxes, shoulders, drp, state, command, det_ms, pose_ms, last_box,
+                           last_sh)  # fmt: skip

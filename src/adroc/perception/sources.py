@@ -33,7 +33,6 @@ class RawFrame:
     index: int
     timestamp_s: float
     image: np.ndarray | None
-    name: str = ""
 
 
 class FrameSource:
@@ -84,7 +83,7 @@ def _folder(path: Path, fps: float, max_frames: int | None) -> FrameSource:
         for i, f in enumerate(files):
             data = np.fromfile(f, dtype=np.uint8)
             image = cv2.imdecode(data, cv2.IMREAD_UNCHANGED) if data.size else None
-            yield RawFrame(i, i / fps, image, f.name)
+            yield RawFrame(i, i / fps, image)
 
     return FrameSource(f"folder {path} ({len(files)} images at {fps:g} fps)", fps, frames())
 
