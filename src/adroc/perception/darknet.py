@@ -19,7 +19,13 @@ from adroc.perception._deps import import_cv2, require_file
 from adroc.perception.base import Image
 from adroc.perception.config import DetectorConfig
 from adroc.perception.darknet_cfg import DarknetNetwork, analyse_cfg, check_weights
-from adroc.perception.yolo import boxes_from_rows, class_names, letterbox, read_names
+from adroc.perception.yolo import (
+    allowed_class_ids,
+    boxes_from_rows,
+    class_names,
+    letterbox,
+    read_names,
+)
 from adroc.types import BoundingBox
 
 DARKNET_PAD_VALUE = 127
@@ -42,6 +48,7 @@ class DarknetDetector:
         self.config = config
         self.network: DarknetNetwork | None = None
         self.names: tuple[str, ...] = ()
+        self._class_ids = allowed_class_ids((), config.class_filter)
         self._net: Any = None
         self._outputs: list[str] = []
 
@@ -79,6 +86,7 @@ class DarknetDetector:
                 f"{cfg_path!r} has {network.classes} classes"
             )
         self.names = class_names(network.classes, given)
+        self._class_ids = allowed_class_ids(self.names, cfg.class_filter)
         self._outputs = list(net.getUnconnectedOutLayersNames())
         self._net = net
         self.network = network
@@ -116,7 +124,7 @@ class DarknetDetector:
             class_filter=self.config.class_filter,
             confidence_threshold=self.config.confidence_threshold,
             iou_threshold=self.config.nms_iou_threshold,
-            max_detections=self.config.max_detections,
+            max_detections=self.config.max_detections, class_ids=self._class_ids,
         )  # fmt: skip
 
     def shutdown(self) -> None:

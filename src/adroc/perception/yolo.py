@@ -86,6 +86,15 @@ def class_ids_matching(names: Sequence[str], class_filter: str) -> NDArray[np.bo
     return np.array([class_filter in n for n in names], dtype=bool)
 
 
+def allowed_class_ids(names: Sequence[str], class_filter: str) -> NDArray[np.intp]:
+    """Indices, ascending, of the classes whose name contains ``class_filter``.
+
+    Depends only on the names and the filter, so a detector computes it once (at setup)
+    and hands it to :func:`boxes_from_rows`.
+    """
+    return np.flatnonzero(class_ids_matching(names, class_filter))
+
+
 def class_names(count: int, given: Sequence[str] | None = None) -> tuple[str, ...]:
     """Names for ``count`` classes.
 
@@ -124,19 +133,30 @@ def boxes_from_rows(
     confidence_threshold: float,
     iou_threshold: float,
     max_detections: int,
+    class_ids: NDArray[np.intp] | None = None,
 ) -> tuple[BoundingBox, ...]:
     """Boxes from candidate rows: centre/size in network pixels and per-class scores.
 
     Keeps the best class of each row if its name matches ``class_filter`` and its
     score reaches ``confidence_threshold``, maps the box back through ``transform``,
-    clips it to the image and runs class-aware NMS.
+    clips it to the image and runs class-aware NMS.  ``class_ids`` is
+    ``allowed_class_ids(names, class_filter)`` if the caller has it (computed here if not).
+    Of equally scored allowed classes the first wins.
     """
-    if cxcywh.shape[0] == 0 or class_scores.shape[1] == 0:
+    n_classes = class_scores.shape[1]
+    if cxcywh.shape[0] == 0 or n_classes == 0:
         return ()
-    allowed = class_ids_matching(names, class_filter)
-    masked = np.where(allowed[None, :], class_scores, -np.inf)
-    cls = np.argmax(masked, axis=1)
-    score = masked[np.arange(cls.size), cls]
+    ids = allowed_class_ids(names, class_filter) if class_ids is None else class_ids
+    rows = np.arange(class_scores.shape[0])
+    if ids.size == n_classes:  # every class allowed: nothing to mask
+        cls = np.argmax(class_scores, axis=1)
+        score = class_scores[rows, cls]
+    elif ids.size == 0:
+        return ()
+    else:  # only the allowed columns; ids ascend, so ties still go to the first class
+        allowed_scores = class_scores[:, ids]
+        best = np.argmax(allowed_scores, axis=1)
+        cls, score = ids[best], allowed_scores[rows, best]
     ok = np.isfinite(score) & (score >= confidence_threshold) & np.isfinite(cxcywh).all(axis=1)
     if not ok.any():
         return ()

@@ -20,7 +20,7 @@ from adroc.errors import InputError
 from adroc.perception._onnx import OnnxModel, load_onnx
 from adroc.perception.base import Image
 from adroc.perception.config import DetectorConfig
-from adroc.perception.yolo import boxes_from_rows, class_names, read_names
+from adroc.perception.yolo import allowed_class_ids, boxes_from_rows, class_names, read_names
 from adroc.types import BoundingBox
 
 
@@ -59,6 +59,7 @@ class OnnxDetector:
         self.model: OnnxModel | None = None
         self.layout = config.layout
         self.names: tuple[str, ...] = ()
+        self._class_ids = allowed_class_ids((), config.class_filter)
         self._given: list[str] | None = None
 
     def setup(self) -> None:
@@ -78,6 +79,7 @@ class OnnxDetector:
             return
         count = channels - (4 if self.layout == "v8" else 5)
         self.names = class_names(count, self._given)
+        self._class_ids = allowed_class_ids(self.names, self.config.class_filter)
 
     def detect(self, image: Image) -> tuple[BoundingBox, ...]:
         """Diver boxes in ``image`` (RGB), most confident first."""
@@ -106,7 +108,7 @@ class OnnxDetector:
             self.names, class_filter=self.config.class_filter,
             confidence_threshold=self.config.confidence_threshold,
             iou_threshold=self.config.nms_iou_threshold,
-            max_detections=self.config.max_detections,
+            max_detections=self.config.max_detections, class_ids=self._class_ids,
         )  # fmt: skip
 
     def shutdown(self) -> None:
