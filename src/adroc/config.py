@@ -29,6 +29,7 @@ from adroc._validate import (
     short_repr,
 )
 from adroc.config_perception import DetectorConfig, PerceptionConfig, PoseConfig
+from adroc.config_targeting import TargetingConfig  # plus-multi
 from adroc.config_vehicle_link import VehicleLinkConfig
 from adroc.errors import ConfigError
 
@@ -37,7 +38,7 @@ __all__ = [
     "PerceptionConfig", "PoseConfig", "SearchConfig", "StabilityConfig", "StateMachineConfig",
     "PilotConfig", "WatchdogConfig",
     "config_from_dict", "config_to_dict", "load_config", "load_preset", "preset_names",
-    "resolve_config", "VehicleLinkConfig",
+    "resolve_config", "VehicleLinkConfig", "TargetingConfig",
 ]  # fmt: skip
 
 TargetPointMode = Literal["mean", "pose_only"]
@@ -337,6 +338,8 @@ class AdrocConfig:
     """How the command is handed on: held, or relayed at a fixed rate."""
     vehicle_link: VehicleLinkConfig = field(default_factory=VehicleLinkConfig)
     """How ``adroc mavlink`` flies an ArduSub vehicle."""
+    targeting: TargetingConfig = field(default_factory=TargetingConfig)  # plus-multi
+    """Which diver to approach among several, and how they are told apart."""
 
     def replace(self, **changes: Any) -> AdrocConfig:
         """Return a copy with dotted-path overrides, e.g. ``{'drp.box_target_ratio': 0.25}``."""

@@ -32,6 +32,7 @@ from adroc.core.drp import DRPEstimator, as_time
 from adroc.core.filters import DRPFilter, PassThrough
 from adroc.core.pilot import PilotRelay
 from adroc.core.state_machine import StateMachine
+from adroc.core.targeting import TargetChange
 from adroc.types import DRP, Command, PerceptionFrame, RejectionCounter, State
 
 
@@ -52,7 +53,7 @@ class Adroc:
         self._max_jump_s = watchdog.max_clock_jump_s
         self._perception_timeout_s = watchdog.perception_timeout_s
         self._max_lead_s = watchdog.max_frame_lead_s
-        self.estimator = DRPEstimator(config.drp, watchdog.max_pending_frames)
+        self.estimator = DRPEstimator(config.drp, watchdog.max_pending_frames, config.targeting)
         self.state_machine = StateMachine(config.state_machine)
         self.controller = ApproachController(config.controller)
         self.drp_filter: DRPFilter = drp_filter if drp_filter is not None else PassThrough()
@@ -106,6 +107,35 @@ class Adroc:
             self.estimator.rejections.add("frame_arrival_time_invalid")
             return False
         return self.estimator.observe(frame, received + self._max_lead_s, received)
+
+    @property
+    def target_changes(self) -> tuple[TargetChange, ...]:
+        """Every change of target (time, from id, to id, reason); empty without a tracker.
+
+        The target changes only for a logged reason (see :mod:`adroc.core.targeting`).
+        """
+        targeting = self.estimator.targeting
+        return () if targeting is None else tuple(targeting.changes)
+
+    @property
+    def target_switches(self) -> int:
+        """Times the target became a diver other than the one last targeted (0 untracked)."""
+        targeting = self.estimator.targeting
+        return 0 if targeting is None else targeting.switches
+
+    @property
+    def target_id(self) -> int | None:
+        """The target's track id (None without a tracker or without a target)."""
+        targeting = self.estimator.targeting
+        return None if targeting is None else targeting.target_id
+
+    def request_target(self, track_id: int) -> bool:
+        """Approach the confirmed track ``track_id`` from now on (logged as ``"requested"``).
+
+        False, and nothing changes, without a tracker or without such a track.
+        """
+        t = self._now if self._t0 is not None else self.estimator.newest_frame_s
+        return self.estimator.request_target(track_id, t)
 
     @property
     def clock_rejections(self) -> int:
@@ -224,7 +254,7 @@ class Adroc:
     def _clock_fault(self, t: float, reason: str) -> Command:
         """The clock jumped: count it, forget what was seen, re-anchor, command zero."""
         self.faults.add(reason)
-        self.estimator.reset()
+        self.estimator.reset(t)
         self.drp_filter.reset()
         self.controller.reset()
         self.state_machine.rebase_clock(t)

@@ -22,18 +22,18 @@ from dataclasses import dataclass
 
 from adroc._validate import as_real
 from adroc.config import DRPConfig
+from adroc.config_targeting import TargetingConfig
 from adroc.core.drp_input import MAX_ABS_TIME_S as MAX_ABS_TIME_S
 from adroc.core.drp_input import as_time as as_time
-from adroc.core.drp_input import image_size, is_empty, track_id_of
+from adroc.core.drp_input import diver_boxes, image_size, is_empty, usable_shoulders
 from adroc.core.drp_input import select_diver_box as select_diver_box
+from adroc.core.targeting import DiverTargeting
 from adroc.types import (
     DRP,
     BoundingBox,
     DRPSource,
-    Keypoint,
     PerceptionFrame,
     RejectionCounter,
-    Shoulders,
 )
 
 
@@ -80,6 +80,15 @@ class _PoseObservation:
     track_id: int | None
 
 
+@dataclass(slots=True)
+class _Output:
+    """Every valid diver box, or every usable pose, of one frame (tracking mode)."""
+
+    items: list[BoundingBox] | list[_PoseObservation]
+    image_width_px: int
+    image_height_px: int
+
+
 _UNCHANGED = object()
 """Marker: this frame carried no output of that module."""
 
@@ -122,11 +131,25 @@ class DRPEstimator:
         The ``drp`` section of the configuration.
     max_pending_frames
         Frames handed in but not yet due are queued up to this many; beyond it the two
-        oldest are merged into one (nothing is lost but when the older takes effect).
+        oldest are merged into one (nothing is lost but when the older takes effect; with
+        a tracker, the older frame's boxes or shoulders are not tracked).
+    targeting
+        The ``targeting`` section.  With a policy other than ``"single"`` every diver is
+        tracked (:attr:`targeting`) and the estimator uses the target's own box and
+        shoulders only; the DRP then carries the target's track id.
     """
 
-    def __init__(self, config: DRPConfig, max_pending_frames: int = 256) -> None:
+    def __init__(
+        self,
+        config: DRPConfig,
+        max_pending_frames: int = 256,
+        targeting: TargetingConfig | None = None,
+    ) -> None:
         self._config = config
+        self.targeting: DiverTargeting | None = None
+        """The tracker and target choice, or None with the ``"single"`` policy."""
+        if targeting is not None and targeting.policy != "single":
+            self.targeting = DiverTargeting(targeting, config)
         # The config is frozen: read it once, not for every box, joint and estimate.
         self._timeout_s = config.observation_timeout_s
         self._min_shoulder_confidence = config.min_shoulder_confidence
@@ -164,8 +187,14 @@ class DRPEstimator:
         """Frames handed in whose timestamps are not yet due (at most ``max_pending_frames``)."""
         return len(self._pending)
 
-    def reset(self) -> None:
-        """Forget every observation (counters are kept)."""
+    def reset(self, t: float | None = None) -> None:
+        """Forget every observation and track (counters are kept).
+
+        With a tracker, the target's loss is logged at ``t`` [s], else at the newest
+        frame's time.
+        """
+        if self.targeting is not None:
+            self.targeting.reset(self._applied_s if t is None else t)
         self._box = None
         self._pose = None
         self._applied_s = -math.inf
@@ -211,15 +240,22 @@ class DRPEstimator:
         w, h = size
         box_obs: object = _UNCHANGED
         pose_obs: object = _UNCHANGED
-        if frame.boxes is not None:
-            box = self._select_box(frame.boxes, w, h)
-            if box is not None:
-                box_obs = _BoxObservation(t, box, w, h)
-            elif not self._hold_misses:
-                box_obs = None  # no diver in this output: forget the last box
-        if frame.shoulders is not None:
-            if not (self._hold_misses and is_empty(frame.shoulders)):
-                pose_obs = self._select_pose(frame.shoulders, t, w, h)
+        if self.targeting is not None:  # every diver, for the tracker (when applied)
+            if frame.boxes is not None:
+                boxes = diver_boxes(frame.boxes, self._config, w, h, self.rejections)
+                box_obs = _Output(boxes, w, h)
+            if frame.shoulders is not None:
+                pose_obs = _Output(self._usable_poses(frame.shoulders, t, w, h), w, h)
+        else:
+            if frame.boxes is not None:
+                box = self._select_box(frame.boxes, w, h)
+                if box is not None:
+                    box_obs = _BoxObservation(t, box, w, h)
+                elif not self._hold_misses:
+                    box_obs = None  # no diver in this output: forget the last box
+            if frame.shoulders is not None:
+                if not (self._hold_misses and is_empty(frame.shoulders)):
+                    pose_obs = self._select_pose(frame.shoulders, t, w, h)
         pending = self._pending
         if len(pending) >= self._max_pending:
             _fold_oldest(pending)  # bounded, and nothing lost but timing between the two
@@ -238,31 +274,68 @@ class DRPEstimator:
                 break
             n += 1
             self._applied_s = stamp
-            if box_obs is not _UNCHANGED:
+            if isinstance(box_obs, _Output):
+                self._track_boxes(stamp, box_obs)
+            elif box_obs is not _UNCHANGED:
                 self._box = box_obs  # type: ignore[assignment]
-            if pose_obs is not _UNCHANGED:
+            if isinstance(pose_obs, _Output):
+                self._track_poses(stamp, pose_obs)
+            elif pose_obs is not _UNCHANGED:
                 self._pose = pose_obs  # type: ignore[assignment]
         if n:
             del pending[:n]
 
+    def _track_boxes(self, t: float, out: _Output) -> None:
+        """Tracking mode: one detector output to the tracker; keep the target's box."""
+        assert self.targeting is not None
+        before = self.targeting.target_id
+        boxes: list[BoundingBox] = out.items  # type: ignore[assignment]
+        box = self.targeting.on_boxes(t, boxes, out.image_width_px)
+        if self.targeting.target_id != before:
+            self._box = self._pose = None  # the old target's, not this one's
+        if box is not None:
+            self._box = _BoxObservation(t, box, out.image_width_px, out.image_height_px)
+        elif not self._hold_misses:
+            self._box = None  # the target is not in this output
+
+    def _track_poses(self, t: float, out: _Output) -> None:
+        """Tracking mode: one pose output to the tracker; keep the target's shoulders."""
+        assert self.targeting is not None
+        before = self.targeting.target_id
+        poses: list[_PoseObservation] = out.items  # type: ignore[assignment]
+        mids = [(p.mid_x_px, p.mid_y_px) for p in poses]
+        index = self.targeting.on_poses(t, mids, [p.width_px for p in poses])
+        if self.targeting.target_id != before:
+            self._box = self._pose = None
+        if index is not None:
+            pose = poses[index]
+            pose.track_id = self.targeting.target_id
+            self._pose = pose
+        elif not (self._hold_misses and not poses):
+            self._pose = None  # no shoulders of the target in this output
+
+    def request_target(self, track_id: int, t: float) -> bool:
+        """Tracking mode: approach the confirmed track ``track_id`` from now (logged at ``t``).
+
+        False, and nothing changes, without a tracker or without such a track.
+        """
+        if self.targeting is None:
+            return False
+        before = self.targeting.target_id
+        if not self.targeting.request(track_id, t):
+            return False
+        if self.targeting.target_id != before:
+            self._box = self._pose = None
+        return True
+
+    @property
+    def box_in_use(self) -> BoundingBox | None:
+        """The box the next estimate may use (the target's, when tracking), or None."""
+        return None if self._box is None else self._box.box
+
     def _select_box(self, boxes: object, w: int, h: int) -> BoundingBox | None:
         """The most confident valid diver box (assumption A3), or None; rejections counted."""
         return select_diver_box(boxes, self._config, w, h, self.rejections)
-
-    def _joint(self, kp: object, w: int, h: int) -> tuple[float, float, float] | None:
-        """A usable joint as plain floats (x, y, confidence), or None."""
-        if not isinstance(kp, Keypoint):
-            return None
-        x, y, c = as_real(kp.x_px), as_real(kp.y_px), as_real(kp.confidence)
-        if x is None or y is None or c is None:
-            return None
-        if x == 0.0 and y == 0.0:  # the released pose node's "missing" marker
-            return None
-        if c < self._min_shoulder_confidence:
-            return None
-        if not (0.0 <= x <= w and 0.0 <= y <= h):
-            return None
-        return x, y, c
 
     def _select_pose(
         self, poses: object, t: float, w: int, h: int
@@ -270,31 +343,17 @@ class DRPEstimator:
         """The most confident pose whose two shoulders are both usable, or None."""
         best: _PoseObservation | None = None
         best_conf = -math.inf
-        try:
-            items: tuple[object, ...] = tuple(poses)  # type: ignore[arg-type]
-        except TypeError:
-            self.rejections.add("shoulders_not_a_sequence")
-            return None
-        for pose in items:
-            if not isinstance(pose, Shoulders):
-                self.rejections.add("shoulders_not_shoulders")
-                continue
-            left, right = self._joint(pose.left, w, h), self._joint(pose.right, w, h)
-            if left is None or right is None:
-                self.rejections.add("shoulders_missing")
-                continue
-            (lx, ly, lc), (rx, ry, rc) = left, right
-            width = math.hypot(lx - rx, ly - ry)
-            if width <= 0.0:
-                self.rejections.add("shoulders_coincident")
-                continue
-            conf = min(lc, rc)
+        usable = usable_shoulders(poses, w, h, self._min_shoulder_confidence, self.rejections)
+        for mid_x, mid_y, width, conf, track_id in usable:
             if conf > best_conf:
                 best_conf = conf
-                best = _PoseObservation(
-                    t, 0.5 * (lx + rx), 0.5 * (ly + ry), width, w, h, track_id_of(pose.track_id)
-                )
+                best = _PoseObservation(t, mid_x, mid_y, width, w, h, track_id)
         return best
+
+    def _usable_poses(self, poses: object, t: float, w: int, h: int) -> list[_PoseObservation]:
+        """Every pose whose two shoulders are both usable (tracking mode)."""
+        usable = usable_shoulders(poses, w, h, self._min_shoulder_confidence, self.rejections)
+        return [_PoseObservation(t, mx, my, width, w, h, tid) for mx, my, width, _, tid in usable]
 
     # -- output --------------------------------------------------------------------------
     def estimate(self, t: float) -> DRP | None:

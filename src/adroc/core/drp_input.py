@@ -1,19 +1,22 @@
-"""What the DRP estimator accepts from perception: times, image sizes, diver boxes (§IV-B).
+"""What the DRP estimator accepts from perception: times, image sizes, boxes, shoulders (§IV-B).
 
 Untrusted input is checked here, once, for :class:`~adroc.core.drp.DRPEstimator`:
 timestamps must be finite numbers within ±:data:`MAX_ABS_TIME_S`; image sizes whole
 and sane; boxes finite, with a confidence in [0, 1], not inverted or empty, not wholly
-outside the image (clipped to it otherwise), of the diver's class.  numpy scalars and
-integers become plain Python numbers; anything else is refused and counted.
+outside the image (clipped to it otherwise), of the diver's class; shoulder joints
+finite, confident enough, inside the image, not at (0, 0) and not coincident.  numpy
+scalars and integers become plain Python numbers; anything else is refused and counted.
 """
 
 from __future__ import annotations
 
+import math
 import numbers
+from collections.abc import Iterator
 
 from adroc._validate import as_real
 from adroc.config import DRPConfig
-from adroc.types import BoundingBox, RejectionCounter
+from adroc.types import BoundingBox, Keypoint, RejectionCounter, Shoulders
 
 MAX_ABS_TIME_S = 1e10
 """Timestamps beyond ±this [s] are rejected: about the year 2286 in Unix epoch seconds,
@@ -146,3 +149,78 @@ def select_diver_box(
         boxes, width, height, config.label_match, config.diver_label, config.min_box_confidence,
         rejections,
     )  # fmt: skip
+
+
+def diver_boxes(
+    boxes: object,
+    config: DRPConfig,
+    width: int,
+    height: int,
+    rejections: RejectionCounter | None = None,
+) -> list[BoundingBox]:
+    """Every box of one detector output that :func:`select_diver_box` could choose, in order.
+
+    Valid (and clipped), of the diver's label, at least ``config.min_box_confidence``
+    confident: the boxes a tracker of several divers is given.
+    """
+    try:
+        items: tuple[object, ...] = tuple(boxes)  # type: ignore[arg-type]
+    except TypeError:
+        if rejections is not None:
+            rejections.add("boxes_not_a_sequence")
+        return []
+    out: list[BoundingBox] = []
+    match, label, min_conf = config.label_match, config.diver_label, config.min_box_confidence
+    for raw in items:
+        box = _clean_box(raw, width, height, rejections)
+        if box is not None and _label_is_diver(box.label, match, label):
+            if box.confidence >= min_conf:
+                out.append(box)
+    return out
+
+
+def _joint(kp: object, w: int, h: int, min_confidence: float) -> tuple[float, float, float] | None:
+    """A usable joint as plain floats (x, y, confidence), or None."""
+    if not isinstance(kp, Keypoint):
+        return None
+    x, y, c = as_real(kp.x_px), as_real(kp.y_px), as_real(kp.confidence)
+    if x is None or y is None or c is None:
+        return None
+    if x == 0.0 and y == 0.0:  # the released pose node's "missing" marker
+        return None
+    if c < min_confidence:
+        return None
+    if not (0.0 <= x <= w and 0.0 <= y <= h):
+        return None
+    return x, y, c
+
+
+def usable_shoulders(
+    poses: object, w: int, h: int, min_confidence: float, rejections: RejectionCounter
+) -> Iterator[tuple[float, float, float, float, int | None]]:
+    """Each pose of one output whose two shoulders are usable, in order; the others counted.
+
+    Each is (midpoint x, midpoint y, width [px], confidence, track id).
+    A joint is usable when finite, at least ``min_confidence``, inside the ``w`` x ``h``
+    image and not at (0, 0); the pair's confidence is the lower of the two.
+    """
+    try:
+        items: tuple[object, ...] = tuple(poses)  # type: ignore[arg-type]
+    except TypeError:
+        rejections.add("shoulders_not_a_sequence")
+        return
+    for pose in items:
+        if not isinstance(pose, Shoulders):
+            rejections.add("shoulders_not_shoulders")
+            continue
+        left = _joint(pose.left, w, h, min_confidence)
+        right = _joint(pose.right, w, h, min_confidence)
+        if left is None or right is None:
+            rejections.add("shoulders_missing")
+            continue
+        (lx, ly, lc), (rx, ry, rc) = left, right
+        width = math.hypot(lx - rx, ly - ry)
+        if width <= 0.0:
+            rejections.add("shoulders_coincident")
+            continue
+        yield 0.5 * (lx + rx), 0.5 * (ly + ry), width, min(lc, rc), track_id_of(pose.track_id)

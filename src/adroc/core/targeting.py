@@ -1,0 +1,174 @@
+"""One target among several divers, chosen by a policy and never switched without a reason.
+
+:class:`DiverTargeting` runs a :class:`~adroc.core.tracking.DiverTracker` on the
+estimator's valid boxes and shoulders and keeps one target track.  The policy of the
+``targeting`` section chooses a target only when there is none (at the start, or when
+the target was lost); once chosen, the target is kept through misses, crossings and
+other divers coming closer, and changes only for a reason, which is logged as a
+:class:`TargetChange`:
+
+* ``"acquired"``: there was no target and a confirmed track was chosen;
+* ``"target_lost"``: the target's track went unseen for ``track_timeout_s`` (the new
+  target is the policy's choice among the others, or none);
+* ``"requested"``: :meth:`DiverTargeting.request` asked for another confirmed track;
+* ``"reset"``: the estimator was reset (a clock fault).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+from adroc.config import DRPConfig
+from adroc.config_targeting import TargetingConfig
+from adroc.core.tracking import DiverTracker, Track
+from adroc.types import BoundingBox
+
+
+@dataclass(frozen=True, slots=True)
+class TargetChange:
+    """One change of target, with its time and reason (see the module docstring)."""
+
+    time_s: float
+    from_id: int | None
+    to_id: int | None
+    reason: str
+
+
+@dataclass(frozen=True, slots=True)
+class TrackView:
+    """What a renderer needs of one confirmed track."""
+
+    track_id: int
+    box: BoundingBox
+    """The track's predicted box at the time asked for."""
+    is_target: bool
+
+
+class DiverTargeting:
+    """The tracker and the target choice, fed frame by frame in timestamp order.
+
+    Parameters
+    ----------
+    config
+        The ``targeting`` section (its policy is not ``"single"``).
+    drp
+        The ``drp`` section: its target ratios give the pseudo distance of ``"closest"``,
+        its observation timeout says whether a track's shoulders are still current.
+    """
+
+    def __init__(self, config: TargetingConfig, drp: DRPConfig) -> None:
+        self._config = config
+        self._drp = drp
+        self.tracker = DiverTracker(config)
+        self._target: Track | None = None
+        self.changes: list[TargetChange] = []
+        """Every change of target, oldest first."""
+        self.switches = 0
+        """Times the target became a diver other than the one last targeted (a gap with no
+        target in between does not hide a switch; the first acquisition is not one)."""
+        self._last_id: int | None = None
+        self._image_width_px = 1
+
+    @property
+    def target_id(self) -> int | None:
+        """The target track's id, or None when there is no target."""
+        return None if self._target is None else self._target.track_id
+
+    def reset(self, t: float) -> None:
+        """Forget every track and the target (logged as ``"reset"`` at ``t`` when there was one)."""
+        self.tracker.reset()
+        self._change(t, None, "reset")
+
+    def request(self, track_id: int, t: float) -> bool:
+        """Make the confirmed track ``track_id`` the target at ``t``; False if there is none."""
+        track = self.tracker.find(track_id)
+        if track is None:
+            return False
+        if track is not self._target:
+            self._change(t, track, "requested")
+        return True
+
+    def on_boxes(
+        self, t: float, boxes: Sequence[BoundingBox], image_width_px: int
+    ) -> BoundingBox | None:
+        """Take one detector output at ``t``; the target's box in it (with its id), or None."""
+        self._image_width_px = image_width_px
+        matched = self.tracker.update_boxes(t, boxes)
+        self._settle(t)
+        target = self._target
+        if target is None or target.serial not in matched:
+            return None
+        box = boxes[matched[target.serial]]
+        return BoundingBox(box.x_min, box.y_min, box.x_max, box.y_max, box.confidence,
+                           box.label, target.track_id)  # fmt: skip
+
+    def on_poses(
+        self, t: float, midpoints: Sequence[tuple[float, float]], widths_px: Sequence[float]
+    ) -> int | None:
+        """Take one pose output at ``t``; the index of the target's shoulders in it, or None."""
+        given = self.tracker.update_poses(t, midpoints, widths_px)
+        self._settle(t)
+        target = self._target
+        return None if target is None else given.get(target.serial)
+
+    def views(self, t: float) -> tuple[TrackView, ...]:
+        """The confirmed tracks' predicted boxes at ``t``, the target marked."""
+        horizon = self._config.track_timeout_s
+        return tuple(
+            TrackView(tr.track_id, tr.predicted_box(t, horizon), tr is self._target)
+            for tr in self.tracker.confirmed()
+            if tr.track_id is not None
+        )
+
+    # -- the choice ------------------------------------------------------------------------
+    def _settle(self, t: float) -> None:
+        self.tracker.prune(t)
+        target = self._target
+        if target is not None and target in self.tracker.tracks:
+            return  # kept: a target is never given up while its track lives
+        choice = self._choose(t)
+        if target is not None:
+            self._change(t, choice, "target_lost")
+        elif choice is not None:
+            self._change(t, choice, "acquired")
+
+    def _choose(self, t: float) -> Track | None:
+        candidates = self.tracker.confirmed()
+        policy = self._config.policy
+        if policy == "id":
+            wanted = self._config.target_id
+            return next((tr for tr in candidates if tr.track_id == wanted), None)
+        best: Track | None = None
+        best_score = 0.0
+        for tr in candidates:  # in creation order: the older track wins a tie
+            score = self._score(tr, t, policy)
+            if best is None or score > best_score:
+                best, best_score = tr, score
+        return best
+
+    def _score(self, track: Track, t: float, policy: str) -> float:
+        if policy == "largest":
+            return track.box.width_px * track.box.height_px
+        if policy == "most_confident":
+            return track.mean_confidence
+        if policy == "first_seen":
+            return -track.first_seen_s
+        # "closest": the pseudo distance (eq. 1), from the shoulders while they are current.
+        drp, w = self._drp, self._image_width_px
+        width = track.shoulder_width_px
+        if width is not None and t - track.shoulders_s <= drp.observation_timeout_s:
+            return width / (w * drp.pose_target_ratio)
+        return track.box.width_px / (w * drp.box_target_ratio)
+
+    def _change(self, t: float, to: Track | None, reason: str) -> None:
+        before = self.target_id
+        self._target = to
+        after = self.target_id
+        if before == after:
+            return
+        self.changes.append(TargetChange(t, before, after, reason))
+        if after is not None:
+            if self._last_id is not None and after != self._last_id:
+                self.switches += 1
+            self._last_id = after

@@ -1,0 +1,222 @@
+"""Several divers at once: identities kept by optimal assignment of boxes and shoulders.
+
+:class:`DiverTracker` keeps one :class:`Track` per diver in view.  Each detector output
+is matched to the tracks by a minimum-cost assignment (:mod:`adroc.core.assignment`):
+the cost of a box for a track is ``(1 - IoU) + centre distance + |ln size ratio|`` against
+the track's constant-velocity prediction, the distance in box sizes (the square root of
+the mean of the two areas), the size the square root of the area.  Pairs outside the
+gates (distance beyond ``gate_distance`` plus ``gate_growth_per_s`` per second unmatched,
+size ratio beyond ``gate_scale``) never match.  Unmatched boxes of at least
+``birth_confidence`` start tentative tracks; a tentative track is confirmed (and given
+its id, 1, 2, ... never reused) after ``min_hits`` such matches and dropped at its first
+miss, so a false positive that does not persist never becomes a diver.  A confirmed track
+lives through misses (an occlusion, a crossing, a detector dropout) on its prediction
+until it has gone unmatched for ``track_timeout_s``.
+
+Each pose output is assigned the same way: a pair of shoulders may go to a track only if
+its midpoint lies inside the track's predicted box, and the nearest to the box centre
+wins, so each diver keeps its own shoulders.  Shoulders also keep a track alive.
+
+Everything is driven by the frames' timestamps; nothing here reads a clock.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+from adroc.config_targeting import TargetingConfig
+from adroc.core.assignment import linear_sum_assignment
+from adroc.types import BoundingBox
+
+_INFEASIBLE = 1e6
+"""Cost of a pair outside the gates: the assignment then maximises the feasible pairs first."""
+
+
+@dataclass(slots=True)
+class Track:
+    """One diver as the tracker follows it (mutable: the tracker updates it in place)."""
+
+    serial: int
+    """Order of creation, counting tentative tracks (ties between tracks are broken by it)."""
+    box: BoundingBox
+    """The last box matched to this track."""
+    box_s: float
+    """When that box was seen [s]."""
+    first_seen_s: float
+    last_seen_s: float
+    """When the track was last matched, by a box or by shoulders [s]."""
+    track_id: int | None = None
+    """The public identity, given at confirmation; None while tentative."""
+    hits: int = 1
+    velocity_x_px_s: float = 0.0
+    velocity_y_px_s: float = 0.0
+    confidence_sum: float = 0.0
+    boxes_matched: int = 0
+    shoulder_width_px: float | None = None
+    shoulders_s: float = -math.inf
+
+    @property
+    def confirmed(self) -> bool:
+        """Whether the track has its id (it was matched often enough)."""
+        return self.track_id is not None
+
+    @property
+    def mean_confidence(self) -> float:
+        """Mean confidence of the boxes matched to this track."""
+        return self.confidence_sum / self.boxes_matched if self.boxes_matched else 0.0
+
+    def predicted(self, t: float, horizon_s: float) -> tuple[float, float, float, float]:
+        """Centre x, centre y, width, height [px] at ``t``, on constant velocity.
+
+        The prediction runs at most ``horizon_s`` past the last box.
+        """
+        b = self.box
+        dt = min(max(t - self.box_s, 0.0), horizon_s)
+        cx, cy = b.center_px
+        return (cx + self.velocity_x_px_s * dt, cy + self.velocity_y_px_s * dt,
+                b.width_px, b.height_px)  # fmt: skip
+
+    def predicted_box(self, t: float, horizon_s: float) -> BoundingBox:
+        """The predicted box at ``t`` (label, confidence and id of this track)."""
+        cx, cy, w, h = self.predicted(t, horizon_s)
+        b = self.box
+        return BoundingBox(cx - 0.5 * w, cy - 0.5 * h, cx + 0.5 * w, cy + 0.5 * h,
+                           b.confidence, b.label, self.track_id)  # fmt: skip
+
+
+def _iou(p: tuple[float, float, float, float], b: BoundingBox) -> float:
+    cx, cy, w, h = p
+    ix = min(cx + 0.5 * w, b.x_max) - max(cx - 0.5 * w, b.x_min)
+    iy = min(cy + 0.5 * h, b.y_max) - max(cy - 0.5 * h, b.y_min)
+    if ix <= 0.0 or iy <= 0.0:
+        return 0.0
+    inter = ix * iy
+    return inter / (w * h + b.width_px * b.height_px - inter)
+
+
+class DiverTracker:
+    """Tracks every diver in the detector's boxes, and gives each its shoulders.
+
+    Parameters
+    ----------
+    config
+        The ``targeting`` section of the configuration.
+    """
+
+    def __init__(self, config: TargetingConfig) -> None:
+        self._config = config
+        self._horizon_s = config.track_timeout_s
+        self.tracks: list[Track] = []
+        """Live tracks, tentative and confirmed, in order of creation."""
+        self._serials = 0
+        self._ids = 0
+
+    def reset(self) -> None:
+        """Forget every track (ids are not reused afterwards)."""
+        self.tracks.clear()
+
+    def box_cost(self, track: Track, box: BoundingBox, t: float) -> float:
+        """The cost of matching ``box`` to ``track`` at ``t``; ``_INFEASIBLE`` outside the gates."""
+        cfg = self._config
+        p = track.predicted(t, self._horizon_s)
+        cx, cy, w, h = p
+        bw, bh = box.width_px, box.height_px
+        size = math.sqrt(0.5 * (w * h + bw * bh))
+        bx, by = box.center_px
+        distance = math.hypot(bx - cx, by - cy) / size
+        gate = cfg.gate_distance + cfg.gate_growth_per_s * max(t - track.last_seen_s, 0.0)
+        scale = math.log(math.sqrt((bw * bh) / (w * h)))
+        if distance > gate or abs(scale) > math.log(cfg.gate_scale):
+            return _INFEASIBLE
+        return (1.0 - _iou(p, box)) + distance + abs(scale)
+
+    def update_boxes(self, t: float, boxes: Sequence[BoundingBox]) -> dict[int, int]:
+        """Match one detector output (valid diver boxes) taken at ``t`` [s].
+
+        Returns, for each track matched, its serial -> the index of its box.  Unmatched
+        confident boxes start tentative tracks; unmatched tentative tracks are dropped.
+        """
+        tracks = self.tracks
+        cost = [[self.box_cost(tr, b, t) for b in boxes] for tr in tracks]
+        matched: dict[int, int] = {}
+        for i, j in linear_sum_assignment(cost) if tracks and boxes else ():
+            if cost[i][j] < _INFEASIBLE:
+                matched[tracks[i].serial] = j
+                self._match(tracks[i], boxes[j], t)
+        taken = set(matched.values())
+        self.tracks = [tr for tr in tracks if tr.confirmed or tr.serial in matched]
+        for j, b in enumerate(boxes):
+            if j not in taken and b.confidence >= self._config.birth_confidence:
+                self._serials += 1
+                self.tracks.append(Track(self._serials, b, t, t, t, None, 1, 0.0, 0.0,
+                                         b.confidence, 1))  # fmt: skip
+                matched[self._serials] = j
+                self._confirm_if_due(self.tracks[-1])
+        return matched
+
+    def _match(self, track: Track, box: BoundingBox, t: float) -> None:
+        dt = t - track.box_s
+        if dt > 1e-6:  # the velocity update of an alpha-beta filter with alpha = 1
+            px, py, _, _ = track.predicted(t, self._horizon_s)
+            bx, by = box.center_px
+            gain = self._config.velocity_gain
+            track.velocity_x_px_s += gain * (bx - px) / dt
+            track.velocity_y_px_s += gain * (by - py) / dt
+        track.box, track.box_s, track.last_seen_s = box, t, t
+        track.confidence_sum += box.confidence
+        track.boxes_matched += 1
+        if box.confidence >= self._config.birth_confidence:
+            track.hits += 1
+        self._confirm_if_due(track)
+
+    def _confirm_if_due(self, track: Track) -> None:
+        if track.track_id is None and track.hits >= self._config.min_hits:
+            self._ids += 1
+            track.track_id = self._ids
+
+    def update_poses(
+        self, t: float, midpoints: Sequence[tuple[float, float]], widths_px: Sequence[float]
+    ) -> dict[int, int]:
+        """Give one pose output's shoulders (midpoints [px], widths [px]) to the tracks.
+
+        A pair may go to a track whose predicted box at ``t`` holds its midpoint; the
+        assignment minimises the midpoints' normalised distances to the box centres.
+        Returns, for each track given shoulders, its serial -> the index of the pair.
+        """
+        tracks = self.tracks
+        if not tracks or not midpoints:
+            return {}
+        cost = [[self._pose_cost(tr, m, t) for m in midpoints] for tr in tracks]
+        given: dict[int, int] = {}
+        for i, j in linear_sum_assignment(cost):
+            if cost[i][j] < _INFEASIBLE:
+                tr = tracks[i]
+                given[tr.serial] = j
+                tr.last_seen_s = max(tr.last_seen_s, t)
+                tr.shoulder_width_px, tr.shoulders_s = widths_px[j], t
+        return given
+
+    def _pose_cost(self, track: Track, midpoint: tuple[float, float], t: float) -> float:
+        cx, cy, w, h = track.predicted(t, self._horizon_s)
+        dx, dy = (midpoint[0] - cx) / w, (midpoint[1] - cy) / h
+        if abs(dx) > 0.5 or abs(dy) > 0.5:
+            return _INFEASIBLE  # the midpoint is outside the box
+        return dx * dx + dy * dy
+
+    def prune(self, t: float) -> None:
+        """Drop the confirmed tracks unmatched for longer than ``track_timeout_s`` at ``t``."""
+        timeout_s = self._config.track_timeout_s
+        self.tracks = [tr for tr in self.tracks if t - tr.last_seen_s <= timeout_s]
+
+    def confirmed(self) -> list[Track]:
+        """The confirmed tracks, in order of creation."""
+        return [tr for tr in self.tracks if tr.confirmed]
+
+    def find(self, track_id: int) -> Track | None:
+        """The live confirmed track with this id, or None."""
+        for tr in self.tracks:
+            if tr.track_id == track_id:
+                return tr
+        return None
