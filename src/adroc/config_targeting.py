@@ -37,10 +37,10 @@ class TargetingConfig:
     track_timeout_s: float = 2.0
     """A confirmed track matched by no box (and no shoulders) for longer than this is dropped
     [s]; when it is the target, the target is lost (a logged switch)."""
-    gate_distance: float = 1.0
+    gate_distance: float = 0.5
     """A box may match a track only if its centre is within this many box sizes (square root
     of the mean area) of the track's predicted centre."""
-    gate_growth_per_s: float = 2.0
+    gate_growth_per_s: float = 1.0
     """The distance gate widens by this many box sizes per second the track goes unmatched."""
     gate_scale: float = 2.0
     """A box may match a track only if its size (square root of its area) is within this

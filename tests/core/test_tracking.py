@@ -1,0 +1,284 @@
+"""Several divers: the assignment solver, identities through a crossing, the target policy."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy.optimize import linear_sum_assignment as scipy_assignment
+
+from adroc.config import AdrocConfig, DRPConfig, TargetingConfig
+from adroc.core.adroc import Adroc
+from adroc.core.assignment import linear_sum_assignment
+from adroc.core.drp import DRPEstimator
+from adroc.core.tracking import DiverTracker
+from adroc.errors import ConfigError
+from adroc.types import BoundingBox, DRPSource
+
+from multi_divers import W, Walker, crossing, far_hidden_behind_near, scene
+
+# -- the assignment solver ----------------------------------------------------------------
+
+
+@pytest.mark.parametrize("kind", ["normal", "ties", "wide_range"])
+def test_the_assignment_cost_equals_scipys_optimum_on_random_matrices(kind):
+    rng = np.random.default_rng({"normal": 1, "ties": 2, "wide_range": 3}[kind])
+    for _ in range(400):
+        n, m = (int(v) for v in rng.integers(1, 9, 2))
+        if kind == "ties":
+            cost = rng.integers(0, 3, (n, m)).astype(float)
+        elif kind == "wide_range":
+            cost = rng.choice([0.0, 1e-3, 1.0, 1e6], (n, m)) + rng.random((n, m))
+        else:
+            cost = rng.normal(size=(n, m))
+        rows, cols = scipy_assignment(cost)
+        pairs = linear_sum_assignment(cost.tolist())
+        assert len(pairs) == min(n, m)
+        assert len({i for i, _ in pairs}) == len({j for _, j in pairs}) == len(pairs)
+        ours = sum(cost[i, j] for i, j in pairs)
+        assert ours == pytest.approx(cost[rows, cols].sum(), rel=1e-12, abs=1e-9)
+
+
+def test_the_assignment_of_an_obvious_matrix_and_of_nothing():
+    assert linear_sum_assignment([[5, 1], [1, 5]]) == [(0, 1), (1, 0)]
+    assert linear_sum_assignment([[3, 1, 2]]) == [(0, 1)]
+    assert linear_sum_assignment([[3], [1], [2]]) == [(1, 0)]
+    assert linear_sum_assignment([]) == [] and linear_sum_assignment([[]]) == []
+
+
+def test_the_assignment_refuses_ragged_or_non_finite_matrices():
+    with pytest.raises(ValueError, match="rectangular"):
+        linear_sum_assignment([[1, 2], [3]])
+    with pytest.raises(ValueError, match="finite"):
+        linear_sum_assignment([[1, math.nan]])
+
+
+# -- identities ---------------------------------------------------------------------------
+
+
+def _owners_of_tracks(tracker: DiverTracker, frames) -> dict[int, set[int]]:
+    """For each confirmed track id, the walkers whose boxes it was matched to."""
+    owners: dict[int, set[int]] = {}
+    for frame, who in frames:
+        if frame.boxes is None:
+            continue
+        matched = tracker.update_boxes(frame.timestamp_s, list(frame.boxes))
+        tracker.prune(frame.timestamp_s)
+        for tr in tracker.confirmed():
+            if tr.serial in matched and tr.track_id is not None:
+                owners.setdefault(tr.track_id, set()).add(who[matched[tr.serial]])
+    return owners
+
+
+@pytest.mark.parametrize("seed", [1, 2, 3, 4, 5])
+def test_identities_are_kept_through_a_crossing_with_a_full_occlusion(seed):
+    walkers = crossing()
+    frames = scene(walkers, 4.0, seed=seed, hidden=far_hidden_behind_near(walkers))
+    owners = _owners_of_tracks(DiverTracker(TargetingConfig(policy="closest")), frames)
+    assert owners == {1: {0}, 2: {1}}  # two tracks, each only ever one diver's boxes
+
+
+@pytest.mark.parametrize("seed", [1, 2, 3, 4, 5])
+def test_the_prediction_keeps_two_divers_of_one_size_apart_where_position_alone_swaps_them(seed):
+    # Near-equal boxes: size does not tell them apart, only where each is heading does.
+    walkers = [Walker(100.0, 110.0, 250.0, 60.0, 120.0), Walker(540.0, -110.0, 240.0, 55.0, 110.0)]
+    frames = scene(walkers, 4.0, seed=seed, hidden=far_hidden_behind_near(walkers))
+    owners = _owners_of_tracks(DiverTracker(TargetingConfig(policy="closest")), frames)
+    assert sorted(map(sorted, owners.values())) == [[0], [1]]
+    still = TargetingConfig(policy="closest", velocity_gain=0.0, gate_growth_per_s=0.0)
+    swapped = _owners_of_tracks(DiverTracker(still), frames)
+    assert any(len(who) > 1 for who in swapped.values())  # the same crossing, ids swapped
+
+
+# -- the target, through the estimator ----------------------------------------------------
+
+
+def _run(frames, targeting: TargetingConfig, walkers: list[Walker], until_s: float = 4.0):
+    """Feed the frames to an estimator; return it and the DRPs at 20 Hz with their truth."""
+    est = DRPEstimator(DRPConfig(), 256, targeting)
+    drps = []
+    k, i = 0, 0
+    while k / 20.0 <= until_s:
+        t = k / 20.0
+        while i < len(frames) and frames[i][0].timestamp_s <= t:
+            assert est.observe(frames[i][0])
+            i += 1
+        drp = est.estimate(t)
+        if drp is not None:
+            drps.append(drp)
+        k += 1
+    return est, drps
+
+
+def _nearest_walker(drp, walkers: list[Walker]) -> int:
+    t = drp.observed_at_s
+    return min(
+        (i for i, wk in enumerate(walkers) if wk.visible(t)),
+        key=lambda i: abs(walkers[i].centre(t)[0] - drp.target_x_px),
+    )
+
+
+@pytest.mark.parametrize(
+    ("policy", "first", "target_id", "expected"),
+    [
+        # Both come into view at once, and are confirmed in the same output (no dropouts):
+        ("closest", "both", None, 0),  # the near diver has the larger pseudo distance
+        ("largest", "both", None, 0),
+        ("most_confident", "both", None, 1),  # the far diver's boxes are more confident
+        ("id", "both", 2, 1),  # ids in order of confirmation, ties in box order
+        # One is seen 0.3 s before the other:
+        ("first_seen", "far", None, 1),
+        ("first_seen", "near", None, 0),
+        ("closest", "far", None, 1),  # the far one is alone when a target is first chosen
+    ],
+)
+def test_each_policy_chooses_the_right_diver_and_keeps_it_through_the_crossing(
+    policy, first, target_id, expected
+):
+    walkers = crossing(first)
+    frames = scene(walkers, 4.0, seed=7, dropout=0.0, hidden=far_hidden_behind_near(walkers))
+    targeting = TargetingConfig(policy=policy, target_id=target_id)
+    est, drps = _run(frames, targeting, walkers)
+    assert est.targeting is not None
+    changes = est.targeting.changes
+    assert [c.reason for c in changes] == ["acquired"]
+    assert est.targeting.switches == 0
+    assert len(drps) > 40
+    assert {d.track_id for d in drps} == {changes[0].to_id}
+    # Every DRP is the chosen diver's: its target point is on that diver, never the other.
+    assert {_nearest_walker(d, walkers) for d in drps if not _overlapping(d, walkers)} == {
+        expected
+    }
+
+
+def _overlapping(drp, walkers: list[Walker]) -> bool:
+    t = drp.observed_at_s
+    return abs(walkers[0].centre(t)[0] - walkers[1].centre(t)[0]) < 60.0
+
+
+def test_the_estimator_uses_the_targets_own_shoulders_not_the_more_confident_pair():
+    near = Walker(200.0, 0.0, 250.0, 80.0, 160.0, 0.9)
+    far = Walker(450.0, 0.0, 230.0, 50.0, 100.0, 0.6)
+    frames = scene([near, far], 2.0, seed=3, dropout=0.0, noise_px=0.0)
+    targeting = TargetingConfig(policy="first_seen")
+    # Both appear at once: "first_seen" takes the older track, the near diver (its box first).
+    est, drps = _run(frames, targeting, [near, far], until_s=2.0)
+    pose_drps = [d for d in drps if d.pd_source is DRPSource.POSE]
+    assert pose_drps
+    for d in pose_drps:  # PD from the near diver's shoulders (0.7 x 80 px wide)
+        assert d.pseudo_distance == pytest.approx(0.7 * 80.0 / (W * 0.2))
+        assert abs(d.target_x_px - 200.0) < 1.0
+    # Had the far diver been chosen, its shoulders would have been used instead.
+    est2, drps2 = _run(frames, TargetingConfig(policy="id", target_id=2), [near, far], 2.0)
+    assert {round(d.pseudo_distance, 6) for d in drps2 if d.pd_source is DRPSource.POSE} == {
+        round(0.7 * 50.0 / (W * 0.2), 6)
+    }
+
+
+def test_a_lost_target_is_switched_only_after_the_timeout_and_the_switch_is_logged():
+    near = Walker(200.0, 0.0, 250.0, 80.0, 160.0, 0.9, stop_s=2.0)  # leaves the view at 2 s
+    far = Walker(450.0, 0.0, 230.0, 50.0, 100.0, 0.8)
+    frames = scene([near, far], 5.0, seed=4, dropout=0.0)
+    targeting = TargetingConfig(policy="closest", track_timeout_s=1.5)
+    est, drps = _run(frames, targeting, [near, far], until_s=5.0)
+    assert est.targeting is not None
+    changes = est.targeting.changes
+    assert [(c.from_id, c.to_id, c.reason) for c in changes] == [
+        (None, 1, "acquired"), (1, 2, "target_lost"),
+    ]  # fmt: skip
+    # Lost at the first frame more than 1.5 s after the near diver was last seen (< 2.0 s).
+    assert 3.4 < changes[1].time_s <= 3.6
+    assert est.targeting.switches == 1
+    # Until then no DRP of the other diver, however visible: the target does not jump.
+    assert all(d.track_id == 1 for d in drps if d.timestamp_s < changes[1].time_s)
+    assert any(d.track_id == 2 for d in drps)
+
+
+def test_false_positives_never_become_the_target():
+    diver = Walker(320.0, 20.0, 240.0, 70.0, 140.0, 0.8)
+
+    def storm(t, rng):  # confident boxes anywhere, and one persistent but unsure one
+        n = int(rng.integers(0, 4))
+        xs, ys = rng.uniform(0, W - 60, n), rng.uniform(0, 400, n)
+        fps = [BoundingBox(x, y, x + 60, y + 80, 0.95) for x, y in zip(xs, ys, strict=True)]
+        return [*fps, BoundingBox(20, 20, 90, 160, 0.4)]
+
+    for seed in range(5, 10):
+        frames = scene([diver], 4.0, seed=seed, extra_boxes=storm)
+        est, drps = _run(frames, TargetingConfig(policy="most_confident"), [diver])
+        assert est.targeting is not None
+        assert [c.reason for c in est.targeting.changes] == ["acquired"]
+        assert {d.track_id for d in drps} == {1}
+        # The diver's own track: a false positive next to the diver while the diver's box
+        # is missing can stand in for it for a frame, but no more than that.
+        errors = [abs(d.target_x_px - diver.centre(d.observed_at_s)[0]) for d in drps]
+        assert len(drps) > 60 and sum(e > 20 for e in errors) <= 2
+
+
+def test_a_requested_target_is_taken_and_logged():
+    a = Walker(200.0, 0.0, 250.0, 80.0, 160.0)
+    b = Walker(450.0, 0.0, 230.0, 50.0, 100.0)
+    frames = scene([a, b], 2.0, seed=6, dropout=0.0)
+    est, _ = _run(frames, TargetingConfig(policy="closest"), [a, b], until_s=1.0)
+    assert est.targeting is not None and est.targeting.target_id == 1
+    assert not est.request_target(99, 1.0)  # no such track: nothing changes
+    assert est.request_target(2, 1.0)
+    assert [(c.time_s, c.from_id, c.to_id, c.reason) for c in est.targeting.changes][-1] == (
+        1.0, 1, 2, "requested"
+    )
+    assert est.targeting.switches == 1
+    assert est.estimate(1.0) is None  # the old target's box and shoulders are not used
+
+
+# -- the runner ---------------------------------------------------------------------------
+
+
+def test_adroc_exposes_the_target_log_and_a_clock_fault_resets_it():
+    walkers = crossing()
+    frames = scene(walkers, 3.0, seed=8, hidden=far_hidden_behind_near(walkers))
+    cfg = AdrocConfig(targeting=TargetingConfig(policy="closest"))
+    adroc = Adroc(cfg)
+    for frame, _ in frames:
+        adroc.observe(frame)
+        adroc.step(frame.timestamp_s)
+    assert adroc.target_id == 1 and adroc.last_drp is not None and adroc.last_drp.track_id == 1
+    assert [c.reason for c in adroc.target_changes] == ["acquired"]
+    adroc.step(60.0)  # a clock jump: every observation and track forgotten, and logged
+    assert adroc.target_changes[-1].reason == "reset" and adroc.target_id is None
+    assert adroc.target_switches == 0
+
+
+def test_by_default_no_tracker_runs_and_the_log_is_empty():
+    adroc = Adroc(AdrocConfig())
+    assert adroc.estimator.targeting is None
+    assert adroc.target_changes == () and adroc.target_switches == 0
+    assert not adroc.request_target(1)
+
+
+def test_one_clean_diver_gives_the_same_drps_tracked_or_not_once_confirmed():
+    diver = Walker(250.0, 30.0, 240.0, 70.0, 140.0, 0.8)
+    frames = scene([diver], 3.0, seed=9)
+    _, single = _run(frames, TargetingConfig(), [diver], until_s=3.0)
+    _, tracked = _run(frames, TargetingConfig(policy="closest", min_hits=1), [diver], 3.0)
+    # min_hits=1: confirmed on its first box, so both see the same boxes and shoulders.
+    strip = [(d.timestamp_s, d.target_x_px, d.target_y_px, d.pseudo_distance) for d in tracked]
+    assert strip == [(d.timestamp_s, d.target_x_px, d.target_y_px, d.pseudo_distance)
+                     for d in single]  # fmt: skip
+    assert {d.track_id for d in tracked} == {1} and {d.track_id for d in single} == {None}
+
+
+# -- configuration ------------------------------------------------------------------------
+
+
+def test_the_targeting_section_checks_its_values():
+    with pytest.raises(ConfigError, match="targeting.target_id must be set"):
+        TargetingConfig(policy="id")
+    with pytest.raises(ConfigError, match="targeting.policy must be one of"):
+        TargetingConfig(policy="nearest")  # type: ignore[arg-type]
+    with pytest.raises(ConfigError, match="targeting.min_hits"):
+        TargetingConfig(min_hits=0)
+    with pytest.raises(ConfigError, match="targeting.gate_scale"):
+        TargetingConfig(gate_scale=1.0)
+    cfg = AdrocConfig().replace(**{"targeting.policy": "id", "targeting.target_id": 3})
+    assert cfg.targeting == TargetingConfig(policy="id", target_id=3)
