@@ -3,7 +3,8 @@
 Part of :class:`adroc.config.AdrocConfig` (a ``[targeting]`` table in a configuration
 file); :mod:`adroc.core.tracking` and :mod:`adroc.core.targeting` read it.  With the
 default ``policy = "single"`` no tracker runs and the estimator picks the most confident
-box and pose of each output, as the paper does (assumption A3).
+box and pose of each output, as the paper does (assumption A3).  The defaults' sources
+and assumptions: ``docs/sources.md#multi-diver-tracking``.
 """
 
 from __future__ import annotations

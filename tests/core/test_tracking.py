@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 import pytest
+from multi_divers import W, Walker, crossing, far_hidden_behind_near, scene
 from scipy.optimize import linear_sum_assignment as scipy_assignment
 
 from adroc.config import AdrocConfig, DRPConfig, TargetingConfig
@@ -15,8 +16,6 @@ from adroc.core.drp import DRPEstimator
 from adroc.core.tracking import DiverTracker
 from adroc.errors import ConfigError
 from adroc.types import BoundingBox, DRPSource
-
-from multi_divers import W, Walker, crossing, far_hidden_behind_near, scene
 
 # -- the assignment solver ----------------------------------------------------------------
 

@@ -5,7 +5,8 @@ and columns, with the shortest-augmenting-path form of the Hungarian method (Kuh
 as Jonker and Volgenant arrange it: one row is added at a time, along a shortest path of
 reduced costs, with dual potentials kept feasible).  O(n^2 m) for n <= m; a tracker has a
 handful of divers and boxes, so pure Python is enough and the core needs no scipy.  The
-tests check it against ``scipy.optimize.linear_sum_assignment``.
+tests check it against ``scipy.optimize.linear_sum_assignment``.  Sources:
+``docs/sources.md#multi-diver-tracking``.
 """
 
 from __future__ import annotations

@@ -328,10 +328,15 @@ class DRPEstimator:
             self._box = self._pose = None
         return True
 
-    @property
-    def box_in_use(self) -> BoundingBox | None:
-        """The box the next estimate may use (the target's, when tracking), or None."""
-        return None if self._box is None else self._box.box
+    def box_in_use(self, t: float) -> BoundingBox | None:
+        """The box an estimate at ``t`` [s] would use (the target's, when tracking), or None.
+
+        Only frames already applied count (those up to the last estimate).
+        """
+        obs = self._box
+        if obs is None or not is_fresh(obs.timestamp_s, t, self._timeout_s, self._inclusive):
+            return None
+        return obs.box
 
     def _select_box(self, boxes: object, w: int, h: int) -> BoundingBox | None:
         """The most confident valid diver box (assumption A3), or None; rejections counted."""

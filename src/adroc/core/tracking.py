@@ -17,7 +17,9 @@ Each pose output is assigned the same way: a pair of shoulders may go to a track
 its midpoint lies inside the track's predicted box, and the nearest to the box centre
 wins, so each diver keeps its own shoulders.  Shoulders also keep a track alive.
 
-Everything is driven by the frames' timestamps; nothing here reads a clock.
+Everything is driven by the frames' timestamps; nothing here reads a clock.  The design
+(SORT's births and deaths, ByteTrack's low-confidence boxes) and which of its figures are
+assumptions: ``docs/sources.md#multi-diver-tracking``.
 """
 
 from __future__ import annotations

@@ -20,6 +20,7 @@ from dataclasses import dataclass
 from adroc.config import AdrocConfig
 from adroc.core.adroc import Adroc
 from adroc.core.drp import DRPEstimator, is_fresh, select_diver_box
+from adroc.core.targeting import TrackView
 from adroc.perception.base import Detector, Image, PoseEstimator
 from adroc.types import DRP, BoundingBox, Command, PerceptionFrame, Shoulders, State
 
@@ -43,6 +44,8 @@ class FrameResult:
     last_box: BoundingBox | None
     """The newest diver box still in use (for drawing), whichever frame it came from."""
     last_shoulders: Shoulders | None
+    tracks: tuple[TrackView, ...] = ()
+    """With a ``targeting`` policy: every confirmed diver track (predicted box, id, target)."""
 
 
 class _Schedule:
@@ -136,6 +139,8 @@ class Pipeline:
     ) -> float:
         self.detector_s += elapsed
         self.detector_runs += 1
+        if self.estimator.targeting is not None:
+            return 1e3 * elapsed  # the target's box is known once the core has the frame
         # The estimator's own choice (it counts the rejections; this call does not).
         best = select_diver_box(boxes, self.config.drp, w, h)
         self._last_box = None if best is None else (t, best)
@@ -184,6 +189,11 @@ class Pipeline:
         else:
             self.estimator.observe(frame)
             drp = self.estimator.estimate(t)
+        tracks: tuple[TrackView, ...] = ()
+        if self.estimator.targeting is not None:  # the target's own box, drawn and cropped on
+            target_box = self.estimator.box_in_use(t)
+            self._last_box = None if target_box is None else (t, target_box)
+            tracks = self.estimator.targeting.views(t)
         last_box = self._last_box[1] if self._fresh(self._last_box, t) and self._last_box else None
         last_sh = (
             self._last_shoulders[1]
@@ -191,4 +201,4 @@ class Pipeline:
             else None
         )
         return FrameResult(t, boxes, shoulders, drp, state, command, det_ms, pose_ms, last_box,
-                           last_sh)  # fmt: skip
+                           last_sh, tracks)  # fmt: skip

@@ -112,6 +112,7 @@ def run_video(
                         rgb_to_bgr(image), drp=result.drp, box=result.last_box,
                         shoulders=result.last_shoulders, state=result.state,
                         command=result.command, timestamp_s=result.timestamp_s,
+                        tracks=result.tracks,
                     ))  # fmt: skip
         finally:
             if writer is not None:

@@ -2,18 +2,20 @@
 
 Draws on a frame: the reference circle (image centre, radius at PD = 1), the
 DRP circle (centre at the target point, radius showing PD, from
-:func:`adroc.viz.overlay.drp_circle`), the detector's box, the shoulders, and a
-text panel with PD, state and command.  OpenCV is imported only here.
+:func:`adroc.viz.overlay.drp_circle`), the detector's box, the shoulders, the
+other divers' tracks, and a text panel with PD, state and command.  OpenCV is imported only here.
 """
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from adroc._optional import require
+from adroc.core.targeting import TrackView
 from adroc.errors import InputError
 from adroc.types import DRP, BoundingBox, Command, Shoulders, State
 from adroc.viz.overlay import drp_circle, ideal_circle
@@ -30,6 +32,7 @@ _SHOULDER = (255, 0, 255)
 _DRP = (0, 255, 0)
 _IDEAL = (200, 200, 200)
 _TEXT = (255, 255, 255)
+_TRACK = (160, 160, 160)
 
 
 def draw_overlay(
@@ -41,8 +44,13 @@ def draw_overlay(
     state: State | None = None,
     command: Command | None = None,
     timestamp_s: float | None = None,
+    tracks: Sequence[TrackView] = (),
 ) -> np.ndarray:
-    """Return a copy of ``image_bgr`` with the DRP visualisation drawn on it."""
+    """Return a copy of ``image_bgr`` with the DRP visualisation drawn on it.
+
+    ``tracks`` (with a ``targeting`` policy): every confirmed diver, its predicted box drawn
+    thin with its id; the target's id is written on ``box``.
+    """
     cv2 = import_cv2()
     out = np.ascontiguousarray(image_bgr.copy())
     h, w = out.shape[:2]
@@ -51,10 +59,21 @@ def draw_overlay(
     ideal = ideal_circle(w, h)
     cv2.circle(out, (round(ideal.x_px), round(ideal.y_px)), max(1, round(ideal.radius_px)),
                _IDEAL, 1, cv2.LINE_AA)  # fmt: skip
+    target_id = None
+    for tr in tracks:
+        if tr.is_target:
+            target_id = tr.track_id
+            continue
+        b = tr.box
+        cv2.rectangle(out, (round(b.x_min), round(b.y_min)), (round(b.x_max), round(b.y_max)),
+                      _TRACK, 1)  # fmt: skip
+        cv2.putText(out, f"#{tr.track_id}", (round(b.x_min), max(12, round(b.y_min) - 4)),
+                    cv2.FONT_HERSHEY_SIMPLEX, font, _TRACK, 1, cv2.LINE_AA)  # fmt: skip
     if box is not None:
+        tag = "" if target_id is None else f" #{target_id}"
         cv2.rectangle(out, (round(box.x_min), round(box.y_min)), (round(box.x_max),
                       round(box.y_max)), _BOX, thick)  # fmt: skip
-        cv2.putText(out, f"{box.label} {box.confidence:.2f}", (round(box.x_min),
+        cv2.putText(out, f"{box.label} {box.confidence:.2f}{tag}", (round(box.x_min),
                     max(12, round(box.y_min) - 4)), cv2.FONT_HERSHEY_SIMPLEX, font, _BOX, 1,
                     cv2.LINE_AA)  # fmt: skip
     if shoulders is not None:
