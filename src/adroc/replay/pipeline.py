@@ -107,7 +107,9 @@ class Pipeline:
         self._pose_schedule = _Schedule(pose_rate_hz)
         self.adroc: Adroc | None = Adroc(config) if replay else None
         self.estimator: DRPEstimator = (
-            self.adroc.estimator if self.adroc is not None else DRPEstimator(config.drp)
+            self.adroc.estimator
+            if self.adroc is not None
+            else DRPEstimator(config.drp, targeting=config.targeting)
         )
         self._last_box: tuple[float, BoundingBox] | None = None
         self._last_shoulders: tuple[float, Shoulders] | None = None
