@@ -74,3 +74,24 @@ def test_the_overlay_draws_the_other_tracks_in_grey():
     assert tuple(out[200, 400]) == (160, 160, 160)  # FAR's left edge, in the track colour
     plain = draw_overlay(image, drp=None, box=NEAR)
     assert tuple(plain[200, 400]) == (0, 0, 0)
+
+
+def test_a_video_run_reports_the_target_and_its_changes(tmp_path):
+    pytest.importorskip("cv2")
+    from adroc.perception.sources import FrameSource, RawFrame
+    from adroc.replay.video import run_video
+
+    image = np.zeros((H, W, 3), np.uint8)
+    frames = [RawFrame(k, k / 30.0, image) for k in range(8)]
+    source = FrameSource("constructed", 30.0, iter(frames))
+    config = load_preset("paper").replace(**{"targeting.policy": "largest"})
+    pipe = Pipeline(config, Boxes(), None, replay=True, detector_rate_hz=30.0)
+    summary = run_video(source, pipe, tmp_path)
+    assert summary["target_changes"] == [
+        {"time_s": round(2 / 30.0, 4), "from_id": None, "to_id": 2, "reason": "acquired"}
+    ]
+    assert summary["target_switches"] == 0
+    assert (tmp_path / "annotated.mp4").stat().st_size > 0
+    one = FrameSource("constructed", 30.0, iter(frames[:1]))
+    plain = run_video(one, Pipeline(load_preset("paper"), Boxes(), None), tmp_path / "plain")
+    assert "target_changes" not in plain

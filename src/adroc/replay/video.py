@@ -145,6 +145,14 @@ def run_video(
         "video": str(out / "annotated.mp4") if writer is not None else None,
         "csv": str(out / "drp.csv"),
     }
+    targeting = pipeline.estimator.targeting
+    if targeting is not None:  # a targeting policy: who was approached, and every change
+        summary["target_changes"] = [
+            {"time_s": round(c.time_s, 4), "from_id": c.from_id, "to_id": c.to_id,
+             "reason": c.reason}
+            for c in targeting.changes
+        ]  # fmt: skip
+        summary["target_switches"] = targeting.switches
     return summary
 
 
