@@ -127,3 +127,13 @@ adroc:
       command_timeout_s: 0.5
       perception_timeout_s: 1.0
       stall_timeout_s: 2.0
+    targeting:
+      policy: single
+      target_id: 0
+      min_hits: 3
+      birth_confidence: 0.5
+      track_timeout_s: 2.0
+      gate_distance: 0.5
+      gate_growth_per_s: 1.0
+      gate_scale: 2.0
+      velocity_gain: 0.5
