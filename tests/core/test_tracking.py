@@ -6,6 +6,8 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from multi_divers import W, Walker, crossing, far_hidden_behind_near, scene
 from scipy.optimize import linear_sum_assignment as scipy_assignment
 
@@ -15,7 +17,7 @@ from adroc.core.assignment import linear_sum_assignment
 from adroc.core.drp import DRPEstimator
 from adroc.core.tracking import DiverTracker
 from adroc.errors import ConfigError
-from adroc.types import BoundingBox, DRPSource
+from adroc.types import BoundingBox, DRPSource, Keypoint, PerceptionFrame, Shoulders
 
 # -- the assignment solver ----------------------------------------------------------------
 
@@ -281,3 +283,58 @@ def test_the_targeting_section_checks_its_values():
         TargetingConfig(gate_scale=1.0)
     cfg = AdrocConfig().replace(**{"targeting.policy": "id", "targeting.target_id": 3})
     assert cfg.targeting == TargetingConfig(policy="id", target_id=3)
+
+
+# -- untrusted input ----------------------------------------------------------------------
+
+coord = st.one_of(
+    st.floats(allow_nan=True, allow_infinity=True),
+    st.floats(-50, 700),
+    st.sampled_from([0.0, 10.0, 10.0 + 1e-300, 5e-324, 640.0]),
+)
+any_box = st.builds(BoundingBox, coord, coord, coord, coord,
+                    st.one_of(st.floats(0, 1), st.floats()))  # fmt: skip
+any_pose = st.builds(
+    Shoulders,
+    st.builds(Keypoint, coord, coord, st.floats(0, 1)),
+    st.builds(Keypoint, coord, coord, st.floats(0, 1)),
+)
+outputs = st.lists(
+    st.tuples(
+        st.floats(0, 0.2),
+        st.one_of(st.none(), st.lists(any_box, max_size=5).map(tuple)),
+        st.one_of(st.none(), st.lists(any_pose, max_size=4).map(tuple)),
+    ),
+    max_size=25,
+)
+
+
+@settings(max_examples=150, deadline=None)
+@given(outputs, st.sampled_from(["closest", "largest", "most_confident", "first_seen"]))
+def test_any_detector_and_pose_output_is_tracked_without_error_and_gives_finite_drps(
+    steps, policy
+):
+    est = DRPEstimator(DRPConfig(), 256, TargetingConfig(policy=policy, min_hits=1))
+    t = 0.0
+    for dt, boxes, poses in steps:
+        t += dt
+        est.observe(PerceptionFrame(t, W, 480, boxes, poses))
+        drp = est.estimate(t)
+        if drp is not None:
+            assert math.isfinite(drp.target_x_px) and math.isfinite(drp.pseudo_distance)
+            assert drp.track_id == est.targeting.target_id  # type: ignore[union-attr]
+    assert est.targeting is not None
+    ids = [c.to_id for c in est.targeting.changes]
+    assert all(c.reason in {"acquired", "target_lost"} for c in est.targeting.changes), ids
+
+
+def test_a_box_whose_area_underflows_to_zero_is_tracked_without_error():
+    tiny = BoundingBox(0.0, 0.0, 1e-200, 1e-200, 0.9)  # valid, but its area is 0.0
+    diver = BoundingBox(100.0, 100.0, 200.0, 300.0, 0.9)
+    est = DRPEstimator(DRPConfig(), 256, TargetingConfig(policy="closest", min_hits=1))
+    for k in range(4):
+        t = k / 15.0
+        assert est.observe(PerceptionFrame(t, W, 480, (diver, tiny), None))
+        assert est.observe(PerceptionFrame(t + 0.01, W, 480, None, ()))
+        drp = est.estimate(t + 0.01)
+    assert drp is not None and drp.track_id == 1

@@ -95,7 +95,8 @@ def _iou(p: tuple[float, float, float, float], b: BoundingBox) -> float:
     if ix <= 0.0 or iy <= 0.0:
         return 0.0
     inter = ix * iy
-    return inter / (w * h + b.width_px * b.height_px - inter)
+    union = w * h + b.width_px * b.height_px - inter
+    return inter / union if union > 0.0 else 0.0
 
 
 class DiverTracker:
@@ -124,13 +125,15 @@ class DiverTracker:
         cfg = self._config
         p = track.predicted(t, self._horizon_s)
         cx, cy, w, h = p
-        bw, bh = box.width_px, box.height_px
-        size = math.sqrt(0.5 * (w * h + bw * bh))
+        area, box_area = w * h, box.width_px * box.height_px
+        if not (area > 0.0 and box_area > 0.0):
+            return _INFEASIBLE  # a degenerate box (its area underflows): nothing to compare
+        size = math.sqrt(0.5 * (area + box_area))
         bx, by = box.center_px
         distance = math.hypot(bx - cx, by - cy) / size
         gate = cfg.gate_distance + cfg.gate_growth_per_s * max(t - track.last_seen_s, 0.0)
-        scale = math.log(math.sqrt((bw * bh) / (w * h)))
-        if distance > gate or abs(scale) > math.log(cfg.gate_scale):
+        scale = 0.5 * math.log(box_area / area)
+        if not distance <= gate or not abs(scale) <= math.log(cfg.gate_scale):
             return _INFEASIBLE
         return (1.0 - _iou(p, box)) + distance + abs(scale)
 
@@ -202,8 +205,10 @@ class DiverTracker:
 
     def _pose_cost(self, track: Track, midpoint: tuple[float, float], t: float) -> float:
         cx, cy, w, h = track.predicted(t, self._horizon_s)
+        if not (w > 0.0 and h > 0.0):
+            return _INFEASIBLE
         dx, dy = (midpoint[0] - cx) / w, (midpoint[1] - cy) / h
-        if abs(dx) > 0.5 or abs(dy) > 0.5:
+        if not (abs(dx) <= 0.5 and abs(dy) <= 0.5):
             return _INFEASIBLE  # the midpoint is outside the box
         return dx * dx + dy * dy
 
