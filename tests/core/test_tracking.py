@@ -338,3 +338,21 @@ def test_a_box_whose_area_underflows_to_zero_is_tracked_without_error():
         assert est.observe(PerceptionFrame(t + 0.01, W, 480, None, ()))
         drp = est.estimate(t + 0.01)
     assert drp is not None and drp.track_id == 1
+
+
+def test_under_miss_hold_an_empty_pose_output_keeps_the_targets_shoulders_another_clears_them():
+    near = BoundingBox(100.0, 100.0, 200.0, 300.0, 0.9)
+    far = BoundingBox(400.0, 150.0, 450.0, 250.0, 0.9)
+    near_pose = Shoulders(Keypoint(120.0, 150.0), Keypoint(180.0, 150.0))
+    far_pose = Shoulders(Keypoint(410.0, 170.0), Keypoint(440.0, 170.0))
+    drp_cfg = DRPConfig(miss="hold")
+    est = DRPEstimator(drp_cfg, 256, TargetingConfig(policy="closest", min_hits=1))
+    est.observe(PerceptionFrame(0.0, W, 480, (near, far), (near_pose, far_pose)))
+    first = est.estimate(0.0)
+    assert first is not None and first.pd_source is DRPSource.POSE and first.track_id == 1
+    est.observe(PerceptionFrame(0.1, W, 480, None, ()))  # nothing detected: held
+    held = est.estimate(0.1)
+    assert held is not None and held.pd_source is DRPSource.POSE
+    est.observe(PerceptionFrame(0.2, W, 480, None, (far_pose,)))  # only the other diver's
+    other = est.estimate(0.2)
+    assert other is not None and other.pd_source is DRPSource.BOX and other.track_id == 1

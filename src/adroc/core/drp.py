@@ -87,6 +87,8 @@ class _Output:
     items: list[BoundingBox] | list[_PoseObservation]
     image_width_px: int
     image_height_px: int
+    empty: bool = False
+    """The module's output held nothing at all (``()``), valid or not."""
 
 
 _UNCHANGED = object()
@@ -245,7 +247,8 @@ class DRPEstimator:
                 boxes = diver_boxes(frame.boxes, self._config, w, h, self.rejections)
                 box_obs = _Output(boxes, w, h)
             if frame.shoulders is not None:
-                pose_obs = _Output(self._usable_poses(frame.shoulders, t, w, h), w, h)
+                poses = self._usable_poses(frame.shoulders, t, w, h)
+                pose_obs = _Output(poses, w, h, is_empty(frame.shoulders))
         else:
             if frame.boxes is not None:
                 box = self._select_box(frame.boxes, w, h)
@@ -308,11 +311,10 @@ class DRPEstimator:
         if self.targeting.target_id != before:
             self._box = self._pose = None
         if index is not None:
-            pose = poses[index]
-            pose.track_id = self.targeting.target_id
-            self._pose = pose
-        elif not (self._hold_misses and not poses):
-            self._pose = None  # no shoulders of the target in this output
+            self._pose = poses[index]
+            self._pose.track_id = self.targeting.target_id
+        elif not (self._hold_misses and out.empty):
+            self._pose = None  # no shoulders of the target in this output (as untracked)
 
     def request_target(self, track_id: int, t: float) -> bool:
         """Tracking mode: approach the confirmed track ``track_id`` from now (logged at ``t``).
@@ -322,11 +324,10 @@ class DRPEstimator:
         if self.targeting is None:
             return False
         before = self.targeting.target_id
-        if not self.targeting.request(track_id, t):
-            return False
+        found = self.targeting.request(track_id, t)
         if self.targeting.target_id != before:
             self._box = self._pose = None
-        return True
+        return found
 
     def box_in_use(self, t: float) -> BoundingBox | None:
         """The box an estimate at ``t`` [s] would use (the target's, when tracking), or None.
