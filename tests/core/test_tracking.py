@@ -324,8 +324,13 @@ def test_any_detector_and_pose_output_is_tracked_without_error_and_gives_finite_
             assert math.isfinite(drp.target_x_px) and math.isfinite(drp.pseudo_distance)
             assert drp.track_id == est.targeting.target_id  # type: ignore[union-attr]
     assert est.targeting is not None
-    ids = [c.to_id for c in est.targeting.changes]
-    assert all(c.reason in {"acquired", "target_lost"} for c in est.targeting.changes), ids
+    changes = est.targeting.changes
+    assert all(c.reason in {"acquired", "target_lost"} for c in changes)
+    # The log is a chain: each change starts from where the previous one ended, in time order.
+    pairs = zip(changes, changes[1:], strict=False)
+    assert all(a.to_id == b.from_id and a.time_s <= b.time_s for a, b in pairs)
+    assert (changes[-1].to_id if changes else None) == est.targeting.target_id
+    assert all(c.from_id != c.to_id for c in changes)
 
 
 def test_a_box_whose_area_underflows_to_zero_is_tracked_without_error():
