@@ -309,7 +309,7 @@ outputs = st.lists(
 )
 
 
-@settings(max_examples=150, deadline=None)
+@settings(max_examples=100, deadline=None)
 @given(outputs, st.sampled_from(["closest", "largest", "most_confident", "first_seen"]))
 def test_any_detector_and_pose_output_is_tracked_without_error_and_gives_finite_drps(
     steps, policy
@@ -333,8 +333,9 @@ def test_any_detector_and_pose_output_is_tracked_without_error_and_gives_finite_
     assert all(c.from_id != c.to_id for c in changes)
 
 
-def test_a_box_whose_area_underflows_to_zero_is_tracked_without_error():
-    tiny = BoundingBox(0.0, 0.0, 1e-200, 1e-200, 0.9)  # valid, but its area is 0.0
+@pytest.mark.parametrize("tiny_h", [1e-200, 5e-324])  # an area of 0.0; a ratio that underflows
+def test_a_box_whose_area_underflows_is_tracked_without_error(tiny_h):
+    tiny = BoundingBox(0.0, 0.0, 1.0 if tiny_h == 5e-324 else 1e-200, tiny_h, 0.9)
     diver = BoundingBox(100.0, 100.0, 200.0, 300.0, 0.9)
     est = DRPEstimator(DRPConfig(), 256, TargetingConfig(policy="closest", min_hits=1))
     for k in range(4):

@@ -132,7 +132,7 @@ class DiverTracker:
         bx, by = box.center_px
         distance = math.hypot(bx - cx, by - cy) / size
         gate = cfg.gate_distance + cfg.gate_growth_per_s * max(t - track.last_seen_s, 0.0)
-        scale = 0.5 * math.log(box_area / area)
+        scale = 0.5 * (math.log(box_area) - math.log(area))  # the ratio itself may underflow
         if not distance <= gate or not abs(scale) <= math.log(cfg.gate_scale):
             return _INFEASIBLE
         return (1.0 - _iou(p, box)) + distance + abs(scale)
