@@ -35,13 +35,14 @@ from adroc.errors import ConfigError
 __all__ = [
     "AdrocConfig", "ControllerConfig", "DRPConfig", "DetectorConfig", "PIDConfig",
     "PerceptionConfig", "PoseConfig", "SearchConfig", "StabilityConfig", "StateMachineConfig",
-    "PilotConfig", "WatchdogConfig",
+    "PilotConfig", "WatchdogConfig", "FilterConfig", "CalibrationConfig",
     "config_from_dict", "config_to_dict", "load_config", "load_preset", "preset_names",
     "resolve_config", "VehicleLinkConfig",
 ]  # fmt: skip
 
 TargetPointMode = Literal["mean", "pose_only"]
-StabilityPolicyName = Literal["mean_error", "window"]
+StabilityPolicyName = Literal["mean_error", "window", "filtered"]
+FilterKind = Literal["none", "kalman"]
 LabelMatch = Literal["contains", "exact", "any"]
 MissPolicy = Literal["clear", "hold"]
 AgeFrom = Literal["capture", "arrival"]
@@ -205,6 +206,21 @@ class StabilityConfig:
     distinct_observations: bool = True
     """Judge only DRPs made from a new perception input: a DRP re-estimated from the same
     observation is not a second sample (else one frame followed by a stall can pass)."""
+    # --- plus-filter: the 'filtered' policy (needs filter.kind = "kalman") ---
+    exit_scale: float = 1.5
+    """'filtered': hysteresis; the band is entered inside the tolerances and left only
+    outside ``exit_scale`` times them (>= 1)."""
+    max_std_x: float = 0.02
+    """'filtered': the filter's std of the target x, as a fraction of the image width,
+    must be under this to conclude."""
+    max_std_y: float = 0.02
+    """'filtered': likewise for the target y (fraction of the image height)."""
+    max_std_pd: float = 0.03
+    """'filtered': likewise for the PD."""
+    require_calibrated_box: bool = False
+    """'filtered': a DRP whose PD came from an uncalibrated box (see ``calibration``)
+    restarts the window, so no conclusion rests on it."""
+    # --- /plus-filter ---
 
     def __post_init__(self) -> None:
         check_choices(self, "state_machine.stability")
@@ -223,6 +239,9 @@ class StabilityConfig:
         check_positive(self.tolerance_x, "state_machine.stability.tolerance_x")
         check_positive(self.tolerance_y, "state_machine.stability.tolerance_y")
         check_positive(self.tolerance_pd, "state_machine.stability.tolerance_pd")
+        check_in_range(self.exit_scale, "state_machine.stability.exit_scale", 1.0, 100.0)
+        for name in ("max_std_x", "max_std_y", "max_std_pd"):
+            check_positive(getattr(self, name), f"state_machine.stability.{name}")
 
 
 @dataclass(frozen=True)
@@ -320,6 +339,96 @@ class WatchdogConfig:
         check_int_in_range(self.max_pending_frames, "watchdog.max_pending_frames", 1, 100_000)
 
 
+# --- plus-filter: the DRP filter and the online box calibration ---
+@dataclass(frozen=True)
+class FilterConfig:
+    """The DRP filter between the estimator and its consumers (see :mod:`adroc.core.filters`).
+
+    ``kalman``: per axis (target x and y as fractions of the image, PD) a
+    constant-velocity Kalman filter driven by the last command.  The ``*_per_command``
+    gains are model assumptions (docs/sources.md#plus-filter), not measured figures.
+    """
+
+    kind: FilterKind = "none"
+    """'none': raw DRPs (the paper); 'kalman': the filter."""
+    target_noise: float = 0.02
+    """Std of a target-point measurement, as a fraction of the image size."""
+    box_pd_noise: float = 0.08
+    """Std of a box-width PD measurement."""
+    pose_pd_noise: float = 0.05
+    """Std of a shoulder-width PD measurement."""
+    target_accel_noise: float = 0.5
+    """Process noise: white-acceleration density of the target point [image/s^2/sqrt(Hz)]."""
+    pd_accel_noise: float = 0.3
+    """Process noise: white-acceleration density of the PD [1/s^2/sqrt(Hz)]."""
+    initial_rate_std: float = 0.3
+    """Std of the unknown rates when the filter (re)starts [1/s]."""
+    yaw_per_command: float = 0.5
+    """Image widths per second the target moves left per unit of yaw command."""
+    pitch_per_command: float = 0.3
+    """Image heights per second the target moves down per unit of pitch command."""
+    surge_per_command: float = 0.5
+    """PD per second gained per unit of surge, at PD = 1 (scaled by PD^2: PD is 1/distance)."""
+    gate_probability: float = 0.999
+    """Measurements outside this chi-square probability are rejected as outliers."""
+    max_rejections: int = 5
+    """After this many rejected measurements in a row the filter restarts from the next."""
+    max_predict_s: float = 0.5
+    """Without a new observation the filter predicts for at most this long [s]."""
+
+    def __post_init__(self) -> None:
+        check_choices(self, "filter")
+        for name in ("target_noise", "box_pd_noise", "pose_pd_noise", "target_accel_noise",
+                     "pd_accel_noise", "initial_rate_std"):
+            check_positive(getattr(self, name), f"filter.{name}")
+        for name in ("yaw_per_command", "pitch_per_command", "surge_per_command"):
+            check_in_range(getattr(self, name), f"filter.{name}", 0.0, 100.0)
+        p = check_in_range(self.gate_probability, "filter.gate_probability", 0.5, 1.0)
+        if p == 1.0:
+            raise ConfigError("filter.gate_probability must be < 1, got 1.0")
+        check_int_in_range(self.max_rejections, "filter.max_rejections", 1, 10_000)
+        check_in_range(self.max_predict_s, "filter.max_predict_s", 0.0, 10.0)
+
+
+@dataclass(frozen=True)
+class CalibrationConfig:
+    """Online box calibration: learn this diver's box/shoulder width ratio (core/calibration)."""
+
+    online: bool = False
+    """Learn the ratio while box and shoulders are both seen, and use it for the box PD."""
+    min_pairs: int = 15
+    """Paired frames needed before the learned ratio is used."""
+    window: int = 60
+    """The ratio is the median of the last this many accepted pairs."""
+    max_pair_dt_s: float = 0.05
+    """A box and a pose pair up when stamped at most this far apart [s]."""
+    min_ratio: float = 0.8
+    """Box/shoulder width ratios outside [min_ratio, max_ratio] are rejected."""
+    max_ratio: float = 4.0
+    gate: float = 0.25
+    """Once calibrated, a pair further than this fraction from the median is rejected."""
+    reset_on_lost: bool = True
+    """Forget the learned ratio when the diver is lost (SEARCH entered): the next diver
+    found may be another one.  A clock fault always forgets it."""
+
+    def __post_init__(self) -> None:
+        check_int_in_range(self.min_pairs, "calibration.min_pairs", 1, 100_000)
+        check_int_in_range(self.window, "calibration.window", 1, 100_000)
+        if self.window < self.min_pairs:
+            raise ConfigError(
+                f"calibration.window must be >= min_pairs ({self.min_pairs}), got {self.window}"
+            )
+        check_in_range(self.max_pair_dt_s, "calibration.max_pair_dt_s", 0.0, 10.0)
+        check_positive(self.min_ratio, "calibration.min_ratio")
+        if not check_finite(self.max_ratio, "calibration.max_ratio") > self.min_ratio:
+            raise ConfigError(
+                f"calibration.max_ratio must be > min_ratio ({self.min_ratio}), "
+                f"got {self.max_ratio!r}"
+            )
+        check_positive(self.gate, "calibration.gate")
+# --- /plus-filter ---
+
+
 @dataclass(frozen=True)
 class AdrocConfig:
     """The whole ADROC configuration tree."""
@@ -337,6 +446,17 @@ class AdrocConfig:
     """How the command is handed on: held, or relayed at a fixed rate."""
     vehicle_link: VehicleLinkConfig = field(default_factory=VehicleLinkConfig)
     """How ``adroc mavlink`` flies an ArduSub vehicle."""
+    filter: FilterConfig = field(default_factory=FilterConfig)  # plus-filter
+    """The DRP filter (off by default: the paper's raw DRP)."""
+    calibration: CalibrationConfig = field(default_factory=CalibrationConfig)  # plus-filter
+    """Online box calibration (off by default)."""
+
+    def __post_init__(self) -> None:
+        if self.state_machine.stability.policy == "filtered" and self.filter.kind == "none":
+            raise ConfigError(
+                'state_machine.stability.policy = "filtered" needs a filter '
+                '(filter.kind = "kalman"), got filter.kind = "none"'
+            )
 
     def replace(self, **changes: Any) -> AdrocConfig:
         """Return a copy with dotted-path overrides, e.g. ``{'drp.box_target_ratio': 0.25}``."""

@@ -113,6 +113,13 @@ class DRP:
     image_width_px: int
     image_height_px: int
     track_id: int | None = None
+    components: PDComponents | None = None
+    """Both PDs the estimator computed, whichever one ``pseudo_distance`` is."""
+    predicted: bool = False
+    """A filter's prediction on a tick without a new observation (``observed_at_s`` is
+    then still the last real observation's time)."""
+    uncertainty: DRPUncertainty | None = None
+    """A filter's standard deviations of the emitted values (None without a filter)."""
 
     @property
     def error_forward(self) -> float:
@@ -128,6 +135,30 @@ class DRP:
     def error_pitch(self) -> float:
         """Eq. 4: (target_y - center_y) / image_height; positive when the diver is below centre."""
         return (self.target_y_px - 0.5 * self.image_height_px) / self.image_height_px
+
+
+@dataclass(frozen=True, slots=True)
+class PDComponents:
+    """The box-width and shoulder-width PDs behind one DRP, each with its observation time.
+
+    A PD is None when that source had no fresh observation.
+    """
+
+    box_pd: float | None
+    box_observed_at_s: float | None
+    pose_pd: float | None
+    pose_observed_at_s: float | None
+    box_calibrated: bool = False
+    """Whether ``box_pd`` used a box/shoulder ratio learned online for this diver."""
+
+
+@dataclass(frozen=True, slots=True)
+class DRPUncertainty:
+    """Standard deviations of a filtered DRP's target point [px] and pseudo distance."""
+
+    target_x_std_px: float
+    target_y_std_px: float
+    pd_std: float
 
 
 def _unit(value: object) -> float:

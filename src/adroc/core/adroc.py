@@ -29,10 +29,10 @@ import math
 from adroc.config import AdrocConfig
 from adroc.core.controller import ApproachController
 from adroc.core.drp import DRPEstimator, as_time
-from adroc.core.filters import DRPFilter, PassThrough
+from adroc.core.filters import DRPFilter, make_drp_filter
 from adroc.core.pilot import PilotRelay
 from adroc.core.state_machine import StateMachine
-from adroc.types import DRP, Command, PerceptionFrame, RejectionCounter, State
+from adroc.types import DRP, Command, DRPUncertainty, PerceptionFrame, RejectionCounter, State
 
 
 class Adroc:
@@ -43,7 +43,8 @@ class Adroc:
     config
         The whole configuration tree.
     drp_filter
-        Optional filter between the raw DRP and the controller/state machine.
+        Optional filter between the raw DRP and the controller/state machine (default:
+        the one ``config.filter`` names; ``kind = "none"`` passes the raw DRP through).
     """
 
     def __init__(self, config: AdrocConfig, drp_filter: DRPFilter | None = None) -> None:
@@ -52,10 +53,17 @@ class Adroc:
         self._max_jump_s = watchdog.max_clock_jump_s
         self._perception_timeout_s = watchdog.perception_timeout_s
         self._max_lead_s = watchdog.max_frame_lead_s
-        self.estimator = DRPEstimator(config.drp, watchdog.max_pending_frames)
+        self.estimator = DRPEstimator(
+            config.drp, watchdog.max_pending_frames, config.calibration
+        )
+        self._reset_calibration_on_lost = (
+            config.calibration.online and config.calibration.reset_on_lost
+        )
         self.state_machine = StateMachine(config.state_machine)
         self.controller = ApproachController(config.controller)
-        self.drp_filter: DRPFilter = drp_filter if drp_filter is not None else PassThrough()
+        self.drp_filter: DRPFilter = (
+            drp_filter if drp_filter is not None else make_drp_filter(config.filter)
+        )
         self._cap = config.controller.speed_cap
         periods = [
             1.0 / config.drp.rate_hz,
@@ -83,6 +91,12 @@ class Adroc:
     def state(self) -> State:
         """The state machine's current state."""
         return self.state_machine.state
+
+    @property
+    def drp_uncertainty(self) -> DRPUncertainty | None:
+        """The filter's standard deviations on the last DRP (None without a filter)."""
+        d = self.last_drp
+        return None if d is None else d.uncertainty
 
     @property
     def command(self) -> Command:
@@ -236,10 +250,12 @@ class Adroc:
         return self._command
 
     def _drp_tick(self, t: float) -> None:
+        if self._reset_calibration_on_lost and self.state_machine.state is State.SEARCH:
+            self.estimator.reset_calibration()  # the next diver found may be another one
         raw = self.estimator.estimate(t)
-        if raw is None:
+        drp = self.drp_filter.update(raw, t, self._command)
+        if drp is None:
             return
-        drp = self.drp_filter.update(raw)
         self.last_drp = drp
         self.state_machine.observe(drp)
 

@@ -1,4 +1,4 @@
-"""Calibrating target_shoulder_ratio (paper §IV-B, steps 1-4) and inverting PD.
+"""Calibrating target_shoulder_ratio (paper §IV-B, steps 1-4), inverting PD, online box ratio.
 
 Through a pinhole camera an object of width S at distance D spans
 ``w_px = f * S / D * (W_px / sensor_width)`` pixels, so the ratio of apparent
@@ -13,9 +13,12 @@ pseudo distance: ``D ≈ f * S / (PD * ratio * sensor_width)``.
 from __future__ import annotations
 
 import math
+from collections import deque
 
 from adroc._validate import check_positive
+from adroc.config import CalibrationConfig
 from adroc.errors import ConfigError
+from adroc.types import RejectionCounter
 
 DEFAULT_SHOULDER_WIDTH_MM = 400.0
 """Population default biacromial breadth: adult men's median ≈ 40 cm
@@ -119,3 +122,74 @@ def focal_length_px(horizontal_fov_rad: float, image_width_px: float) -> float:
         raise ConfigError(f"horizontal_fov_rad must be < pi, got {horizontal_fov_rad!r}")
     check_positive(image_width_px, "image_width_px")
     return 0.5 * image_width_px / math.tan(0.5 * horizontal_fov_rad)
+
+
+class OnlineBoxCalibration:
+    """Learns this diver's box-to-shoulder width ratio online (``calibration.online``).
+
+    The paper suggests tuning the box's target ratio per diver (§V-D); this does it
+    while the robot sees both the box and the shoulders.  Each pair (box width over
+    shoulder width, both as fractions of their image's width) is checked against
+    ``[min_ratio, max_ratio]`` and, once calibrated, against the running median
+    (``gate``); the ratio is the median of the last ``window`` accepted pairs, used
+    once ``min_pairs`` have been accepted.  The box PD then uses
+    ``pose_target_ratio * ratio`` as its target ratio, so it agrees with the pose PD.
+
+    Parameters
+    ----------
+    config
+        The ``calibration`` section of the configuration.
+    """
+
+    def __init__(self, config: CalibrationConfig) -> None:
+        self.config = config
+        self._pairs: deque[float] = deque(maxlen=config.window)
+        self._accepted = 0
+        self._ratio: float | None = None
+        self.rejections = RejectionCounter()
+        """Pairs rejected: ``pair_out_of_bounds``, ``pair_gated``."""
+
+    def reset(self) -> None:
+        """Forget this diver (counters are kept)."""
+        self._pairs.clear()
+        self._accepted = 0
+        self._ratio = None
+
+    @property
+    def ratio(self) -> float | None:
+        """The learned box/shoulder width ratio, or None until ``min_pairs`` pairs."""
+        return self._ratio
+
+    @property
+    def pairs(self) -> int:
+        """Pairs accepted since the last reset."""
+        return self._accepted
+
+    def add_pair(self, box_fraction: float, shoulder_fraction: float) -> bool:
+        """Take one paired frame: box and shoulder widths as fractions of the image width.
+
+        Returns whether the pair was accepted.
+        """
+        if not (shoulder_fraction > 0.0 and math.isfinite(box_fraction)):
+            self.rejections.add("pair_out_of_bounds")
+            return False
+        r = box_fraction / shoulder_fraction
+        c = self.config
+        if not c.min_ratio <= r <= c.max_ratio:
+            self.rejections.add("pair_out_of_bounds")
+            return False
+        if self._ratio is not None and abs(r / self._ratio - 1.0) > c.gate:
+            self.rejections.add("pair_gated")
+            return False
+        self._pairs.append(r)
+        self._accepted += 1
+        if self._accepted >= c.min_pairs:
+            ordered = sorted(self._pairs)
+            n = len(ordered)
+            mid = n // 2
+            self._ratio = ordered[mid] if n % 2 else 0.5 * (ordered[mid - 1] + ordered[mid])
+        return True
+
+    def box_target_ratio(self, pose_target_ratio: float) -> float | None:
+        """The box's effective target ratio for this diver, or None until calibrated."""
+        return None if self._ratio is None else pose_target_ratio * self._ratio

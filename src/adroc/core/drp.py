@@ -21,7 +21,8 @@ import math
 from dataclasses import dataclass
 
 from adroc._validate import as_real
-from adroc.config import DRPConfig
+from adroc.config import CalibrationConfig, DRPConfig
+from adroc.core.calibration import OnlineBoxCalibration
 from adroc.core.drp_input import MAX_ABS_TIME_S as MAX_ABS_TIME_S
 from adroc.core.drp_input import as_time as as_time
 from adroc.core.drp_input import image_size, is_empty, track_id_of
@@ -31,6 +32,7 @@ from adroc.types import (
     BoundingBox,
     DRPSource,
     Keypoint,
+    PDComponents,
     PerceptionFrame,
     RejectionCounter,
     Shoulders,
@@ -123,9 +125,17 @@ class DRPEstimator:
     max_pending_frames
         Frames handed in but not yet due are queued up to this many; beyond it the two
         oldest are merged into one (nothing is lost but when the older takes effect).
+    calibration
+        With ``online = True``, the box PD uses a box/shoulder ratio learned online
+        (:class:`~adroc.core.calibration.OnlineBoxCalibration`) once it is calibrated.
     """
 
-    def __init__(self, config: DRPConfig, max_pending_frames: int = 256) -> None:
+    def __init__(
+        self,
+        config: DRPConfig,
+        max_pending_frames: int = 256,
+        calibration: CalibrationConfig | None = None,
+    ) -> None:
         self._config = config
         # The config is frozen: read it once, not for every box, joint and estimate.
         self._timeout_s = config.observation_timeout_s
@@ -143,6 +153,13 @@ class DRPEstimator:
         # Frames not yet due, in timestamp order (equal stamps in arrival order).
         self._pending: list[tuple[float, object, object]] = []
         self.frames_accepted = 0
+        self.calibration: OnlineBoxCalibration | None = None
+        """The online box calibration (``calibration.online``), else None."""
+        if calibration is not None and calibration.online:
+            self.calibration = OnlineBoxCalibration(calibration)
+        self._max_pair_dt_s = 0.0 if calibration is None else calibration.max_pair_dt_s
+        self._paired_box_s = -math.inf
+        self._paired_pose_s = -math.inf
 
     @property
     def config(self) -> DRPConfig:
@@ -170,6 +187,13 @@ class DRPEstimator:
         self._pose = None
         self._applied_s = -math.inf
         self._pending.clear()
+        self.reset_calibration()
+
+    def reset_calibration(self) -> None:
+        """Forget the learned box ratio (a new diver, or a clock fault)."""
+        if self.calibration is not None:
+            self.calibration.reset()
+        self._paired_box_s = self._paired_pose_s = -math.inf
 
     # -- input ---------------------------------------------------------------------------
     def observe(
@@ -308,9 +332,11 @@ class DRPEstimator:
         if pose is not None and not is_fresh(pose.timestamp_s, t, timeout_s, inclusive):
             pose = None
         cfg = self._config
+        box_pd, calibrated = (None, False) if box is None else self._box_pd(box, pose)
         if pose is not None:
             w, h = pose.image_width_px, pose.image_height_px
             pd = pseudo_distance(pose.width_px, w, cfg.pose_target_ratio)  # eq. 1
+            pose_pd: float | None = pd
             pd_source = DRPSource.POSE
             if box is not None and self._mean_target:
                 bx, by = box.box.center_px
@@ -325,9 +351,9 @@ class DRPEstimator:
                 target_source = DRPSource.POSE
             observed = pose.timestamp_s if box is None else max(pose.timestamp_s, box.timestamp_s)
             track = pose.track_id
-        elif box is not None:
+        elif box is not None and box_pd is not None:
             w, h = box.image_width_px, box.image_height_px
-            pd = pseudo_distance(box.box.width_px, w, cfg.box_target_ratio)  # eq. 1
+            pd, pose_pd = box_pd, None  # eq. 1
             pd_source = DRPSource.BOX
             tx, ty = box.box.center_px
             target_source = DRPSource.BOX
@@ -337,4 +363,31 @@ class DRPEstimator:
             return None
         if self._truncate:  # whole pixels, towards zero, as int() in the released node
             tx, ty = float(int(tx)), float(int(ty))
-        return DRP(t, observed, tx, ty, pd, target_source, pd_source, w, h, track)
+        comps = PDComponents(
+            box_pd, None if box is None else box.timestamp_s,
+            pose_pd, None if pose is None else pose.timestamp_s, calibrated,
+        )
+        return DRP(t, observed, tx, ty, pd, target_source, pd_source, w, h, track, comps)
+
+    def _box_pd(
+        self, box: _BoxObservation, pose: _PoseObservation | None
+    ) -> tuple[float, bool]:
+        """Eq. 1 for the box, with the ratio learned online when calibrated (and whether).
+
+        A fresh box and pose stamped within ``max_pair_dt_s``, neither used in a pair
+        before, are handed to the calibration first.
+        """
+        ratio = self._config.box_target_ratio
+        cal = self.calibration
+        if cal is None:
+            return pseudo_distance(box.box.width_px, box.image_width_px, ratio), False
+        if (pose is not None and abs(box.timestamp_s - pose.timestamp_s) <= self._max_pair_dt_s
+                and box.timestamp_s > self._paired_box_s
+                and pose.timestamp_s > self._paired_pose_s):
+            self._paired_box_s, self._paired_pose_s = box.timestamp_s, pose.timestamp_s
+            cal.add_pair(box.box.width_px / box.image_width_px,
+                         pose.width_px / pose.image_width_px)
+        learned = cal.box_target_ratio(self._config.pose_target_ratio)
+        if learned is None:
+            return pseudo_distance(box.box.width_px, box.image_width_px, ratio), False
+        return pseudo_distance(box.box.width_px, box.image_width_px, learned), True

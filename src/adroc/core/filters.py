@@ -1,21 +1,39 @@
-"""Filters between the raw DRP and its consumers (seam for the paper's Bayesian filter).
+"""Filters between the raw DRP and its consumers (the paper's planned Bayesian filter).
 
-A filter takes each raw DRP and returns the DRP the state machine and the
-controller see.  :class:`PassThrough` is the paper's behaviour.
+A filter is called on every DRP tick with the raw DRP (None when the estimator has
+nothing fresh), the tick's time and the command the vehicle was last given, and
+returns the DRP the state machine and the controller see (or None).
+
+* :class:`PassThrough` is the paper's behaviour: the raw DRP, unchanged.
+* :class:`KalmanDRPFilter` (``filter.kind = "kalman"``): on each of three axes -- the
+  target's x and y as fractions of the image, and the PD -- a constant-velocity Kalman
+  filter (position and rate), with the last command as control input.  The axes are
+  independent in the model (each measurement observes one axis, the process noise is
+  per axis), so three 2-state filters are exactly the block-diagonal 6-state filter.
+  It fuses the box PD and the pose PD, each with its own noise, gates each measurement
+  with a chi-square test, predicts through dropouts for at most ``max_predict_s`` and
+  reports its standard deviations on every DRP it emits.
 """
 
 from __future__ import annotations
 
+import math
+from dataclasses import replace
+from statistics import NormalDist
 from typing import Protocol
 
-from adroc.types import DRP
+from adroc.config import FilterConfig
+from adroc.types import DRP, Command, DRPSource, DRPUncertainty, RejectionCounter
 
 
 class DRPFilter(Protocol):
     """Turns raw DRPs into filtered ones."""
 
-    def update(self, drp: DRP) -> DRP:
-        """Take a raw DRP, return the filtered one."""
+    def update(self, drp: DRP | None, t: float, command: Command) -> DRP | None:
+        """Take the raw DRP at DRP tick ``t`` [s] (None: nothing fresh), return the filtered one.
+
+        ``command`` is the command the vehicle was last given (the control input).
+        """
         ...
 
     def reset(self) -> None:
@@ -26,9 +44,234 @@ class DRPFilter(Protocol):
 class PassThrough:
     """No filtering: the paper's ADROC."""
 
-    def update(self, drp: DRP) -> DRP:
+    def update(self, drp: DRP | None, t: float, command: Command) -> DRP | None:
         """Return ``drp`` unchanged."""
         return drp
 
     def reset(self) -> None:
         """Nothing to forget."""
+
+
+def chi2_quantile(probability: float, dof: int) -> float:
+    """The chi-square quantile for 1 or 2 degrees of freedom (closed forms)."""
+    if dof == 1:
+        z = NormalDist().inv_cdf(0.5 + 0.5 * probability)
+        return z * z
+    if dof == 2:
+        return -2.0 * math.log(1.0 - probability)
+    raise ValueError(f"dof must be 1 or 2, got {dof!r}")
+
+
+class Axis:
+    """One constant-velocity Kalman filter: position ``p``, rate ``v``, covariance ``P``.
+
+    The model over a step ``dt`` with control rate ``b`` (the command's effect on ``p``
+    per second): ``p += (v + b) * dt``, ``v`` unchanged, plus white-acceleration noise
+    of density ``q``: ``Q = q * [[dt^3/3, dt^2/2], [dt^2/2, dt]]``.
+    """
+
+    __slots__ = ("p", "v", "p00", "p01", "p11")
+
+    def __init__(self, p: float, variance: float, rate_variance: float) -> None:
+        self.p = p
+        self.v = 0.0
+        self.p00 = variance
+        self.p01 = 0.0
+        self.p11 = rate_variance
+
+    def predict(self, dt: float, q: float, b: float = 0.0) -> None:
+        """Advance ``dt`` [s] (>= 0) with noise density ``q`` and control rate ``b``."""
+        if dt <= 0.0:
+            return
+        p00, p01, p11 = self.p00, self.p01, self.p11
+        self.p += (self.v + b) * dt
+        dt2 = dt * dt
+        self.p00 = p00 + 2.0 * dt * p01 + dt2 * p11 + q * dt2 * dt / 3.0
+        self.p01 = p01 + dt * p11 + q * dt2 / 2.0
+        self.p11 = p11 + q * dt
+
+    def innovation(self, z: float, r: float) -> tuple[float, float]:
+        """The innovation ``z - p`` and its variance for a measurement of variance ``r``."""
+        return z - self.p, self.p00 + r
+
+    def correct(self, y: float, s: float) -> None:
+        """Apply an innovation ``y`` of variance ``s`` (from :meth:`innovation`)."""
+        k0, k1 = self.p00 / s, self.p01 / s
+        self.p += k0 * y
+        self.v += k1 * y
+        p00, p01 = self.p00, self.p01
+        self.p00 = p00 - k0 * p00
+        self.p01 = p01 - k0 * p01
+        self.p11 = self.p11 - k1 * p01
+
+    @property
+    def std(self) -> float:
+        """Standard deviation of ``p``."""
+        return math.sqrt(max(self.p00, 0.0))
+
+
+class KalmanDRPFilter:
+    """The DRP Kalman filter of ``filter.kind = "kalman"`` (see the module docstring).
+
+    Parameters
+    ----------
+    config
+        The ``filter`` section of the configuration.
+    """
+
+    def __init__(self, config: FilterConfig) -> None:
+        self.config = config
+        self._gate1 = chi2_quantile(config.gate_probability, 1)
+        self._gate2 = chi2_quantile(config.gate_probability, 2)
+        self.rejections = RejectionCounter()
+        """Measurements gated as outliers, by kind, and restarts after a run of them."""
+        self.x: Axis | None = None
+        self.y: Axis | None = None
+        self.pd: Axis | None = None
+        self._t = -math.inf
+        self._last_obs_s = -math.inf
+        self._box_s = -math.inf
+        self._pose_s = -math.inf
+        self._in_a_row = 0
+        self._pd_source = DRPSource.BOX
+        self._last: DRP | None = None
+
+    def reset(self) -> None:
+        """Forget the state (counters are kept)."""
+        self.x = self.y = self.pd = None
+        self._t = self._last_obs_s = self._box_s = self._pose_s = -math.inf
+        self._in_a_row = 0
+        self._last = None
+
+    # -- the steps ---------------------------------------------------------------------
+    def _start(self, drp: DRP) -> None:
+        c = self.config
+        rv = c.initial_rate_std**2
+        self.x = Axis(drp.target_x_px / drp.image_width_px, c.target_noise**2, rv)
+        self.y = Axis(drp.target_y_px / drp.image_height_px, c.target_noise**2, rv)
+        pose = drp.pd_source is DRPSource.POSE
+        r = c.pose_pd_noise if pose else c.box_pd_noise
+        self.pd = Axis(drp.pseudo_distance, r * r, rv)
+        self._pd_source = drp.pd_source
+        self._in_a_row = 0
+        comps = drp.components
+        self._box_s = -math.inf if comps is None or comps.box_observed_at_s is None \
+            else comps.box_observed_at_s
+        self._pose_s = -math.inf if comps is None or comps.pose_observed_at_s is None \
+            else comps.pose_observed_at_s
+
+    def _predict(self, t: float, command: Command) -> None:
+        assert self.x is not None and self.y is not None and self.pd is not None
+        dt = t - self._t
+        if dt <= 0.0:
+            return
+        c = self.config
+        qt, qp = c.target_accel_noise**2, c.pd_accel_noise**2
+        self.x.predict(dt, qt, -c.yaw_per_command * command.yaw)
+        self.y.predict(dt, qt, c.pitch_per_command * command.pitch)
+        pd = self.pd.p
+        self.pd.predict(dt, qp, c.surge_per_command * command.surge * pd * pd)
+        self._t = t
+
+    def _gated(self, d2: float, gate: float, reason: str) -> bool:
+        if d2 <= gate:
+            return False
+        self.rejections.add(reason)
+        self._in_a_row += 1
+        return True
+
+    def _measure(self, drp: DRP) -> None:
+        """Fuse the new parts of ``drp``: the target point, then each new PD."""
+        assert self.x is not None and self.y is not None and self.pd is not None
+        c = self.config
+        rt = c.target_noise**2
+        yx, sx = self.x.innovation(drp.target_x_px / drp.image_width_px, rt)
+        yy, sy = self.y.innovation(drp.target_y_px / drp.image_height_px, rt)
+        if not self._gated(yx * yx / sx + yy * yy / sy, self._gate2, "target_gated"):
+            self.x.correct(yx, sx)
+            self.y.correct(yy, sy)
+            self._in_a_row = 0
+        comps = drp.components
+        if comps is None:  # a raw DRP without components: its PD, from its source
+            pose = drp.pd_source is DRPSource.POSE
+            self._fuse_pd(drp.pseudo_distance, c.pose_pd_noise if pose else c.box_pd_noise,
+                          drp.pd_source)
+            return
+        if comps.box_pd is not None and comps.box_observed_at_s is not None \
+                and comps.box_observed_at_s > self._box_s:
+            self._box_s = comps.box_observed_at_s
+            self._fuse_pd(comps.box_pd, c.box_pd_noise, DRPSource.BOX)
+        if comps.pose_pd is not None and comps.pose_observed_at_s is not None \
+                and comps.pose_observed_at_s > self._pose_s:
+            self._pose_s = comps.pose_observed_at_s
+            self._fuse_pd(comps.pose_pd, c.pose_pd_noise, DRPSource.POSE)
+
+    def _fuse_pd(self, z: float, noise: float, source: DRPSource) -> None:
+        assert self.pd is not None
+        y, s = self.pd.innovation(z, noise * noise)
+        if self._gated(y * y / s, self._gate1, f"{source.value}_pd_gated"):
+            return
+        self.pd.correct(y, s)
+        self._pd_source = source
+        self._in_a_row = 0
+
+    def update(self, drp: DRP | None, t: float, command: Command) -> DRP | None:
+        """Predict to ``t`` with ``command``, fuse ``drp`` if it is new; the filtered DRP.
+
+        A raw DRP made from the same observations as the last one adds nothing: the
+        filter then emits its prediction (``predicted = True``), as it does when there
+        is no raw DRP at all, until ``max_predict_s`` after the last observation; after
+        that it emits nothing (None).
+        """
+        if self.x is None:
+            if drp is None:
+                return None
+            self._start(drp)
+            self._t = t
+            self._last_obs_s = drp.observed_at_s
+            self._last = drp
+            return self._emit(drp, t, predicted=False)
+        self._predict(t, command)
+        new = drp is not None and drp.observed_at_s > self._last_obs_s
+        if new:
+            assert drp is not None
+            self._measure(drp)
+            if self._in_a_row >= self.config.max_rejections:
+                self.rejections.add("filter_restarted")
+                self._start(drp)
+            self._last_obs_s = drp.observed_at_s
+            self._last = drp
+            return self._emit(drp, t, predicted=False)
+        if t - self._last_obs_s > self.config.max_predict_s or self._last is None:
+            return None
+        return self._emit(self._last, t, predicted=True)
+
+    def _emit(self, basis: DRP, t: float, predicted: bool) -> DRP:
+        assert self.x is not None and self.y is not None and self.pd is not None
+        w, h = basis.image_width_px, basis.image_height_px
+        unc = DRPUncertainty(self.x.std * w, self.y.std * h, self.pd.std)
+        return replace(
+            basis,
+            timestamp_s=t,
+            target_x_px=self.x.p * w,
+            target_y_px=self.y.p * h,
+            pseudo_distance=self.pd.p,
+            pd_source=self._pd_source,
+            predicted=predicted,
+            uncertainty=unc,
+        )
+
+    @property
+    def uncertainty(self) -> DRPUncertainty | None:
+        """The standard deviations of the last emitted DRP (None before the first)."""
+        if self.x is None or self.y is None or self.pd is None or self._last is None:
+            return None
+        w, h = self._last.image_width_px, self._last.image_height_px
+        return DRPUncertainty(self.x.std * w, self.y.std * h, self.pd.std)
+
+
+def make_drp_filter(config: FilterConfig) -> DRPFilter:
+    """Build the filter ``config.kind`` names."""
+    if config.kind == "kalman":
+        return KalmanDRPFilter(config)
+    return PassThrough()

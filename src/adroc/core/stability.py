@@ -8,6 +8,11 @@ the DRPs seen while in APPROACH.
   symmetric about the setpoint averages to ~0 and passes as stable.
 * ``window``: *every* error over the last ``window_s`` seconds under
   tolerance, with at least N DRPs in the window; an oscillation does not pass.
+* ``filtered`` (needs ``filter.kind = "kalman"``): the *filtered* errors inside the
+  band for a whole ``window_s`` of time, with hysteresis (entered inside the
+  tolerances, left only outside ``exit_scale`` times them), and the filter's standard
+  deviations under ``max_std_*``; with ``require_calibrated_box`` a PD from an
+  uncalibrated box restarts the window.
 """
 
 from __future__ import annotations
@@ -17,7 +22,7 @@ from collections.abc import Callable
 from typing import Protocol
 
 from adroc.config import StabilityConfig
-from adroc.types import DRP
+from adroc.types import DRP, DRPSource
 
 
 class StabilityPolicy(Protocol):
@@ -111,9 +116,62 @@ class WindowPolicy:
         )
 
 
+class FilteredPolicy:
+    """A whole window of time in the band (with hysteresis), and a confident filter."""
+
+    def __init__(self, config: StabilityConfig) -> None:
+        self.config = config
+        c = config
+        self._enter = (c.tolerance_x, c.tolerance_y, c.tolerance_pd)
+        self._exit = tuple(tol * c.exit_scale for tol in self._enter)
+        self._since: float | None = None  # when the band was entered (None: outside)
+        self._count = 0
+        self._confident = False
+
+    def add(self, drp: DRP) -> None:
+        """Judge one filtered DRP: it enters, keeps or leaves the band."""
+        c = self.config
+        ex, ey, epd = abs(drp.error_yaw), abs(drp.error_pitch), abs(drp.error_forward)
+        u = drp.uncertainty
+        self._confident = (
+            u is not None
+            and u.target_x_std_px < c.max_std_x * drp.image_width_px
+            and u.target_y_std_px < c.max_std_y * drp.image_height_px
+            and u.pd_std < c.max_std_pd
+        )
+        comps = drp.components
+        uncalibrated_box = (
+            c.require_calibrated_box
+            and drp.pd_source is DRPSource.BOX
+            and not (comps is not None and comps.box_calibrated)
+        )
+        band = self._exit if self._since is not None else self._enter
+        if uncalibrated_box or not (ex < band[0] and ey < band[1] and epd < band[2]):
+            self._since, self._count = None, 0
+            return
+        if self._since is None:
+            self._since = drp.timestamp_s
+        self._count += 1
+
+    def clear(self) -> None:
+        """Forget the history: outside the band."""
+        self._since, self._count, self._confident = None, 0, False
+
+    def is_stable(self, t: float) -> bool:
+        """In the band for ``window_s`` with ``samples`` DRPs, and the filter confident."""
+        c = self.config
+        return (
+            self._since is not None
+            and t - self._since >= c.window_s
+            and self._count >= c.samples
+            and self._confident
+        )
+
+
 STABILITY_POLICIES: dict[str, Callable[[StabilityConfig], StabilityPolicy]] = {
     "mean_error": MeanErrorPolicy,
     "window": WindowPolicy,
+    "filtered": FilteredPolicy,
 }
 
 
