@@ -132,7 +132,7 @@ class KalmanDRPFilter:
         self._last_obs_s = -math.inf
         self._box_s = -math.inf
         self._pose_s = -math.inf
-        self._in_a_row = 0
+        self._runs = {"target": 0, "box_pd": 0, "pose_pd": 0}  # rejections in a row, by kind
         self._pd_source = DRPSource.BOX
         self._last: DRP | None = None
 
@@ -140,7 +140,7 @@ class KalmanDRPFilter:
         """Forget the state (counters are kept)."""
         self.x = self.y = self.pd = None
         self._t = self._last_obs_s = self._box_s = self._pose_s = -math.inf
-        self._in_a_row = 0
+        self._runs = dict.fromkeys(self._runs, 0)
         self._last = None
 
     # -- the steps ---------------------------------------------------------------------
@@ -153,7 +153,7 @@ class KalmanDRPFilter:
         r = c.pose_pd_noise if pose else c.box_pd_noise
         self.pd = Axis(drp.pseudo_distance, r * r, rv)
         self._pd_source = drp.pd_source
-        self._in_a_row = 0
+        self._runs = dict.fromkeys(self._runs, 0)
         comps = drp.components
         self._box_s = -math.inf if comps is None or comps.box_observed_at_s is None \
             else comps.box_observed_at_s
@@ -173,11 +173,13 @@ class KalmanDRPFilter:
         self.pd.predict(dt, qp, c.surge_per_command * command.surge * pd * pd)
         self._t = t
 
-    def _gated(self, d2: float, gate: float, reason: str) -> bool:
+    def _gated(self, d2: float, gate: float, kind: str) -> bool:
+        """Whether a measurement of squared Mahalanobis distance ``d2`` is an outlier."""
         if d2 <= gate:
+            self._runs[kind] = 0
             return False
-        self.rejections.add(reason)
-        self._in_a_row += 1
+        self.rejections.add(f"{kind}_gated")
+        self._runs[kind] += 1
         return True
 
     def _measure(self, drp: DRP) -> None:
@@ -187,10 +189,9 @@ class KalmanDRPFilter:
         rt = c.target_noise**2
         yx, sx = self.x.innovation(drp.target_x_px / drp.image_width_px, rt)
         yy, sy = self.y.innovation(drp.target_y_px / drp.image_height_px, rt)
-        if not self._gated(yx * yx / sx + yy * yy / sy, self._gate2, "target_gated"):
+        if not self._gated(yx * yx / sx + yy * yy / sy, self._gate2, "target"):
             self.x.correct(yx, sx)
             self.y.correct(yy, sy)
-            self._in_a_row = 0
         comps = drp.components
         if comps is None:  # a raw DRP without components: its PD, from its source
             pose = drp.pd_source is DRPSource.POSE
@@ -209,11 +210,10 @@ class KalmanDRPFilter:
     def _fuse_pd(self, z: float, noise: float, source: DRPSource) -> None:
         assert self.pd is not None
         y, s = self.pd.innovation(z, noise * noise)
-        if self._gated(y * y / s, self._gate1, f"{source.value}_pd_gated"):
+        if self._gated(y * y / s, self._gate1, f"{source.value}_pd"):
             return
         self.pd.correct(y, s)
         self._pd_source = source
-        self._in_a_row = 0
 
     def update(self, drp: DRP | None, t: float, command: Command) -> DRP | None:
         """Predict to ``t`` with ``command``, fuse ``drp`` if it is new; the filtered DRP.
@@ -236,7 +236,7 @@ class KalmanDRPFilter:
         if new:
             assert drp is not None
             self._measure(drp)
-            if self._in_a_row >= self.config.max_rejections:
+            if max(self._runs.values()) >= self.config.max_rejections:
                 self.rejections.add("filter_restarted")
                 self._start(drp)
             self._last_obs_s = drp.observed_at_s

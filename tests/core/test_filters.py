@@ -1,0 +1,220 @@
+"""The Kalman DRP filter (issue 15, item 1) against a reference Kalman filter and on dropouts."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from adroc import Adroc
+from adroc.config import FilterConfig
+from adroc.core.filters import Axis, KalmanDRPFilter, PassThrough, chi2_quantile
+from adroc.errors import ConfigError
+from adroc.types import DRP, Command, DRPSource, PDComponents
+
+from conftest import H, W, frame, shoulders
+
+DT = 0.05
+CFG = FilterConfig(
+    kind="kalman", target_noise=0.02, pose_pd_noise=0.05, box_pd_noise=0.08,
+    target_accel_noise=0.4, pd_accel_noise=0.2, initial_rate_std=0.3,
+    gate_probability=1.0 - 1e-12, max_predict_s=0.5,
+)
+
+
+def raw(t: float, x: float, y: float, pd: float, source: DRPSource = DRPSource.POSE) -> DRP:
+    """A raw DRP observed at ``t``: target (x, y) as fractions of the image, its PD."""
+    return DRP(t, t, x * W, y * H, pd, source, source, W, H)
+
+
+def q_matrix(q: float, dt: float) -> np.ndarray:
+    return q * np.array([[dt**3 / 3, dt**2 / 2], [dt**2 / 2, dt]])
+
+
+class ReferenceKF:
+    """A textbook 6-state Kalman filter in numpy: (x, vx, y, vy, pd, vpd), measured x, y, pd."""
+
+    def __init__(self, cfg: FilterConfig, z0: np.ndarray) -> None:
+        rt, rp, rv = cfg.target_noise**2, cfg.pose_pd_noise**2, cfg.initial_rate_std**2
+        self.s = np.array([z0[0], 0.0, z0[1], 0.0, z0[2], 0.0])
+        self.P = np.diag([rt, rv, rt, rv, rp, rv])
+        self.R = np.diag([rt, rt, rp])
+        self.H = np.zeros((3, 6))
+        self.H[0, 0] = self.H[1, 2] = self.H[2, 4] = 1.0
+        self.qt, self.qp = cfg.target_accel_noise**2, cfg.pd_accel_noise**2
+
+    def step(self, dt: float, z: np.ndarray) -> None:
+        f1 = np.array([[1.0, dt], [0.0, 1.0]])
+        F = np.kron(np.eye(3), f1)
+        Q = np.zeros((6, 6))
+        Q[0:2, 0:2] = Q[2:4, 2:4] = q_matrix(self.qt, dt)
+        Q[4:6, 4:6] = q_matrix(self.qp, dt)
+        self.s = F @ self.s
+        self.P = F @ self.P @ F.T + Q
+        S = self.H @ self.P @ self.H.T + self.R
+        K = self.P @ self.H.T @ np.linalg.inv(S)
+        self.s = self.s + K @ (z - self.H @ self.s)
+        self.P = (np.eye(6) - K @ self.H) @ self.P
+
+
+def simulate_cv(rng: np.random.Generator, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """Truth (n, 3) of a white-acceleration constant-velocity target and its noisy measurements."""
+    truth = np.zeros((n, 3))
+    state = np.array([[0.5, 0.1], [0.5, -0.05], [0.6, 0.05]])  # (position, rate) per axis
+    chol_t = np.linalg.cholesky(q_matrix(CFG.target_accel_noise**2, DT))
+    chol_p = np.linalg.cholesky(q_matrix(CFG.pd_accel_noise**2, DT))
+    f1 = np.array([[1.0, DT], [0.0, 1.0]])
+    for k in range(n):
+        if k:
+            for axis, chol in ((0, chol_t), (1, chol_t), (2, chol_p)):
+                state[axis] = f1 @ state[axis] + chol @ rng.standard_normal(2)
+        truth[k] = state[:, 0]
+    noise = np.array([CFG.target_noise, CFG.target_noise, CFG.pose_pd_noise])
+    return truth, truth + rng.standard_normal((n, 3)) * noise
+
+
+def test_filter_equals_a_reference_kalman_filter_on_a_constant_velocity_target() -> None:
+    rng = np.random.default_rng(7)
+    _, z = simulate_cv(rng, 80)
+    kf = KalmanDRPFilter(CFG)
+    ref = ReferenceKF(CFG, z[0])
+    for k in range(80):
+        t = k * DT
+        out = kf.update(raw(t, *z[k]), t, Command.zero())
+        if k:
+            ref.step(DT, z[k])
+        assert out is not None and not out.predicted
+        assert out.target_x_px / W == pytest.approx(ref.s[0], abs=1e-9)
+        assert out.target_y_px / H == pytest.approx(ref.s[2], abs=1e-9)
+        assert out.pseudo_distance == pytest.approx(ref.s[4], abs=1e-9)
+        assert kf.x is not None and kf.y is not None and kf.pd is not None
+        for axis, i in ((kf.x, 0), (kf.y, 2), (kf.pd, 4)):
+            assert axis.v == pytest.approx(ref.s[i + 1], abs=1e-9)
+            assert (axis.p00, axis.p01, axis.p11) == pytest.approx(
+                (ref.P[i, i], ref.P[i, i + 1], ref.P[i + 1, i + 1]), abs=1e-9)
+        assert out.uncertainty is not None
+        assert out.uncertainty.pd_std == pytest.approx(math.sqrt(ref.P[4, 4]), abs=1e-9)
+    assert kf.rejections.total == 0
+
+
+def test_filter_error_variance_matches_its_reported_covariance_over_many_seeds() -> None:
+    runs, n = 300, 40
+    nees = np.zeros((runs, 3))
+    for seed in range(runs):
+        truth, z = simulate_cv(np.random.default_rng(1000 + seed), n)
+        kf = KalmanDRPFilter(CFG)
+        for k in range(n):
+            out = kf.update(raw(k * DT, *z[k]), k * DT, Command.zero())
+        assert out is not None and out.uncertainty is not None
+        u = out.uncertainty
+        err = np.array([out.target_x_px / W, out.target_y_px / H, out.pseudo_distance]) - truth[-1]
+        std = np.array([u.target_x_std_px / W, u.target_y_std_px / H, u.pd_std])
+        nees[seed] = (err / std) ** 2
+    # Each normalised squared error is chi-square(1): mean 1, std of the mean sqrt(2 / runs).
+    bound = 4.0 * math.sqrt(2.0 / runs)
+    assert np.all(np.abs(nees.mean(axis=0) - 1.0) < bound), nees.mean(axis=0)
+
+
+def test_a_planted_pd_outlier_is_gated_and_counted() -> None:
+    kf = KalmanDRPFilter(FilterConfig(kind="kalman"))
+    for k in range(20):
+        kf.update(raw(k * DT, 0.5, 0.5, 0.8), k * DT, Command.zero())
+    out = kf.update(raw(20 * DT, 0.5, 0.5, 1.6), 20 * DT, Command.zero())
+    assert kf.rejections.counts == {"pose_pd_gated": 1}
+    assert out is not None and out.pseudo_distance == pytest.approx(0.8, abs=0.01)
+
+
+def test_a_run_of_outliers_restarts_the_filter_from_the_new_measurement() -> None:
+    cfg = FilterConfig(kind="kalman", max_rejections=3)
+    kf = KalmanDRPFilter(cfg)
+    for k in range(20):
+        kf.update(raw(k * DT, 0.5, 0.5, 0.8), k * DT, Command.zero())
+    for k in range(20, 23):
+        out = kf.update(raw(k * DT, 0.1, 0.5, 0.8), k * DT, Command.zero())
+    assert kf.rejections.counts == {"target_gated": 3, "filter_restarted": 1}
+    assert out is not None and out.target_x_px == pytest.approx(0.1 * W)
+
+
+def test_prediction_bridges_a_dropout_and_stops_after_max_predict_s() -> None:
+    kf = KalmanDRPFilter(CFG)
+    for k in range(40):  # the target moves right at 0.2 image widths per second
+        t = k * DT
+        kf.update(raw(t, 0.3 + 0.2 * t, 0.5, 1.0), t, Command.zero())
+    last_obs = 39 * DT
+    stale = raw(last_obs, 0.3 + 0.2 * last_obs, 0.5, 1.0)  # re-estimated from the same frame
+    for k in range(40, 60):
+        t = k * DT
+        out = kf.update(stale if k % 2 else None, t, Command.zero())
+        if t - last_obs <= CFG.max_predict_s + 1e-12:
+            assert out is not None and out.predicted
+            assert out.observed_at_s == last_obs and out.timestamp_s == t
+            assert out.target_x_px / W == pytest.approx(0.3 + 0.2 * t, abs=0.01)
+        else:
+            assert out is None
+    resumed = kf.update(raw(3.0, 0.9, 0.5, 1.0), 3.0, Command.zero())
+    assert resumed is not None and not resumed.predicted
+
+
+def test_the_command_is_the_filters_control_input() -> None:
+    kf = KalmanDRPFilter(FilterConfig(kind="kalman", yaw_per_command=0.5, surge_per_command=0.4))
+    first = raw(0.0, 0.5, 0.5, 0.5)
+    kf.update(first, 0.0, Command.zero())
+    out = kf.update(first, 0.2, Command(surge=0.5, yaw=0.4))
+    assert out is not None and out.predicted
+    assert out.target_x_px / W == pytest.approx(0.5 - 0.5 * 0.4 * 0.2)  # yaw right: diver left
+    assert out.pseudo_distance == pytest.approx(0.5 + 0.4 * 0.5 * 0.25 * 0.2)  # PD^2 scaled
+
+
+def test_box_and_pose_pds_are_fused_each_with_its_own_noise() -> None:
+    cfg = FilterConfig(kind="kalman", box_pd_noise=0.1, pose_pd_noise=0.05,
+                       gate_probability=1.0 - 1e-12)
+    kf = KalmanDRPFilter(cfg)
+    kf.update(raw(0.0, 0.5, 0.5, 1.0), 0.0, Command.zero())
+    comps = PDComponents(0.9, 0.05, 1.1, 0.05)
+    drp = DRP(0.05, 0.05, 0.5 * W, 0.5 * H, 1.1, DRPSource.BOTH, DRPSource.POSE, W, H,
+              components=comps)
+    out = kf.update(drp, 0.05, Command.zero())
+    # The box PD with the box's noise, then the pose PD with the pose's.
+    ax = Axis(1.0, 0.05**2, 0.3**2)
+    ax.predict(0.05, cfg.pd_accel_noise**2)
+    for z, r in ((0.9, 0.1), (1.1, 0.05)):
+        ax.correct(*ax.innovation(z, r * r))
+    assert out is not None and out.pseudo_distance == pytest.approx(ax.p, abs=1e-12)
+    assert out.pseudo_distance > 1.0  # pulled harder by the less noisy pose
+    assert kf.pd is not None and kf.pd.p00 == pytest.approx(ax.p00, abs=1e-15)
+    assert kf.rejections.total == 0
+    again = kf.update(drp, 0.1, Command.zero())  # the same observations: nothing fused again
+    assert again is not None and again.predicted
+
+
+@given(p=st.floats(0.5, 0.999999))
+@settings(max_examples=30, deadline=None)
+def test_chi_square_quantiles_invert_the_distribution(p: float) -> None:
+    assert math.erf(math.sqrt(chi2_quantile(p, 1) / 2.0)) == pytest.approx(p, rel=1e-9)
+    assert 1.0 - math.exp(-chi2_quantile(p, 2) / 2.0) == pytest.approx(p, rel=1e-9)
+
+
+def test_adroc_builds_the_filter_from_the_config_and_exposes_its_uncertainty(paper) -> None:
+    plain = Adroc(paper)
+    assert isinstance(plain.drp_filter, PassThrough)
+    adroc = Adroc(paper.replace(**{"filter.kind": "kalman"}))
+    assert isinstance(adroc.drp_filter, KalmanDRPFilter)
+    for k in range(10):
+        t = 0.1 * k
+        adroc.observe(frame(t, poses=[shoulders(260, 200, 380, 200)]), t)
+        adroc.step(t)
+    u = adroc.drp_uncertainty
+    assert u is not None and 0.0 < u.pd_std < FilterConfig().pose_pd_noise
+    assert plain.drp_uncertainty is None
+
+
+def test_filter_config_rejects_bad_values() -> None:
+    with pytest.raises(ConfigError, match="filter.kind"):
+        FilterConfig(kind="particle")  # type: ignore[arg-type]
+    with pytest.raises(ConfigError, match="filter.gate_probability"):
+        FilterConfig(gate_probability=1.0)
+    with pytest.raises(ConfigError, match="filter.target_noise"):
+        FilterConfig(target_noise=0.0)
