@@ -218,8 +218,8 @@ class StabilityConfig:
     max_std_pd: float = 0.03
     """'filtered': likewise for the PD."""
     require_calibrated_box: bool = False
-    """'filtered': a DRP whose PD came from an uncalibrated box (see ``calibration``)
-    restarts the window, so no conclusion rests on it."""
+    """Every policy: a DRP whose PD came from an uncalibrated box (see ``calibration``)
+    clears the history (restarts the window), so no conclusion rests on it."""
     # --- /plus-filter ---
 
     def __post_init__(self) -> None:

@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 import pytest
+from conftest import H, W, frame, shoulders
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -14,8 +15,6 @@ from adroc.config import FilterConfig
 from adroc.core.filters import Axis, KalmanDRPFilter, PassThrough, chi2_quantile
 from adroc.errors import ConfigError
 from adroc.types import DRP, Command, DRPSource, PDComponents
-
-from conftest import H, W, frame, shoulders
 
 DT = 0.05
 CFG = FilterConfig(

@@ -45,6 +45,14 @@ def _errors(drp: DRP) -> tuple[float, float, float]:
     return (drp.error_yaw, drp.error_pitch, drp.error_forward)
 
 
+def uncalibrated_box(drp: DRP, config: StabilityConfig) -> bool:
+    """Whether ``require_calibrated_box`` forbids judging ``drp``: a PD from an uncalibrated box."""
+    if not config.require_calibrated_box or drp.pd_source is not DRPSource.BOX:
+        return False
+    comps = drp.components
+    return not (comps is not None and comps.box_calibrated)
+
+
 class MeanErrorPolicy:
     """|mean of signed errors| over the last ``samples`` DRPs under tolerance."""
 
@@ -55,9 +63,13 @@ class MeanErrorPolicy:
         self._y: deque[float] = deque(maxlen=config.samples)
         self._pd: deque[float] = deque(maxlen=config.samples)
         self._min_samples = config.samples if config.min_samples is None else config.min_samples
+        self._refuse_box = config.require_calibrated_box
 
     def add(self, drp: DRP) -> None:
-        """Record one DRP's errors."""
+        """Record one DRP's errors (an uncalibrated box's, when refused, clears the history)."""
+        if self._refuse_box and uncalibrated_box(drp, self.config):
+            self.clear()
+            return
         self._x.append(drp.error_yaw)
         self._y.append(drp.error_pitch)
         self._pd.append(drp.error_forward)
@@ -90,7 +102,10 @@ class WindowPolicy:
         self._first_t: float | None = None
 
     def add(self, drp: DRP) -> None:
-        """Record one DRP's errors with its time."""
+        """Record one DRP's errors with its time (an uncalibrated box's, when refused, clears)."""
+        if uncalibrated_box(drp, self.config):
+            self.clear()
+            return
         if self._first_t is None:
             self._first_t = drp.timestamp_s
         self._history.append((drp.timestamp_s, _errors(drp)))
@@ -139,14 +154,8 @@ class FilteredPolicy:
             and u.target_y_std_px < c.max_std_y * drp.image_height_px
             and u.pd_std < c.max_std_pd
         )
-        comps = drp.components
-        uncalibrated_box = (
-            c.require_calibrated_box
-            and drp.pd_source is DRPSource.BOX
-            and not (comps is not None and comps.box_calibrated)
-        )
         band = self._exit if self._since is not None else self._enter
-        if uncalibrated_box or not (ex < band[0] and ey < band[1] and epd < band[2]):
+        if uncalibrated_box(drp, c) or not (ex < band[0] and ey < band[1] and epd < band[2]):
             self._since, self._count = None, 0
             return
         if self._since is None:
