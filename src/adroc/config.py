@@ -210,13 +210,15 @@ class StabilityConfig:
     exit_scale: float = 1.5
     """'filtered': hysteresis; the band is entered inside the tolerances and left only
     outside ``exit_scale`` times them (>= 1)."""
-    max_std_x: float = 0.02
+    max_std_x: float = 0.04
     """'filtered': the filter's std of the target x, as a fraction of the image width,
     must be under this to conclude."""
-    max_std_y: float = 0.02
+    max_std_y: float = 0.04
     """'filtered': likewise for the target y (fraction of the image height)."""
-    max_std_pd: float = 0.03
-    """'filtered': likewise for the PD."""
+    max_std_pd: float = 0.05
+    """'filtered': likewise for the PD.  The defaults sit above the steady-state stds of
+    the default filter on 10 Hz pose frames (x 0.017-0.032, PD 0.034-0.046 after and
+    before an update), so they hold back a filter that has not converged or predicts."""
     require_calibrated_box: bool = False
     """Every policy: a DRP whose PD came from an uncalibrated box (see ``calibration``)
     clears the history (restarts the window), so no conclusion rests on it."""
