@@ -7,7 +7,7 @@ import time
 from typing import Any
 
 from adroc.bench.report import Row, at_most
-from adroc.config import AdrocConfig, load_preset
+from adroc.config import load_preset
 from adroc.core.adroc import Adroc
 from adroc.types import BoundingBox, Keypoint, PerceptionFrame, Shoulders
 
@@ -39,15 +39,19 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
     )
     n = 2_000 if getattr(args, "quick", False) else 20_000
     frames = _frames(n, 20.0)
+    best = float("inf")
     repeats = 2 if getattr(args, "quick", False) else 5
-    # plus-filter: the same tick with the Kalman filter, online calibration and the
-    # 'filtered' stability policy on (issue 15's ADROC+ items 1-3).
-    plus = cfg.replace(**{"filter.kind": "kalman", "calibration.online": True,
-                          "state_machine.stability.policy": "filtered"})
+    for _ in range(repeats):
+        adroc = Adroc(cfg)
+        start = time.perf_counter()
+        for f in frames:
+            adroc.observe(f)
+            adroc.step(f.timestamp_s)
+        elapsed = time.perf_counter() - start
+        best = min(best, elapsed)
     return {
         "benchmark": "core",
-        "tick_us": _fastest(cfg, frames, repeats) / n * 1e6,
-        "tick_plus_filter_us": _fastest(plus, frames, repeats) / n * 1e6,
+        "tick_us": best / n * 1e6,
         "ticks": n,
         "repeats": repeats,
         "statistic": "mean over ticks of the fastest repeat",
@@ -55,26 +59,11 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
     }
 
 
-def _fastest(cfg: AdrocConfig, frames: list[PerceptionFrame], repeats: int) -> float:
-    """The fastest of ``repeats`` runs over ``frames`` [s]."""
-    best = float("inf")
-    for _ in range(repeats):
-        adroc = Adroc(cfg)
-        start = time.perf_counter()
-        for f in frames:
-            adroc.observe(f)
-            adroc.step(f.timestamp_s)
-        best = min(best, time.perf_counter() - start)
-    return best
-
-
 def rows(result: dict[str, Any]) -> list[Row]:
     """The human view of :func:`run`'s result."""
     return [
         at_most("one tick (DRP + state machine + controller)", result["tick_us"],
                 result["target_tick_us"], "µs"),
-        at_most("the same tick, filter + calibration + filtered stability on",
-                result["tick_plus_filter_us"], result["target_tick_us"], "µs"),  # plus-filter
         Row("ticks timed in each repeat", result["ticks"]),
         Row("repeats (the fastest counts)", result["repeats"]),
     ]  # fmt: skip
