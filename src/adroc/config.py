@@ -365,18 +365,24 @@ class FilterConfig:
     """Process noise: white-acceleration density of the PD [1/s^2/sqrt(Hz)]."""
     initial_rate_std: float = 0.3
     """Std of the unknown rates when the filter (re)starts [1/s]."""
-    yaw_per_command: float = 0.5
-    """Image widths per second the target moves left per unit of yaw command."""
-    pitch_per_command: float = 0.3
-    """Image heights per second the target moves down per unit of pitch command."""
-    surge_per_command: float = 0.5
-    """PD per second gained per unit of surge, at PD = 1 (scaled by PD^2: PD is 1/distance)."""
+    yaw_per_command: float = 0.7
+    """Image widths per second the target moves left per unit of yaw command (assumption:
+    LoCO's 0.77 rad/s turn in place at full command over its 64° in-water field of view)."""
+    pitch_per_command: float = 0.0
+    """Image heights per second the target moves down per unit of pitch command (0: no
+    effect measurable per command in simulated approaches)."""
+    surge_per_command: float = 0.0
+    """PD per second gained per unit of surge, at PD = 1 (scaled by PD^2: PD is 1/distance);
+    0: surge acts through the vehicle's slow acceleration, which the PD rate state follows."""
     gate_probability: float = 0.999
     """Measurements outside this chi-square probability are rejected as outliers."""
     max_rejections: int = 5
     """After this many rejected measurements in a row the filter restarts from the next."""
     max_predict_s: float = 0.5
     """Without a new observation the filter predicts for at most this long [s]."""
+    restart_after_s: float = 1.0
+    """An observation more than this long after the previous one restarts the filter
+    from it [s]: after a long gap the old rates and covariance say nothing."""
 
     def __post_init__(self) -> None:
         check_choices(self, "filter")
@@ -390,6 +396,7 @@ class FilterConfig:
             raise ConfigError("filter.gate_probability must be < 1, got 1.0")
         check_int_in_range(self.max_rejections, "filter.max_rejections", 1, 10_000)
         check_in_range(self.max_predict_s, "filter.max_predict_s", 0.0, 10.0)
+        check_in_range(self.restart_after_s, "filter.restart_after_s", 0.0, 60.0, low_open=True)
 
 
 @dataclass(frozen=True)

@@ -157,6 +157,16 @@ def test_prediction_bridges_a_dropout_and_stops_after_max_predict_s() -> None:
     assert resumed is not None and not resumed.predicted
 
 
+def test_an_observation_after_a_long_gap_restarts_the_filter() -> None:
+    kf = KalmanDRPFilter(FilterConfig(kind="kalman", restart_after_s=1.0))
+    for k in range(20):  # moving right at 0.5 image widths per second
+        kf.update(raw(k * DT, 0.2 + 0.5 * k * DT, 0.5, 1.0), k * DT, Command.zero())
+    assert kf.x is not None and kf.x.v > 0.3
+    out = kf.update(raw(3.0, 0.4, 0.5, 0.7), 3.0, Command.zero())  # 2 s later: a fresh start
+    assert out is not None and out.target_x_px == pytest.approx(0.4 * W)
+    assert kf.x.v == 0.0 and out.pseudo_distance == pytest.approx(0.7)
+
+
 def test_the_command_is_the_filters_control_input() -> None:
     kf = KalmanDRPFilter(FilterConfig(kind="kalman", yaw_per_command=0.5, surge_per_command=0.4))
     first = raw(0.0, 0.5, 0.5, 0.5)

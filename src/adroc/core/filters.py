@@ -218,12 +218,15 @@ class KalmanDRPFilter:
     def update(self, drp: DRP | None, t: float, command: Command) -> DRP | None:
         """Predict to ``t`` with ``command``, fuse ``drp`` if it is new; the filtered DRP.
 
-        A raw DRP made from the same observations as the last one adds nothing: the
-        filter then emits its prediction (``predicted = True``), as it does when there
-        is no raw DRP at all, until ``max_predict_s`` after the last observation; after
-        that it emits nothing (None).
+        The first DRP, and one observed more than ``restart_after_s`` after the last,
+        (re)starts the filter.  A raw DRP made from the same observations as the last
+        one adds nothing: the filter then emits its prediction (``predicted = True``),
+        as it does when there is no raw DRP at all, until ``max_predict_s`` after the
+        last observation; after that it emits nothing (None).
         """
-        if self.x is None:
+        if self.x is None or (
+            drp is not None and drp.observed_at_s - self._last_obs_s > self.config.restart_after_s
+        ):
             if drp is None:
                 return None
             self._start(drp)
