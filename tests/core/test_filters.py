@@ -168,7 +168,8 @@ def test_an_observation_after_a_long_gap_restarts_the_filter() -> None:
 
 
 def test_the_command_is_the_filters_control_input() -> None:
-    kf = KalmanDRPFilter(FilterConfig(kind="kalman", yaw_per_command=0.5, surge_per_command=0.4))
+    kf = KalmanDRPFilter(FilterConfig(kind="kalman", yaw_per_command=0.5, surge_per_command=0.4,
+                                      max_predict_s=0.5))
     first = raw(0.0, 0.5, 0.5, 0.5)
     kf.update(first, 0.0, Command.zero())
     out = kf.update(first, 0.2, Command(surge=0.5, yaw=0.4))
@@ -179,7 +180,7 @@ def test_the_command_is_the_filters_control_input() -> None:
 
 def test_box_and_pose_pds_are_fused_each_with_its_own_noise() -> None:
     cfg = FilterConfig(kind="kalman", box_pd_noise=0.1, pose_pd_noise=0.05,
-                       gate_probability=1.0 - 1e-12)
+                       gate_probability=1.0 - 1e-12, max_predict_s=0.5)
     kf = KalmanDRPFilter(cfg)
     kf.update(raw(0.0, 0.5, 0.5, 1.0), 0.0, Command.zero())
     comps = PDComponents(0.9, 0.05, 1.1, 0.05)
