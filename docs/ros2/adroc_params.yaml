@@ -69,6 +69,11 @@ adroc:
         tolerance_pd: 0.1
         clear_on_transition: true
         distinct_observations: true
+        exit_scale: 1.5
+        max_std_x: 0.04
+        max_std_y: 0.04
+        max_std_pd: 0.05
+        require_calibrated_box: false
       search:
         behaviour: pulsed_yaw
         yaw: 0.2
@@ -127,3 +132,27 @@ adroc:
       command_timeout_s: 0.5
       perception_timeout_s: 1.0
       stall_timeout_s: 2.0
+    filter:
+      kind: none
+      target_noise: 0.02
+      box_pd_noise: 0.08
+      pose_pd_noise: 0.05
+      target_accel_noise: 0.5
+      pd_accel_noise: 0.3
+      initial_rate_std: 0.3
+      yaw_per_command: 0.7
+      pitch_per_command: 0.0
+      surge_per_command: 0.0
+      gate_probability: 0.999
+      max_rejections: 5
+      max_predict_s: 0.0
+      restart_after_s: 1.0
+    calibration:
+      online: false
+      min_pairs: 15
+      window: 60
+      max_pair_dt_s: 0.05
+      min_ratio: 0.8
+      max_ratio: 4.0
+      gate: 0.25
+      reset_on_lost: true
