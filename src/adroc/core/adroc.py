@@ -64,6 +64,13 @@ class Adroc:
         self.drp_filter: DRPFilter = (
             drp_filter if drp_filter is not None else make_drp_filter(config.filter)
         )
+        # Both PDs ride on each DRP only for a consumer that reads them.
+        self.estimator.with_components = (
+            drp_filter is not None
+            or config.filter.kind != "none"
+            or config.calibration.online
+            or config.state_machine.stability.require_calibrated_box
+        )
         self._cap = config.controller.speed_cap
         periods = [
             1.0 / config.drp.rate_hz,

@@ -146,6 +146,8 @@ class OnlineBoxCalibration:
         self._pairs: deque[float] = deque(maxlen=config.window)
         self._accepted = 0
         self._ratio: float | None = None
+        self._paired_box_s = -math.inf
+        self._paired_pose_s = -math.inf
         self.rejections = RejectionCounter()
         """Pairs rejected: ``pair_out_of_bounds``, ``pair_gated``."""
 
@@ -154,6 +156,7 @@ class OnlineBoxCalibration:
         self._pairs.clear()
         self._accepted = 0
         self._ratio = None
+        self._paired_box_s = self._paired_pose_s = -math.inf
 
     @property
     def ratio(self) -> float | None:
@@ -164,6 +167,19 @@ class OnlineBoxCalibration:
     def pairs(self) -> int:
         """Pairs accepted since the last reset."""
         return self._accepted
+
+    def offer(
+        self, box_s: float, box_fraction: float, pose_s: float, shoulder_fraction: float
+    ) -> None:
+        """Offer the newest box and pose (stamps [s], widths as fractions of the image).
+
+        They make a pair when stamped at most ``max_pair_dt_s`` apart and neither was
+        used in a pair before (the estimator offers the same observations on every tick).
+        """
+        if (abs(box_s - pose_s) <= self.config.max_pair_dt_s
+                and box_s > self._paired_box_s and pose_s > self._paired_pose_s):
+            self._paired_box_s, self._paired_pose_s = box_s, pose_s
+            self.add_pair(box_fraction, shoulder_fraction)
 
     def add_pair(self, box_fraction: float, shoulder_fraction: float) -> bool:
         """Take one paired frame: box and shoulder widths as fractions of the image width.

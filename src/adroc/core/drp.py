@@ -157,9 +157,9 @@ class DRPEstimator:
         """The online box calibration (``calibration.online``), else None."""
         if calibration is not None and calibration.online:
             self.calibration = OnlineBoxCalibration(calibration)
-        self._max_pair_dt_s = 0.0 if calibration is None else calibration.max_pair_dt_s
-        self._paired_box_s = -math.inf
-        self._paired_pose_s = -math.inf
+        self.with_components = True
+        """Attach both PDs to each DRP (``DRP.components``); a runner whose consumers do
+        not read them may switch this off (a few hundred nanoseconds an estimate)."""
 
     @property
     def config(self) -> DRPConfig:
@@ -193,7 +193,6 @@ class DRPEstimator:
         """Forget the learned box ratio (a new diver, or a clock fault)."""
         if self.calibration is not None:
             self.calibration.reset()
-        self._paired_box_s = self._paired_pose_s = -math.inf
 
     # -- input ---------------------------------------------------------------------------
     def observe(
@@ -332,7 +331,14 @@ class DRPEstimator:
         if pose is not None and not is_fresh(pose.timestamp_s, t, timeout_s, inclusive):
             pose = None
         cfg = self._config
-        box_pd, calibrated = (None, False) if box is None else self._box_pd(box, pose)
+        box_pd: float | None = None
+        calibrated = False
+        if box is not None:
+            if self.calibration is not None:
+                box_pd, calibrated = self._box_pd(box, pose)
+            elif pose is None or self.with_components:  # else not needed: the pose's PD wins
+                box_pd = pseudo_distance(box.box.width_px, box.image_width_px,
+                                         cfg.box_target_ratio)  # eq. 1
         if pose is not None:
             w, h = pose.image_width_px, pose.image_height_px
             pd = pseudo_distance(pose.width_px, w, cfg.pose_target_ratio)  # eq. 1
@@ -363,6 +369,8 @@ class DRPEstimator:
             return None
         if self._truncate:  # whole pixels, towards zero, as int() in the released node
             tx, ty = float(int(tx)), float(int(ty))
+        if not self.with_components:
+            return DRP(t, observed, tx, ty, pd, target_source, pd_source, w, h, track)
         comps = PDComponents(
             box_pd, None if box is None else box.timestamp_s,
             pose_pd, None if pose is None else pose.timestamp_s, calibrated,
@@ -372,22 +380,15 @@ class DRPEstimator:
     def _box_pd(
         self, box: _BoxObservation, pose: _PoseObservation | None
     ) -> tuple[float, bool]:
-        """Eq. 1 for the box, with the ratio learned online when calibrated (and whether).
+        """Eq. 1 for the box with the ratio learned online once calibrated (and whether).
 
-        A fresh box and pose stamped within ``max_pair_dt_s``, neither used in a pair
-        before, are handed to the calibration first.
+        The fresh box and pose are first offered to the calibration as a pair.
         """
-        ratio = self._config.box_target_ratio
         cal = self.calibration
-        if cal is None:
-            return pseudo_distance(box.box.width_px, box.image_width_px, ratio), False
-        if (pose is not None and abs(box.timestamp_s - pose.timestamp_s) <= self._max_pair_dt_s
-                and box.timestamp_s > self._paired_box_s
-                and pose.timestamp_s > self._paired_pose_s):
-            self._paired_box_s, self._paired_pose_s = box.timestamp_s, pose.timestamp_s
-            cal.add_pair(box.box.width_px / box.image_width_px,
-                         pose.width_px / pose.image_width_px)
+        assert cal is not None  # called only with a calibration
+        if pose is not None:
+            cal.offer(box.timestamp_s, box.box.width_px / box.image_width_px,
+                      pose.timestamp_s, pose.width_px / pose.image_width_px)
         learned = cal.box_target_ratio(self._config.pose_target_ratio)
-        if learned is None:
-            return pseudo_distance(box.box.width_px, box.image_width_px, ratio), False
-        return pseudo_distance(box.box.width_px, box.image_width_px, learned), True
+        ratio = self._config.box_target_ratio if learned is None else learned
+        return pseudo_distance(box.box.width_px, box.image_width_px, ratio), learned is not None

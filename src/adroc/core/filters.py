@@ -18,7 +18,6 @@ returns the DRP the state machine and the controller see (or None).
 from __future__ import annotations
 
 import math
-from dataclasses import replace
 from statistics import NormalDist
 from typing import Protocol
 
@@ -253,15 +252,10 @@ class KalmanDRPFilter:
         assert self.x is not None and self.y is not None and self.pd is not None
         w, h = basis.image_width_px, basis.image_height_px
         unc = DRPUncertainty(self.x.std * w, self.y.std * h, self.pd.std)
-        return replace(
-            basis,
-            timestamp_s=t,
-            target_x_px=self.x.p * w,
-            target_y_px=self.y.p * h,
-            pseudo_distance=self.pd.p,
-            pd_source=self._pd_source,
-            predicted=predicted,
-            uncertainty=unc,
+        return DRP(
+            t, basis.observed_at_s, self.x.p * w, self.y.p * h, self.pd.p,
+            basis.target_source, self._pd_source, w, h, basis.track_id,
+            basis.components, predicted, unc,
         )
 
     @property
