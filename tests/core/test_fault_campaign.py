@@ -26,6 +26,11 @@ from adroc.core.drp import as_time
 from adroc.types import BoundingBox, Command, Keypoint, PerceptionFrame, Shoulders
 
 PRESETS = {name: load_preset(name) for name in ("paper", "released-code")}
+PRESETS["paper+filter"] = load_preset("paper").replace(**{  # plus-filter: ADROC+ items 1-3
+    "filter.kind": "kalman", "filter.max_predict_s": 0.5, "calibration.online": True,
+    "state_machine.stability.policy": "filtered",
+    "state_machine.stability.require_calibrated_box": True,
+})
 CALL_BOUND_S = 1.0
 """Far above any real call (tens of microseconds): only a hang or a linear-in-jump loop fails."""
 
