@@ -382,8 +382,8 @@ class FilterConfig:
     """Without a new observation the filter predicts for at most this long [s] (0: it
     emits nothing new until the next observation, and the consumers hold the last DRP as
     in the paper).  Off by default because measured to hurt in the simulated pool: on
-    development seed 2 (243 trials) 95.5 % succeed without prediction and 87.2 % with
-    0.5 s, most of the difference in search failures (README, ADROC+)."""
+    development seed 2 (243 trials) 95.5 % succeed without prediction, 94.7 % with 0.15 s
+    and 87.2 % with 0.5 s, most of the difference in search failures (README, ADROC+)."""
     restart_after_s: float = 1.0
     """An observation more than this long after the previous one restarts the filter
     from it [s]: after a long gap the old rates and covariance say nothing."""
