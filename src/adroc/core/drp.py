@@ -21,8 +21,9 @@ import math
 from dataclasses import dataclass
 
 from adroc._validate import as_real
-from adroc.config import DRPConfig
+from adroc.config import CalibrationConfig, DRPConfig
 from adroc.config_targeting import TargetingConfig
+from adroc.core.calibration import OnlineBoxCalibration
 from adroc.core.drp_input import MAX_ABS_TIME_S as MAX_ABS_TIME_S
 from adroc.core.drp_input import as_time as as_time
 from adroc.core.drp_input import diver_boxes, image_size, is_empty, usable_shoulders
@@ -32,6 +33,7 @@ from adroc.types import (
     DRP,
     BoundingBox,
     DRPSource,
+    PDComponents,
     PerceptionFrame,
     RejectionCounter,
 )
@@ -139,6 +141,9 @@ class DRPEstimator:
         The ``targeting`` section.  With a policy other than ``"single"`` every diver is
         tracked (:attr:`targeting`) and the estimator uses the target's own box and
         shoulders only; the DRP then carries the target's track id.
+    calibration
+        With ``online = True``, the box PD uses a box/shoulder ratio learned online
+        (:class:`~adroc.core.calibration.OnlineBoxCalibration`) once it is calibrated.
     """
 
     def __init__(
@@ -146,6 +151,7 @@ class DRPEstimator:
         config: DRPConfig,
         max_pending_frames: int = 256,
         targeting: TargetingConfig | None = None,
+        calibration: CalibrationConfig | None = None,
     ) -> None:
         self._config = config
         self.targeting: DiverTargeting | None = None
@@ -168,6 +174,13 @@ class DRPEstimator:
         # Frames not yet due, in timestamp order (equal stamps in arrival order).
         self._pending: list[tuple[float, object, object]] = []
         self.frames_accepted = 0
+        self.calibration: OnlineBoxCalibration | None = None
+        """The online box calibration (``calibration.online``), else None."""
+        if calibration is not None and calibration.online:
+            self.calibration = OnlineBoxCalibration(calibration)
+        self.with_components = True
+        """Attach both PDs to each DRP (``DRP.components``); a runner whose consumers do
+        not read them may switch this off (a few hundred nanoseconds an estimate)."""
 
     @property
     def config(self) -> DRPConfig:
@@ -201,6 +214,12 @@ class DRPEstimator:
         self._pose = None
         self._applied_s = -math.inf
         self._pending.clear()
+        self.reset_calibration()
+
+    def reset_calibration(self) -> None:
+        """Forget the learned box ratio (a new diver, or a clock fault)."""
+        if self.calibration is not None:
+            self.calibration.reset()
 
     # -- input ---------------------------------------------------------------------------
     def observe(
@@ -373,9 +392,18 @@ class DRPEstimator:
         if pose is not None and not is_fresh(pose.timestamp_s, t, timeout_s, inclusive):
             pose = None
         cfg = self._config
+        box_pd: float | None = None
+        calibrated = False
+        if box is not None:
+            if self.calibration is not None:
+                box_pd, calibrated = self._box_pd(box, pose)
+            elif pose is None or self.with_components:  # else not needed: the pose's PD wins
+                box_pd = pseudo_distance(box.box.width_px, box.image_width_px,
+                                         cfg.box_target_ratio)  # eq. 1
         if pose is not None:
             w, h = pose.image_width_px, pose.image_height_px
             pd = pseudo_distance(pose.width_px, w, cfg.pose_target_ratio)  # eq. 1
+            pose_pd: float | None = pd
             pd_source = DRPSource.POSE
             if box is not None and self._mean_target:
                 bx, by = box.box.center_px
@@ -390,9 +418,9 @@ class DRPEstimator:
                 target_source = DRPSource.POSE
             observed = pose.timestamp_s if box is None else max(pose.timestamp_s, box.timestamp_s)
             track = pose.track_id
-        elif box is not None:
+        elif box is not None and box_pd is not None:
             w, h = box.image_width_px, box.image_height_px
-            pd = pseudo_distance(box.box.width_px, w, cfg.box_target_ratio)  # eq. 1
+            pd, pose_pd = box_pd, None  # eq. 1
             pd_source = DRPSource.BOX
             tx, ty = box.box.center_px
             target_source = DRPSource.BOX
@@ -402,4 +430,26 @@ class DRPEstimator:
             return None
         if self._truncate:  # whole pixels, towards zero, as int() in the released node
             tx, ty = float(int(tx)), float(int(ty))
-        return DRP(t, observed, tx, ty, pd, target_source, pd_source, w, h, track)
+        if not self.with_components:
+            return DRP(t, observed, tx, ty, pd, target_source, pd_source, w, h, track)
+        comps = PDComponents(
+            box_pd, None if box is None else box.timestamp_s,
+            pose_pd, None if pose is None else pose.timestamp_s, calibrated,
+        )
+        return DRP(t, observed, tx, ty, pd, target_source, pd_source, w, h, track, comps)
+
+    def _box_pd(
+        self, box: _BoxObservation, pose: _PoseObservation | None
+    ) -> tuple[float, bool]:
+        """Eq. 1 for the box with the ratio learned online once calibrated (and whether).
+
+        The fresh box and pose are first offered to the calibration as a pair.
+        """
+        cal = self.calibration
+        assert cal is not None  # called only with a calibration
+        if pose is not None:
+            cal.offer(box.timestamp_s, box.box.width_px / box.image_width_px,
+                      pose.timestamp_s, pose.width_px / pose.image_width_px)
+        learned = cal.box_target_ratio(self._config.pose_target_ratio)
+        ratio = self._config.box_target_ratio if learned is None else learned
+        return pseudo_distance(box.box.width_px, box.image_width_px, ratio), learned is not None
