@@ -28,6 +28,7 @@ from adroc._validate import (
     check_positive,
     short_repr,
 )
+from adroc.config_control import GainScheduleConfig, SurgeProfileConfig, YawFirstConfig
 from adroc.config_perception import DetectorConfig, PerceptionConfig, PoseConfig
 from adroc.config_vehicle_link import VehicleLinkConfig
 from adroc.errors import ConfigError
@@ -38,6 +39,7 @@ __all__ = [
     "PilotConfig", "WatchdogConfig",
     "config_from_dict", "config_to_dict", "load_config", "load_preset", "preset_names",
     "resolve_config", "VehicleLinkConfig",
+    "GainScheduleConfig", "SurgeProfileConfig", "YawFirstConfig",  # plus-control
 ]  # fmt: skip
 
 TargetPointMode = Literal["mean", "pose_only"]
@@ -52,6 +54,7 @@ DerivativeForm = Literal["filtered", "released"]
 DeadzoneOn = Literal["error", "output"]
 ApproachChecks = Literal["visible_first", "stable_first"]
 PilotMode = Literal["hold", "relay"]
+ConcludeBehaviour = Literal["stop", "hold"]
 
 MAX_RATE_HZ = 1000.0
 """Upper bound of every component rate [Hz]: with ``watchdog.max_clock_jump_s`` it bounds
@@ -119,6 +122,13 @@ class PIDConfig:
     """Errors with |error| below this are treated as zero."""
     sign: float = 1.0
     """Output sign, +1 or -1: maps the error's sign onto the vehicle's axis."""
+    # -- plus-control (issue 15): integral rules, off by default --
+    integral_zone: float | None = None
+    """Integrate only while |error| is below this (None: always; e.g. only near the
+    setpoint, so the integral does not wind up during the far approach)."""
+    conditional_integration: bool = False
+    """Do not integrate while the output is saturated and the error would drive it
+    further (anti-windup by conditional integration, beside ``integral_limit``)."""
 
     def __post_init__(self) -> None:
         # Named by the class here; the loader names the key path (controller.surge...).
@@ -130,6 +140,11 @@ class PIDConfig:
         check_non_negative(self.derivative_tau_s, f"{name}.derivative_tau_s")
         check_non_negative(self.integral_limit, f"{name}.integral_limit")
         check_non_negative(self.deadzone, f"{name}.deadzone")
+        if self.integral_zone is not None:
+            check_positive(self.integral_zone, f"{name}.integral_zone")
+        if not isinstance(self.conditional_integration, bool):
+            raise ConfigError(f"{name}.conditional_integration must be true or false, "
+                              f"got {self.conditional_integration!r}")
         if check_finite(self.sign, f"{name}.sign") not in (1.0, -1.0):
             raise ConfigError(f"{name}.sign must be +1 or -1, got {self.sign!r}")
 
@@ -168,6 +183,13 @@ class ControllerConfig:
     surge: PIDConfig = field(default_factory=lambda: PIDConfig(kp=0.5))
     yaw: PIDConfig = field(default_factory=lambda: PIDConfig(kp=0.8, kd=0.04))
     pitch: PIDConfig = field(default_factory=lambda: PIDConfig(kp=0.7, kd=0.21, sign=-1.0))
+    # -- plus-control (issue 15): each off by default (adroc.config_control) --
+    schedule: GainScheduleConfig = field(default_factory=GainScheduleConfig)
+    """PD-scheduled gains: each axis' gains times a scale interpolated over PD."""
+    surge_profile: SurgeProfileConfig = field(default_factory=SurgeProfileConfig)
+    """Surge from a constant-deceleration profile on 1/PD - 1 instead of the surge PID."""
+    yaw_first: YawFirstConfig = field(default_factory=YawFirstConfig)
+    """Surge scaled down to zero at large bearing errors: turn to the diver first."""
 
     def __post_init__(self) -> None:
         check_choices(self, "controller")
@@ -230,8 +252,8 @@ class SearchConfig:
     """The SEARCH behaviour, chosen by name (see :mod:`adroc.core.search`)."""
 
     behaviour: str = "pulsed_yaw"
-    """Name of a registered search behaviour: 'pulsed_yaw', 'pulsed_yaw_ticks' or
-    'constant_yaw'."""
+    """Name of a registered search behaviour: 'pulsed_yaw', 'pulsed_yaw_ticks',
+    'constant_yaw', 'sweep', 'last_seen' or 'expanding'."""
     yaw: float = 0.2
     """Yaw command while turning (sign chooses the direction)."""
     on_s: float = 1.0
@@ -246,8 +268,40 @@ class SearchConfig:
     restart_on_entry: bool = True
     """'pulsed_yaw_ticks': restart the pattern at every SEARCH entry (released code: the
     counter runs on across entries, so a later SEARCH may begin in its still phase)."""
+    # -- plus-control (issue 15): 'sweep', 'last_seen' and 'expanding' (core/search.py) --
+    hfov_deg: float = 64.0
+    """The camera's horizontal field of view [deg] (the simulated LoCO: 80 deg in air,
+    64 deg in water behind a flat port; docs/sources.md#camera)."""
+    detector_rate_hz: float = 15.0
+    """The detector's frame rate [Hz] (paper §V-C: 15 fps)."""
+    frames_in_view: int = 30
+    """A continuous sweep turns slowly enough that a diver stays in view for at least this
+    many detector frames: rate = hfov / (frames_in_view / detector_rate_hz)."""
+    yaw_rate_full_rad_s: float = 0.77
+    """The vehicle's steady yaw rate at a full yaw command [rad/s] (LoCO: 0.77; see
+    docs/sources.md#plus-control for LoCO's and BlueROV2's)."""
+    yaw_rate_exponent: float = 0.5
+    """Steady yaw rate = yaw_rate_full_rad_s * command ** yaw_rate_exponent (0.5:
+    quadratic drag; 1: a rate loop such as ArduSub's STABILIZE)."""
+    expand_first_deg: float = 45.0
+    """'expanding': the first sweep's half-width about the last-seen bearing [deg] ..."""
+    expand_step_deg: float = 45.0
+    """... and how much each later sweep widens [deg]; past 180 deg it keeps turning."""
 
     def __post_init__(self) -> None:
+        check_in_range(self.hfov_deg, "state_machine.search.hfov_deg", 0.0, 180.0,
+                       low_open=True)
+        check_in_range(self.detector_rate_hz, "state_machine.search.detector_rate_hz", 0.0,
+                       MAX_RATE_HZ, low_open=True)
+        check_int_in_range(self.frames_in_view, "state_machine.search.frames_in_view", 1,
+                           100_000)
+        check_positive(self.yaw_rate_full_rad_s, "state_machine.search.yaw_rate_full_rad_s")
+        check_in_range(self.yaw_rate_exponent, "state_machine.search.yaw_rate_exponent",
+                       0.1, 2.0)
+        check_in_range(self.expand_first_deg, "state_machine.search.expand_first_deg", 0.0,
+                       180.0, low_open=True)
+        check_in_range(self.expand_step_deg, "state_machine.search.expand_step_deg", 0.0,
+                       180.0, low_open=True)
         for name in ("on_ticks", "off_ticks"):
             check_int_in_range(getattr(self, name), f"state_machine.search.{name}", 0, 10_000)
         if self.on_ticks + self.off_ticks == 0:
@@ -274,6 +328,10 @@ class StateMachineConfig:
     """In APPROACH, test "diver lost" before "stable" (ours) or after (released code)."""
     stability: StabilityConfig = field(default_factory=StabilityConfig)
     search: SearchConfig = field(default_factory=SearchConfig)
+    conclude_behaviour: ConcludeBehaviour = "stop"
+    """At CONCLUDE: 'stop' commands zero (the paper); 'hold' keeps the approach controller
+    regulating x, y and PD to the target (station keeping; plus-control).  The
+    perception-stale watchdog still zeroes every command."""
 
     def __post_init__(self) -> None:
         check_choices(self, "state_machine")

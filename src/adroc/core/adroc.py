@@ -248,7 +248,7 @@ class Adroc:
         before = sm.state
         state = sm.tick(t)
         if state is not before:
-            self.controller.enable(state is State.APPROACH)
+            self.controller.enable(sm.controller_active)
         self._emit(t, from_controller=False)
 
     def _control_tick(self, t: float) -> None:
@@ -268,7 +268,9 @@ class Adroc:
         state = self.state_machine.state
         if stale:
             command = Command.zero()
-        elif state is State.APPROACH:
+        elif state is State.APPROACH or (
+            state is State.CONCLUDE and self.state_machine.controller_active
+        ):
             command = self.controller.command  # each axis already within the speed cap
         elif state is State.SEARCH:
             command = self.state_machine.search_command(t).capped(self._cap)
@@ -280,7 +282,7 @@ class Adroc:
             self.pilot.reset()
             self._command = command
         elif (
-            (state is State.APPROACH and from_controller)
+            (self.state_machine.controller_active and from_controller)
             or (state is State.SEARCH and not from_controller and command != Command.zero())
         ):
             # What the released nodes published: the controller on each of its ticks while

@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 
 from adroc.config import ControllerConfig
+from adroc.config_control import SurgeProfileConfig, YawFirstConfig
 from adroc.core.drp import is_fresh
 from adroc.core.pid import PID
 from adroc.types import DRP, Command
@@ -19,6 +20,11 @@ class ApproachController:
     not the estimate's), or none at all, gives a zero command and resets the PID
     states.  Every axis is capped to ±``speed_cap`` in both
     directions.
+
+    The ADROC+ behaviours (each off by default, :mod:`adroc.config_control`): a gain
+    schedule over PD (``schedule``), a constant-deceleration surge profile on
+    ``1/PD - 1`` (``surge_profile``) and surge scaled down at large bearing errors
+    (``yaw_first``).
 
     Parameters
     ----------
@@ -38,6 +44,10 @@ class ApproachController:
         self.surge = PID(config.surge, cap, **forms)
         self.yaw = PID(config.yaw, cap, **forms)
         self.pitch = PID(config.pitch, cap, **forms)
+        self._cap = cap
+        self._schedule = config.schedule if config.schedule.enabled else None
+        self._profile = config.surge_profile if config.surge_profile.enabled else None
+        self._yaw_first = config.yaw_first if config.yaw_first.enabled else None
         self.enabled = False
         self._raw = Command.zero()
         self._last_t: float | None = None
@@ -90,9 +100,20 @@ class ApproachController:
         if not (math.isfinite(e_fwd) and math.isfinite(e_yaw) and math.isfinite(e_pitch)):
             self.reset()
             return self.command
-        u_s = self.surge.update(e_fwd, dt)
-        u_y = self.yaw.update(e_yaw, dt)
-        u_p = self.pitch.update(e_pitch, dt)
+        if self._schedule is None:
+            u_s = self.surge.update(e_fwd, dt)
+            u_y = self.yaw.update(e_yaw, dt)
+            u_p = self.pitch.update(e_pitch, dt)
+        else:
+            pd = drp.pseudo_distance
+            sch = self._schedule
+            u_s = self.surge.update(e_fwd, dt, _interpolate(sch.pd, sch.surge, pd))
+            u_y = self.yaw.update(e_yaw, dt, _interpolate(sch.pd, sch.yaw, pd))
+            u_p = self.pitch.update(e_pitch, dt, _interpolate(sch.pd, sch.pitch, pd))
+        if self._profile is not None:
+            u_s = surge_profile_command(self._profile, drp.pseudo_distance, self._cap)
+        if self._yaw_first is not None:
+            u_s *= yaw_first_scale(self._yaw_first, e_yaw)
         if self.surge.samples < self._min_samples:
             self._raw = Command.zero()
         else:
@@ -108,3 +129,50 @@ class ApproachController:
     def command(self) -> Command:
         """What the controller emits: the raw command while enabled, else zero."""
         return self._raw if self.enabled else Command.zero()
+
+
+def _interpolate(xs: tuple[float, ...], ys: tuple[float, ...], x: float) -> float:
+    """Piecewise-linear ys over xs at x, held beyond the ends; 1 when ys is empty."""
+    if not ys:
+        return 1.0
+    if x <= xs[0]:
+        return ys[0]
+    for k in range(1, len(xs)):
+        if x <= xs[k]:
+            w = (x - xs[k - 1]) / (xs[k] - xs[k - 1])
+            return ys[k - 1] + w * (ys[k] - ys[k - 1])
+    return ys[-1]
+
+
+def surge_profile_command(config: SurgeProfileConfig, pseudo_distance: float, cap: float) -> float:
+    """The surge command of the constant-deceleration profile at ``pseudo_distance``.
+
+    ``e = 1/PD - 1`` (``(d - d_ideal) / d_ideal`` for a pinhole camera); the desired
+    closing speed ``sqrt(2 a |e| d_nominal)`` is turned into the command whose steady
+    speed it is, linear to 0 inside the braking zone, signed as ``e``, and limited to
+    ``min(max_command, cap)``.  A PD that is not a positive finite number gives 0.
+    """
+    if not (math.isfinite(pseudo_distance) and pseudo_distance > 0.0):
+        return 0.0
+    e = 1.0 / pseudo_distance - 1.0
+    magnitude = abs(e)
+    zone = config.brake_zone
+    planned = max(magnitude, zone)
+    speed_m_s = math.sqrt(2.0 * config.deceleration_m_s2 * planned
+                          * config.nominal_ideal_distance_m)
+    ratio = min(speed_m_s / config.full_speed_m_s, 1.0)
+    u = float(ratio ** (1.0 / config.speed_exponent))
+    if magnitude < zone:
+        u *= magnitude / zone
+    u = min(u, config.max_command, cap)
+    return u if e >= 0.0 else -u
+
+
+def yaw_first_scale(config: YawFirstConfig, error_yaw: float) -> float:
+    """Surge's factor at bearing error ``error_yaw``: 1 up to ``start``, 0 from ``stop``."""
+    a = abs(error_yaw)
+    if a <= config.start:
+        return 1.0
+    if a >= config.stop:
+        return 0.0
+    return (config.stop - a) / (config.stop - config.start)

@@ -33,6 +33,11 @@ class PID:
     which for a steady ramp is ``kd**2 * de/dt``.  With ``deadzone_on="output"`` an
     output with ``|u| <= deadzone`` becomes 0 instead of errors inside it.
 
+    Integral rules (off by default): with ``integral_zone`` the integral advances only
+    while ``|e| < integral_zone``; with ``conditional_integration`` it does not advance
+    while the output is saturated and the error would drive it further.  ``update``'s
+    ``scale`` multiplies all three gains (a gain schedule).
+
     Parameters
     ----------
     config
@@ -62,6 +67,8 @@ class PID:
         self._tau_s = config.derivative_tau_s
         self._sign = config.sign
         self._integral_bound = config.integral_limit / config.ki if config.ki > 0.0 else math.inf
+        self._integral_zone = math.inf if config.integral_zone is None else config.integral_zone
+        self._conditional = config.conditional_integration
         self.reset()
 
     @property
@@ -83,21 +90,23 @@ class PID:
         self.samples = 0
         self._p = self._i = self._d = 0.0
 
-    def update(self, error: float, dt: float) -> float:
+    def update(self, error: float, dt: float, scale: float = 1.0) -> float:
         """Advance by ``dt`` [s] with the new ``error``; return the limited output.
 
         A non-finite error or a negative/non-finite ``dt`` leaves the state unchanged
         and returns 0.  ``dt == 0`` (the first update after a reset, or a repeat at the
         same time) updates the P term only: no integral and no derivative step.
+        ``scale`` (finite, >= 0) multiplies kp, ki and kd for this update.
         """
         if not (math.isfinite(error) and math.isfinite(dt)) or dt < 0.0:
             return 0.0
         if not self._output_deadzone and abs(error) < self._deadzone:
             error = 0.0
+        if scale != 1.0:
+            return self._update_scaled(error, dt, scale)
         p = self._kp * error
-        if self._ki > 0.0 and dt > 0.0:
-            bound = self._integral_bound
-            self._integral = max(-bound, min(bound, self._integral + error * dt))
+        if self._ki > 0.0 and dt > 0.0 and abs(error) < self._integral_zone:
+            self._integrate(error, dt, p, 1.0)
         i = self._ki * self._integral
         if self._last_error is not None and dt > 0.0:
             if self._released_derivative:
@@ -123,6 +132,51 @@ class PID:
         if not out > -limit:
             out = -limit
         return out
+
+    def _integrate(self, error: float, dt: float, p: float, scale: float) -> None:
+        """Advance the integral by ``error * dt``, clamped, unless conditional integration holds it.
+
+        Held: the output (P and I, before the derivative) already saturated in the error's
+        direction.
+        """
+        bound = self._integral_bound
+        new = max(-bound, min(bound, self._integral + error * dt))
+        if self._conditional:
+            u = self._sign * (p + scale * self._ki * new)
+            if abs(u) >= self.output_limit and u * self._sign * error > 0.0:
+                return
+        self._integral = new
+
+    def _update_scaled(self, error: float, dt: float, scale: float) -> float:
+        """:meth:`update` with every gain times ``scale`` (a gain schedule's factor)."""
+        if not (math.isfinite(scale) and scale >= 0.0):
+            scale = 0.0
+        p = scale * self._kp * error
+        if self._ki > 0.0 and dt > 0.0 and abs(error) < self._integral_zone:
+            self._integrate(error, dt, p, scale)
+        i = scale * self._ki * self._integral
+        if self._last_error is not None and dt > 0.0:
+            if self._released_derivative:
+                self._derivative = self._released_derivative_step(error - self._last_error, dt)
+            else:
+                raw = (error - self._last_error) / dt
+                tau = self._tau_s
+                alpha = dt / (tau + dt) if tau > 0.0 else 1.0
+                self._derivative += alpha * (raw - self._derivative)
+        d = scale * self._kd * self._derivative
+        self._last_error = error
+        self.samples += 1
+        self._p, self._i, self._d = p, i, d
+        return self._limit(self._sign * (p + i + d))
+
+    def _limit(self, out: float) -> float:
+        """The output deadzone and the symmetric limit (0 for a non-finite output)."""
+        if not math.isfinite(out):
+            return 0.0
+        if self._output_deadzone and abs(out) <= self._deadzone:
+            return 0.0
+        limit = self.output_limit
+        return max(-limit, min(limit, out))
 
     def _released_derivative_step(self, de: float, dt: float) -> float:
         """The released PID's derivative estimate after an error change ``de`` over ``dt``."""

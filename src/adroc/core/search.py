@@ -1,8 +1,15 @@
 """SEARCH behaviours, chosen by name (paper §III-B: "a simple slow yaw motion").
 
-A behaviour is told when SEARCH is entered and at every state-machine tick in
-SEARCH, and gives the command at any time.  New behaviours register themselves in
+A behaviour is told when SEARCH is entered (with the last DRP the state machine
+holds: the filtered one when a filter is configured) and at every state-machine tick
+in SEARCH, and gives the command at any time.  New behaviours register themselves in
 :data:`SEARCH_BEHAVIOURS` by name.
+
+The paper's pulsed yaw, the released code's tick-counted pulses and a constant turn
+reproduce the published behaviour; the ADROC+ strategies (issue 15) are in
+:mod:`adroc.core.search_plus`: a continuous sweep at a rate chosen from the field of
+view and the detector's rate, a turn towards the last-seen bearing, and sweeps of
+growing amplitude about it.
 """
 
 from __future__ import annotations
@@ -11,15 +18,16 @@ from collections.abc import Callable
 from typing import Protocol
 
 from adroc.config import SearchConfig
+from adroc.core.search_plus import ContinuousSweep, ExpandingSweep, LastSeenTurn
 from adroc.errors import ConfigError
-from adroc.types import Command
+from adroc.types import DRP, Command
 
 
 class SearchBehaviour(Protocol):
     """What SEARCH does: told when SEARCH is entered and at each state-machine tick in it."""
 
-    def enter(self, t: float) -> None:
-        """SEARCH was entered at ``t`` [s]."""
+    def enter(self, t: float, last_drp: DRP | None = None) -> None:
+        """SEARCH was entered at ``t`` [s]; ``last_drp`` is the last DRP seen (if any)."""
         ...
 
     def tick(self, t: float) -> None:
@@ -46,8 +54,8 @@ class PulsedYaw:
         """Yaw command while turning (fixed at construction)."""
         return self._yaw
 
-    def enter(self, t: float) -> None:
-        """Restart the pattern at ``t``."""
+    def enter(self, t: float, last_drp: DRP | None = None) -> None:
+        """Restart the pattern at ``t`` (the last DRP is not used)."""
         self._entered_s = t
 
     def tick(self, t: float) -> None:
@@ -76,7 +84,7 @@ class PulsedYawTicks:
         self._count = 0
         self._command = Command.zero()
 
-    def enter(self, t: float) -> None:
+    def enter(self, t: float, last_drp: DRP | None = None) -> None:
         """Still on the entry tick; the counter restarts only with ``restart_on_entry``."""
         if self.restart_on_entry:
             self._count = 0
@@ -105,7 +113,7 @@ class ConstantYaw:
         """Yaw command (fixed at construction)."""
         return self._yaw
 
-    def enter(self, t: float) -> None:
+    def enter(self, t: float, last_drp: DRP | None = None) -> None:
         """Nothing to restart."""
 
     def tick(self, t: float) -> None:
@@ -120,6 +128,9 @@ SEARCH_BEHAVIOURS: dict[str, Callable[[SearchConfig], SearchBehaviour]] = {
     "pulsed_yaw": PulsedYaw,
     "pulsed_yaw_ticks": PulsedYawTicks,
     "constant_yaw": ConstantYaw,
+    "sweep": ContinuousSweep,
+    "last_seen": LastSeenTurn,
+    "expanding": ExpandingSweep,
 }
 
 

@@ -6,7 +6,11 @@ Transitions (checked at every :meth:`StateMachine.tick`):
 * SEARCH → APPROACH when a diver becomes visible;
 * APPROACH → SEARCH when the diver is no longer visible;
 * APPROACH → CONCLUDE when the DRP is stable at the ideal position;
-* CONCLUDE is terminal and commands zero.
+* CONCLUDE is terminal and commands zero, or, with ``conclude_behaviour = "hold"``,
+  keeps the approach controller regulating the DRP to the target (station keeping).
+
+On entry to SEARCH the search behaviour is handed the last DRP the machine holds (the
+filtered one when a filter is configured), so it can turn towards the diver.
 
 "Visible" means a DRP whose newest perception input is younger than
 ``visible_timeout_s``: the age is the observation's, not the estimate's, so a DRP
@@ -49,6 +53,21 @@ class StateMachine:
         self._approached = False
         self._last_drp: DRP | None = None
         self._last_judged_s: float | None = None
+        self._hold_at_conclude = config.conclude_behaviour == "hold"
+
+    @property
+    def controller_active(self) -> bool:
+        """Whether the approach controller drives the vehicle in the current state.
+
+        In APPROACH, and at CONCLUDE with ``conclude_behaviour = "hold"``.
+        """
+        s = self.state
+        return s is State.APPROACH or (s is State.CONCLUDE and self._hold_at_conclude)
+
+    @property
+    def last_drp(self) -> DRP | None:
+        """The last DRP observed (what SEARCH is handed on entry)."""
+        return self._last_drp
 
     @property
     def config(self) -> StateMachineConfig:
@@ -102,7 +121,7 @@ class StateMachine:
             self._last_judged_s = None
         self.state = to
         if to is State.SEARCH:
-            self.search.enter(t)
+            self.search.enter(t, self._last_drp)
 
     def tick(self, t: float) -> State:
         """Evaluate the transition conditions at time ``t`` [s]; return the state."""

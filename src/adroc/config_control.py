@@ -1,0 +1,145 @@
+"""ADROC+ controller sections of the configuration tree (issue 15, items 3 and 4).
+
+Each section here is a behaviour of :class:`adroc.core.controller.ApproachController`
+that is OFF by default, so the ``paper`` and ``released-code`` presets are unchanged:
+
+* :class:`GainScheduleConfig` (``controller.schedule``): each axis' gains scaled by a
+  factor interpolated over the pseudo distance (the paper's "pseudo distance-relative
+  tuning of the approach controller", §V-D);
+* :class:`SurgeProfileConfig` (``controller.surge_profile``): surge from the
+  distance-like error ``1/PD - 1`` through a constant-deceleration speed profile;
+* :class:`YawFirstConfig` (``controller.yaw_first``): surge scaled down to zero at large
+  bearing errors, so the robot turns to the diver before it drives (the paper's
+  overshoot of the initial rotation, §V-B).
+
+It lives beside :mod:`adroc.config`, at the bottom of the house, like
+:mod:`adroc.config_perception`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+from adroc._validate import check_finite, check_in_range, check_non_negative, check_positive
+from adroc.errors import ConfigError
+
+__all__ = ["GainScheduleConfig", "SurgeProfileConfig", "YawFirstConfig", "as_float_tuple"]
+
+
+def as_float_tuple(value: Any, name: str) -> tuple[float, ...]:
+    """``value`` (a list or tuple of finite numbers) as a tuple of floats, or ConfigError."""
+    if not isinstance(value, list | tuple):
+        raise ConfigError(f"{name} must be a list of numbers, got {value!r}")
+    return tuple(check_finite(v, f"{name}[{i}]") for i, v in enumerate(value))
+
+
+@dataclass(frozen=True)
+class GainScheduleConfig:
+    """PD-scheduled gains: each axis' kp, ki and kd times a scale interpolated over PD.
+
+    With breakpoints ``pd = [0.2, 0.6, 1.0]`` and ``yaw = [0.5, 0.8, 1.0]`` the yaw
+    gains are halved at PD 0.2 and below (far from the diver), linear in between, and
+    as configured at PD 1.0 and above.  An axis left empty keeps scale 1.
+    """
+
+    pd: tuple[float, ...] = ()
+    """Breakpoints of pseudo distance, strictly increasing and > 0; empty: no schedule."""
+    surge: tuple[float, ...] = ()
+    """Scale of the surge gains at each breakpoint (empty: 1 everywhere)."""
+    yaw: tuple[float, ...] = ()
+    """Scale of the yaw gains at each breakpoint (empty: 1 everywhere)."""
+    pitch: tuple[float, ...] = ()
+    """Scale of the pitch gains at each breakpoint (empty: 1 everywhere)."""
+
+    def __post_init__(self) -> None:
+        path = "controller.schedule"
+        pd = as_float_tuple(self.pd, f"{path}.pd")
+        object.__setattr__(self, "pd", pd)
+        if any(b <= a for a, b in zip(pd, pd[1:], strict=False)) or (pd and pd[0] <= 0.0):
+            raise ConfigError(f"{path}.pd must be strictly increasing and > 0, got {list(pd)}")
+        for axis in ("surge", "yaw", "pitch"):
+            scales = as_float_tuple(getattr(self, axis), f"{path}.{axis}")
+            object.__setattr__(self, axis, scales)
+            if scales and len(scales) != len(pd):
+                raise ConfigError(
+                    f"{path}.{axis} must have one scale per breakpoint of {path}.pd "
+                    f"({len(pd)}), got {len(scales)}"
+                )
+            for i, s in enumerate(scales):
+                check_in_range(s, f"{path}.{axis}[{i}]", 0.0, 10.0)
+
+    @property
+    def enabled(self) -> bool:
+        """Whether any axis is scheduled."""
+        return bool(self.pd) and any((self.surge, self.yaw, self.pitch))
+
+
+@dataclass(frozen=True)
+class SurgeProfileConfig:
+    """Surge from a constant-deceleration profile on the distance-like error ``1/PD - 1``.
+
+    With a pinhole camera PD = d_ideal / d, so ``e = 1/PD - 1 = (d - d_ideal) / d_ideal``
+    (docs/sources.md#plus-control).  The desired closing speed is
+    ``v = sqrt(2 a e d_nominal)`` (stopping from ``v`` at deceleration ``a`` takes exactly
+    the remaining distance), and the command is the one whose steady speed is ``v``:
+    ``u = (v / full_speed_m_s) ** (1 / speed_exponent)``; within ``brake_zone`` of the
+    ideal distance ``u`` falls linearly to 0, and it never exceeds ``max_command`` (nor the
+    speed cap).  Closer than ideal the profile reverses.
+    """
+
+    enabled: bool = False
+    """Use the profile instead of the surge PID's output (the surge PID still counts samples)."""
+    deceleration_m_s2: float = 0.3
+    """The braking deceleration the profile plans for [m/s^2]."""
+    nominal_ideal_distance_m: float = 1.5
+    """The ideal distance the profile assumes to turn ``e`` into metres [m] (this
+    simulator's divers: 1.31-1.91 m)."""
+    full_speed_m_s: float = 1.5
+    """The vehicle's steady surge speed at a full command [m/s] (LoCO: 1.5; see
+    docs/sources.md#plus-control)."""
+    speed_exponent: float = 0.5
+    """Steady speed = full_speed_m_s * command ** speed_exponent (0.5: quadratic drag)."""
+    brake_zone: float = 0.05
+    """|e| under which the command falls linearly to 0 (avoids chatter at the setpoint)."""
+    max_command: float = 1.0
+    """Largest surge command the profile gives (the speed cap applies as well)."""
+
+    def __post_init__(self) -> None:
+        path = "controller.surge_profile"
+        if not isinstance(self.enabled, bool):
+            raise ConfigError(f"{path}.enabled must be true or false, got {self.enabled!r}")
+        check_positive(self.deceleration_m_s2, f"{path}.deceleration_m_s2")
+        check_positive(self.nominal_ideal_distance_m, f"{path}.nominal_ideal_distance_m")
+        check_positive(self.full_speed_m_s, f"{path}.full_speed_m_s")
+        check_in_range(self.speed_exponent, f"{path}.speed_exponent", 0.1, 2.0)
+        check_non_negative(self.brake_zone, f"{path}.brake_zone")
+        check_in_range(self.max_command, f"{path}.max_command", 0.0, 1.0, low_open=True)
+
+
+@dataclass(frozen=True)
+class YawFirstConfig:
+    """Turn before driving: surge scaled down at large bearing errors.
+
+    The surge command is multiplied by 1 while |error_yaw| (|target x - centre| / image
+    width, at most 0.5 in the image) is at most ``start``, by 0 from ``stop`` on, and
+    linearly in between.
+    """
+
+    enabled: bool = False
+    """Scale the surge by the bearing error."""
+    start: float = 0.1
+    """|error_yaw| up to which surge is not reduced."""
+    stop: float = 0.25
+    """|error_yaw| from which surge is zero (> start)."""
+
+    def __post_init__(self) -> None:
+        path = "controller.yaw_first"
+        if not isinstance(self.enabled, bool):
+            raise ConfigError(f"{path}.enabled must be true or false, got {self.enabled!r}")
+        check_in_range(self.start, f"{path}.start", 0.0, 1.0)
+        check_in_range(self.stop, f"{path}.stop", 0.0, 1.0)
+        if self.stop <= self.start:
+            raise ConfigError(
+                f"{path}.stop must be > start ({self.start!r}), got {self.stop!r}"
+            )
