@@ -287,6 +287,10 @@ class SearchConfig:
     """'expanding': the first sweep's half-width about the last-seen bearing [deg] ..."""
     expand_step_deg: float = 45.0
     """... and how much each later sweep widens [deg]; past 180 deg it keeps turning."""
+    handover_min_observations: int = 3
+    """SEARCH is handed the last DRP only when the APPROACH before it saw at least this many
+    distinct observations (a lone false positive must not choose the direction; the
+    controller's ``min_samples`` in ``paper`` is 3 likewise)."""
 
     def __post_init__(self) -> None:
         check_in_range(self.hfov_deg, "state_machine.search.hfov_deg", 0.0, 180.0,
@@ -302,6 +306,8 @@ class SearchConfig:
                        180.0, low_open=True)
         check_in_range(self.expand_step_deg, "state_machine.search.expand_step_deg", 0.0,
                        180.0, low_open=True)
+        check_int_in_range(self.handover_min_observations,
+                           "state_machine.search.handover_min_observations", 1, 100_000)
         for name in ("on_ticks", "off_ticks"):
             check_int_in_range(getattr(self, name), f"state_machine.search.{name}", 0, 10_000)
         if self.on_ticks + self.off_ticks == 0:
@@ -483,8 +489,19 @@ def config_from_dict(data: Mapping[str, Any]) -> AdrocConfig:
 
 
 def config_to_dict(config: AdrocConfig) -> dict[str, Any]:
-    """Plain-data form of a configuration (round-trips through :func:`config_from_dict`)."""
-    return dataclasses.asdict(config)
+    """Plain-data form of a configuration (round-trips through :func:`config_from_dict`).
+
+    Sequences are lists, as JSON, TOML and YAML give them back.
+    """
+    return _lists(dataclasses.asdict(config))
+
+
+def _lists(value: Any) -> Any:
+    if isinstance(value, dict):
+        return {k: _lists(v) for k, v in value.items()}
+    if isinstance(value, tuple | list):
+        return [_lists(v) for v in value]
+    return value
 
 
 def load_config(path: str | Path) -> AdrocConfig:

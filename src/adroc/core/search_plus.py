@@ -15,7 +15,8 @@ command-to-rate model ``rate = yaw_rate_full_rad_s * command ** yaw_rate_exponen
 * :class:`ExpandingSweep` sweeps back and forth about the last-seen bearing with a
   half-width growing by ``expand_step_deg`` per sweep, from ``expand_first_deg``, keeping
   its heading by dead reckoning on its own commands; once the half-width passes 180°
-  it keeps turning one way.
+  it keeps turning one way, and so it does from the start when it is handed no DRP
+  (nothing seen yet: no bearing to expand about).
 """
 
 from __future__ import annotations
@@ -122,13 +123,15 @@ class ExpandingSweep:
         """Centre the pattern on the last-seen bearing; first sweep towards its side."""
         centre = 0.0
         direction = _direction(self._config)
+        half_width = 2.0 * math.pi  # no bearing to expand about: keep turning
         if last_drp is not None:
+            half_width = self._first
             centre = last_seen_bearing_rad(last_drp, self._config.hfov_deg)
             if centre != 0.0:
                 direction = 1.0 if centre > 0.0 else -1.0
         self.centre_rad = centre
         self.heading_rad = 0.0
-        self.half_width_rad = self._first
+        self.half_width_rad = half_width
         self.direction = direction
         self.sweeps = 0
         self._last_t = t

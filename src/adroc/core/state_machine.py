@@ -54,6 +54,9 @@ class StateMachine:
         self._last_drp: DRP | None = None
         self._last_judged_s: float | None = None
         self._hold_at_conclude = config.conclude_behaviour == "hold"
+        self._handover_min = config.search.handover_min_observations
+        self._approach_observations = 0
+        self._last_observed_s: float | None = None
 
     @property
     def controller_active(self) -> bool:
@@ -66,7 +69,17 @@ class StateMachine:
 
     @property
     def last_drp(self) -> DRP | None:
-        """The last DRP observed (what SEARCH is handed on entry)."""
+        """The last DRP observed."""
+        return self._last_drp
+
+    def handover_drp(self) -> DRP | None:
+        """What SEARCH is handed on entry: the last DRP, or None.
+
+        None unless the APPROACH before saw at least ``search.handover_min_observations``
+        distinct observations.
+        """
+        if self._approach_observations < self._handover_min:
+            return None
         return self._last_drp
 
     @property
@@ -81,6 +94,9 @@ class StateMachine:
         input as the last one judged is not judged again.
         """
         self._last_drp = drp
+        if self.state is State.APPROACH and drp.observed_at_s != self._last_observed_s:
+            self._approach_observations += 1
+        self._last_observed_s = drp.observed_at_s
         if self.state is State.APPROACH or not self._clear_on_transition:
             if self._distinct and drp.observed_at_s == self._last_judged_s:
                 return
@@ -116,12 +132,14 @@ class StateMachine:
             self.search_entries_after_approach += 1
         if to is State.APPROACH:
             self._approached = True
+            self._approach_observations = 0
         if self._clear_on_transition:
             self.stability.clear()
             self._last_judged_s = None
         self.state = to
         if to is State.SEARCH:
-            self.search.enter(t, self._last_drp)
+            self.search.enter(t, self.handover_drp())
+            self._approach_observations = 0
 
     def tick(self, t: float) -> State:
         """Evaluate the transition conditions at time ``t`` [s]; return the state."""
