@@ -104,6 +104,15 @@ class SurgeProfileConfig:
     """|e| under which the command falls linearly to 0 (avoids chatter at the setpoint)."""
     max_command: float = 1.0
     """Largest surge command the profile gives (the speed cap applies as well)."""
+    speed_gain: float = 0.0
+    """Feedback on the closing speed: plus this times (planned - measured speed) /
+    full_speed_m_s, so a vehicle faster than the profile brakes with reverse thrust
+    (0: the profile alone).  The speed is -nominal_ideal_distance_m * d(1/PD - 1)/dt."""
+    speed_tau_s: float = 0.3
+    """Time constant of the first-order filter on the measured closing speed [s]."""
+    lead_s: float = 0.0
+    """With ``speed_gain``: plan on the distance this far ahead at the measured speed [s]
+    (perception latency plus a control period; 0: on the measured distance)."""
 
     def __post_init__(self) -> None:
         path = "controller.surge_profile"
@@ -115,6 +124,9 @@ class SurgeProfileConfig:
         check_in_range(self.speed_exponent, f"{path}.speed_exponent", 0.1, 2.0)
         check_non_negative(self.brake_zone, f"{path}.brake_zone")
         check_in_range(self.max_command, f"{path}.max_command", 0.0, 1.0, low_open=True)
+        check_in_range(self.speed_gain, f"{path}.speed_gain", 0.0, 100.0)
+        check_positive(self.speed_tau_s, f"{path}.speed_tau_s")
+        check_in_range(self.lead_s, f"{path}.lead_s", 0.0, 5.0)
 
 
 @dataclass(frozen=True)

@@ -48,6 +48,7 @@ class ApproachController:
         self._schedule = config.schedule if config.schedule.enabled else None
         self._profile = config.surge_profile if config.surge_profile.enabled else None
         self._yaw_first = config.yaw_first if config.yaw_first.enabled else None
+        self._closing = ClosingSpeed()
         self.enabled = False
         self._raw = Command.zero()
         self._last_t: float | None = None
@@ -66,6 +67,7 @@ class ApproachController:
         self._raw = Command.zero()
         self._last_t = None
         self._last_drp_t = None
+        self._closing = ClosingSpeed()
 
     def enable(self, enabled: bool) -> None:
         """Switch motion on (APPROACH) or off (every other state)."""
@@ -111,7 +113,15 @@ class ApproachController:
             u_y = self.yaw.update(e_yaw, dt, _interpolate(sch.pd, sch.yaw, pd))
             u_p = self.pitch.update(e_pitch, dt, _interpolate(sch.pd, sch.pitch, pd))
         if self._profile is not None:
-            u_s = surge_profile_command(self._profile, drp.pseudo_distance, self._cap)
+            prof = self._profile
+            pd = drp.pseudo_distance
+            if prof.speed_gain > 0.0:
+                v_m_s = self._closing.update(prof, pd, dt)
+                pd = lead_pseudo_distance(prof, pd, v_m_s)
+                u_s = surge_profile_command(prof, pd, self._cap)
+                u_s = speed_feedback(prof, pd, v_m_s, u_s, self._cap)
+            else:
+                u_s = surge_profile_command(prof, pd, self._cap)
         if self._yaw_first is not None:
             u_s *= yaw_first_scale(self._yaw_first, e_yaw)
         if self.surge.samples < self._min_samples:
@@ -176,3 +186,59 @@ def yaw_first_scale(config: YawFirstConfig, error_yaw: float) -> float:
     if a >= config.stop:
         return 0.0
     return (config.stop - a) / (config.stop - config.start)
+
+
+def _planned_speed_m_s(config: SurgeProfileConfig, e: float) -> float:
+    """The profile's closing speed [m/s] at distance-like error ``e`` (signed as ``e``)."""
+    planned = max(abs(e), config.brake_zone)
+    v = math.sqrt(2.0 * config.deceleration_m_s2 * planned * config.nominal_ideal_distance_m)
+    if abs(e) < config.brake_zone:
+        v *= abs(e) / config.brake_zone if config.brake_zone > 0.0 else 1.0
+    return v if e >= 0.0 else -v
+
+
+class ClosingSpeed:
+    """The closing speed [m/s] from the rate of ``e = 1/PD - 1`` (``v = -d_nominal de/dt``),
+    through a first-order filter of time constant ``speed_tau_s``."""
+
+    def __init__(self) -> None:
+        self._e: float | None = None
+        self.speed_m_s = 0.0
+
+    def update(self, config: SurgeProfileConfig, pseudo_distance: float, dt: float) -> float:
+        """Take the newest PD ``dt`` [s] after the last one; return the filtered speed."""
+        if not (math.isfinite(pseudo_distance) and pseudo_distance > 0.0):
+            return self.speed_m_s
+        e = 1.0 / pseudo_distance - 1.0
+        if self._e is not None and dt > 0.0:
+            raw = -config.nominal_ideal_distance_m * (e - self._e) / dt
+            alpha = dt / (config.speed_tau_s + dt)
+            self.speed_m_s += alpha * (raw - self.speed_m_s)
+        self._e = e
+        return self.speed_m_s
+
+
+def lead_pseudo_distance(config: SurgeProfileConfig, pseudo_distance: float,
+                         speed_m_s: float) -> float:
+    """The PD ``lead_s`` ahead at the measured closing speed (perception's latency)."""
+    if config.lead_s == 0.0 or not (math.isfinite(pseudo_distance) and pseudo_distance > 0.0
+                                    and math.isfinite(speed_m_s)):
+        return pseudo_distance
+    e = 1.0 / pseudo_distance - 1.0 - config.lead_s * speed_m_s / config.nominal_ideal_distance_m
+    return 1.0 / (1.0 + e) if e > -0.9 else 10.0  # 10: ten times closer than ideal
+
+
+def speed_feedback(config: SurgeProfileConfig, pseudo_distance: float, speed_m_s: float,
+                   u: float, cap: float) -> float:
+    """``u`` plus ``speed_gain`` times the closing speed's shortfall from the profile's.
+
+    Faster than planned gives less thrust, down to reverse (active braking); the result
+    stays within ``min(max_command, cap)`` both ways.
+    """
+    if not (math.isfinite(pseudo_distance) and pseudo_distance > 0.0
+            and math.isfinite(speed_m_s)):
+        return u
+    e = 1.0 / pseudo_distance - 1.0
+    shortfall = (_planned_speed_m_s(config, e) - speed_m_s) / config.full_speed_m_s
+    limit = min(config.max_command, cap)
+    return max(-limit, min(limit, u + config.speed_gain * shortfall))

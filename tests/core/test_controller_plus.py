@@ -1,0 +1,245 @@
+"""ADROC+ controller behaviours (issue 15, item 3) on constructed inputs and a model plant."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+from conftest import drp_at
+from model_plant import Plant, run_closed_loop
+
+from adroc.config import ControllerConfig, PIDConfig, load_preset
+from adroc.config_control import GainScheduleConfig, SurgeProfileConfig, YawFirstConfig
+from adroc.core.adroc import Adroc
+from adroc.core.controller import ApproachController, surge_profile_command, yaw_first_scale
+from adroc.core.pid import PID
+from adroc.errors import ConfigError
+from adroc.types import State
+
+# The surge profile with closing-speed feedback, as chosen on the model plant below.
+PROFILE = {"controller.surge_profile.enabled": True,
+           "controller.surge_profile.speed_gain": 1.0,
+           "controller.surge_profile.lead_s": 0.2,
+           "controller.surge_profile.speed_tau_s": 0.15}
+
+
+def _paper(**changes):
+    base = {"state_machine.conclude_behaviour": "hold"}  # regulate throughout: no stop
+    return load_preset("paper").replace(**base, **changes)
+
+
+def _approach(cfg, distance_m: float, bearing_deg: float = 0.0, seconds: float = 30.0,
+              latency_s: float = 0.1) -> Plant:
+    plant = Plant.facing_diver(distance_m, bearing_deg)
+    run_closed_loop(Adroc(cfg), plant, seconds, latency_s=latency_s)
+    return plant
+
+
+def _time_to_band_s(plant: Plant, fraction: float = 0.1) -> float:
+    ideal = plant.ideal_distance_m
+    return next(t for t, d, _ in plant.log if abs(d - ideal) < fraction * ideal)
+
+
+# -- defaults ---------------------------------------------------------------------------------
+def test_every_new_controller_behaviour_is_off_by_default_and_in_both_presets():
+    for cfg in (ControllerConfig(), load_preset("paper").controller,
+                load_preset("released-code").controller):
+        assert not cfg.schedule.enabled
+        assert not cfg.surge_profile.enabled
+        assert not cfg.yaw_first.enabled
+        for axis in (cfg.surge, cfg.yaw, cfg.pitch):
+            assert axis.integral_zone is None and not axis.conditional_integration
+
+
+# -- the surge profile --------------------------------------------------------------------------
+def test_the_surge_profile_is_capped_far_away_zero_at_the_ideal_distance_and_reverses_inside():
+    cfg = SurgeProfileConfig(enabled=True)
+    assert surge_profile_command(cfg, 0.1, 0.6) == 0.6          # 10x the ideal distance
+    assert surge_profile_command(cfg, 1.0, 0.6) == 0.0
+    assert surge_profile_command(cfg, 1.5, 0.6) < 0.0           # closer than ideal: back off
+    assert surge_profile_command(cfg, 1.0 / 1.02, 0.6) > 0.0    # 2 % too far: a little forward
+
+
+def test_the_surge_profile_is_the_steady_command_of_a_constant_deceleration_speed():
+    cfg = SurgeProfileConfig(enabled=True, deceleration_m_s2=0.3, nominal_ideal_distance_m=1.5,
+                             full_speed_m_s=1.5, speed_exponent=0.5, brake_zone=0.05)
+    pd = 1.0 / 1.4  # 40 % beyond the ideal distance: 0.6 m to go at 1.5 m
+    v = math.sqrt(2 * 0.3 * 0.6)
+    assert surge_profile_command(cfg, pd, 1.0) == pytest.approx((v / 1.5) ** 2)
+
+
+def test_the_surge_profile_rises_monotonically_with_distance_and_is_continuous_at_the_brake_zone():
+    cfg = SurgeProfileConfig(enabled=True, brake_zone=0.05)
+    es = [k / 1000 for k in range(0, 3000)]
+    us = [surge_profile_command(cfg, 1.0 / (1.0 + e), 1.0) for e in es]
+    assert all(b >= a for a, b in zip(us, us[1:], strict=False))
+    edge = [surge_profile_command(cfg, 1.0 / (1.0 + e), 1.0) for e in (0.0499999, 0.0500001)]
+    assert edge[0] == pytest.approx(edge[1], rel=1e-5)
+
+
+@pytest.mark.parametrize("pd", [0.0, -1.0, math.nan, math.inf])
+def test_the_surge_profile_gives_zero_for_a_pd_that_is_not_a_positive_number(pd):
+    assert surge_profile_command(SurgeProfileConfig(enabled=True), pd, 0.6) == 0.0
+
+
+def test_the_surge_profile_approach_overshoots_less_and_arrives_sooner_than_the_paper_gains():
+    """Model plant (quadratic-drag surge, 0.1 s perception latency): from 3, 6 and 9 m the
+    profile with speed feedback comes at most 0.1 m inside the ideal distance (the paper's
+    P-only surge: about 0.33 m) and reaches the ±10 % band no later."""
+    for distance_m in (3.0, 6.0, 9.0):
+        paper = _approach(_paper(), distance_m)
+        plus = _approach(_paper(**PROFILE), distance_m)
+        ideal = plus.ideal_distance_m
+        overshoot_paper = ideal - min(d for _, d, _ in paper.log)
+        overshoot_plus = ideal - min(d for _, d, _ in plus.log)
+        assert overshoot_plus <= 0.10, (distance_m, overshoot_plus)
+        assert overshoot_paper > 0.25, (distance_m, overshoot_paper)  # the comparison is real
+        assert _time_to_band_s(plus) <= _time_to_band_s(paper), distance_m
+    # From 9 m the band is reached within 8.5 s (the paper's gains: about 9.3 s).
+    assert _time_to_band_s(_approach(_paper(**PROFILE), 9.0)) < 8.5
+
+
+def test_the_surge_profile_without_speed_feedback_arrives_sooner_but_does_not_remove_overshoot():
+    profile_only = {"controller.surge_profile.enabled": True}
+    paper = _approach(_paper(), 9.0)
+    plus = _approach(_paper(**profile_only), 9.0)
+    assert _time_to_band_s(plus) < _time_to_band_s(paper) - 1.0
+    assert plus.ideal_distance_m - min(d for _, d, _ in plus.log) > 0.25
+
+
+# -- yaw before surge ---------------------------------------------------------------------------
+def test_yaw_first_scales_surge_from_one_to_zero_between_start_and_stop():
+    cfg = YawFirstConfig(enabled=True, start=0.1, stop=0.3)
+    assert [yaw_first_scale(cfg, e) for e in (0.0, 0.1, 0.2, 0.3, 0.5, -0.2)] == \
+        pytest.approx([1.0, 1.0, 0.5, 0.0, 0.0, 0.5])
+
+
+def test_yaw_first_holds_surge_while_the_diver_is_at_the_edge_of_the_view():
+    cfg = ControllerConfig(yaw_first=YawFirstConfig(enabled=True, start=0.1, stop=0.25))
+    c = ApproachController(cfg)
+    c.enable(True)
+    edge = c.update(drp_at(0.0, ex=0.4, pd=0.3), 0.0)
+    assert edge.surge == 0.0 and edge.yaw > 0.0
+    c.reset()
+    centred = c.update(drp_at(1.0, ex=0.05, pd=0.3), 1.0)
+    assert centred.surge == pytest.approx(0.5 * 0.7)
+
+
+def test_yaw_first_keeps_the_diver_in_view_from_the_edge_of_the_image_on_the_model_plant():
+    """Start 6 m out with the diver 28 deg to starboard (the view's edge is 32 deg)."""
+    on = {"controller.yaw_first.enabled": True}
+    plant = _approach(_paper(**on), 6.0, bearing_deg=28.0, seconds=20.0)
+    assert max(abs(b) for _, _, b in plant.log) < math.radians(32.0)
+    # No forward motion before the diver is within 0.25 of the image width of the centre.
+    first_surge = next(i for i, (t, d, b) in enumerate(plant.log) if d < 6.0 - 0.29 - 0.01)
+    assert abs(plant.log[first_surge][2]) < math.atan(0.25 * 2 * math.tan(math.radians(32)))
+
+
+# -- gain schedule --------------------------------------------------------------------------------
+def test_the_gain_schedule_interpolates_each_axis_over_pd_and_holds_beyond_the_ends():
+    sch = GainScheduleConfig(pd=(0.2, 0.6, 1.0), yaw=(0.5, 0.75, 1.0))
+    cfg = ControllerConfig(schedule=sch, yaw=PIDConfig(kp=0.8))
+    for pd, scale in ((0.1, 0.5), (0.2, 0.5), (0.4, 0.625), (1.0, 1.0), (3.0, 1.0)):
+        c = ApproachController(cfg)
+        c.enable(True)
+        cmd = c.update(drp_at(0.0, ex=0.2, pd=pd), 0.0)
+        assert cmd.yaw == pytest.approx(0.8 * 0.2 * scale), pd
+        assert cmd.surge == pytest.approx(max(-0.6, min(0.6, 0.5 * (1 - pd))))  # unscheduled
+
+
+def test_a_scaled_pid_scales_all_three_terms_and_stays_within_its_limit():
+    cfg = PIDConfig(kp=1.0, ki=0.5, kd=0.2, derivative_tau_s=0.0)
+    a, b = PID(cfg, 10.0), PID(cfg, 10.0)
+    for k, e in enumerate((0.1, 0.3, 0.2)):
+        ua = a.update(e, 0.0 if k == 0 else 0.1)
+        ub = b.update(e, 0.0 if k == 0 else 0.1, scale=0.5)
+        assert ub == pytest.approx(0.5 * ua)
+    capped = PID(cfg, 0.6)
+    assert capped.update(5.0, 0.0, scale=3.0) == 0.6
+
+
+@pytest.mark.parametrize("bad", [
+    {"pd": [1.0, 0.5], "yaw": [1.0, 1.0]},
+    {"pd": [0.0, 0.5], "yaw": [1.0, 1.0]},
+    {"pd": [0.2, 0.5], "yaw": [1.0]},
+    {"pd": [0.2, 0.5], "yaw": [1.0, -1.0]},
+    {"pd": "far", "yaw": [1.0]},
+])
+def test_a_bad_gain_schedule_is_rejected_with_its_key(bad):
+    from adroc.config import config_from_dict
+    with pytest.raises(ConfigError, match="controller.schedule"):
+        config_from_dict({"controller": {"schedule": bad}})
+
+
+def test_bad_profile_and_yaw_first_values_are_rejected_with_their_keys():
+    with pytest.raises(ConfigError, match="controller.surge_profile.deceleration_m_s2"):
+        SurgeProfileConfig(deceleration_m_s2=0.0)
+    with pytest.raises(ConfigError, match="controller.yaw_first.stop"):
+        YawFirstConfig(start=0.3, stop=0.2)
+
+
+# -- integral action ------------------------------------------------------------------------------
+def test_the_integral_zone_integrates_only_near_the_setpoint():
+    pid = PID(PIDConfig(kp=0.0, ki=1.0, integral_zone=0.1), 1.0)
+    pid.update(0.5, 0.0)
+    pid.update(0.5, 1.0)            # outside the zone: no integral
+    assert pid.components.i == 0.0
+    pid.update(0.05, 1.0)           # inside: integrates
+    assert pid.components.i == pytest.approx(0.05)
+
+
+def test_conditional_integration_does_not_wind_up_while_saturated():
+    cfg = dict(kp=1.0, ki=1.0, integral_limit=10.0)
+    plain, conditional = PID(PIDConfig(**cfg), 0.6), PID(PIDConfig(**cfg, conditional_integration=True), 0.6)
+    for k in range(50):  # 5 s with the output pinned at the limit by a large error
+        plain.update(1.0, 0.0 if k == 0 else 0.1)
+        conditional.update(1.0, 0.0 if k == 0 else 0.1)
+    assert plain.components.i > 4.0
+    assert conditional.components.i == 0.0
+    # When the error reverses, the conditional PID leaves saturation at once.
+    assert conditional.update(-0.1, 0.1) < 0.0
+    assert plain.update(-0.1, 0.1) == 0.6
+
+
+def test_the_integral_is_reset_when_the_controller_is_enabled_and_on_a_stale_drp():
+    cfg = ControllerConfig(yaw=PIDConfig(kp=0.0, ki=1.0))
+    c = ApproachController(cfg)
+    c.enable(True)
+    for k in range(5):
+        c.update(drp_at(k * 0.1, ex=0.2), k * 0.1)
+    assert c.yaw.components.i > 0.0
+    c.update(drp_at(0.4, ex=0.2), 2.0)   # 1.6 s old: stale
+    assert c.yaw.components.i == 0.0
+
+
+# -- conclude hold --------------------------------------------------------------------------------
+def test_conclude_hold_keeps_station_on_the_model_plant_and_stop_drifts_on():
+    """After CONCLUDE, 'hold' keeps regulating: with a diver who drifts away at 5 cm/s for
+    20 s it ends within 0.3 m of the ideal distance; 'stop' coasts on with the speed it
+    concluded at and the diver drifts, ending more than 0.8 m off."""
+    results = {}
+    for behaviour in ("stop", "hold"):
+        cfg = load_preset("paper").replace(**{"state_machine.conclude_behaviour": behaviour})
+        adroc = Adroc(cfg)
+        plant = Plant.facing_diver(4.0)
+        run_closed_loop(adroc, plant, 15.0)
+        assert adroc.state is State.CONCLUDE
+        plant.diver_speed_m_s = -0.05  # away from the vehicle, along -x
+        out = run_closed_loop(adroc, plant, 20.0)
+        assert all(s is State.CONCLUDE for _, _, s in out)
+        results[behaviour] = plant.distance_m() - plant.ideal_distance_m
+    assert abs(results["hold"]) < 0.3
+    assert abs(results["stop"]) > 0.8
+
+
+def test_conclude_hold_still_zeroes_every_command_when_perception_goes_stale():
+    cfg = load_preset("paper").replace(**{"state_machine.conclude_behaviour": "hold"})
+    adroc = Adroc(cfg)
+    plant = Plant.facing_diver(4.0)
+    run_closed_loop(adroc, plant, 15.0)
+    assert adroc.state is State.CONCLUDE
+    stop_s = plant.t_s
+    out = run_closed_loop(adroc, plant, 3.0, perception_until_s=stop_s)
+    timeout_s = cfg.watchdog.perception_timeout_s + 1.0 / cfg.controller.rate_hz
+    late = [cmd for t, cmd, _ in out if t > stop_s + 0.1 + timeout_s]  # + the frames' latency
+    assert late and all(c.surge == c.yaw == c.pitch == 0.0 for c in late)
