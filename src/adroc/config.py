@@ -493,7 +493,8 @@ def config_to_dict(config: AdrocConfig) -> dict[str, Any]:
 
     Sequences are lists, as JSON, TOML and YAML give them back.
     """
-    return _lists(dataclasses.asdict(config))
+    data: dict[str, Any] = _lists(dataclasses.asdict(config))
+    return data
 
 
 def _lists(value: Any) -> Any:

@@ -35,6 +35,8 @@ class Plant:
     t_s: float = 0.0
     diver_speed_m_s: float = 0.0
     diver_x_m: float = 0.0
+    push_rad_s: float = 0.0
+    """An external turn rate added to the vehicle's own (a push, + to starboard)."""
     log: list[tuple[float, float, float]] = field(default_factory=list)
 
     @classmethod
@@ -62,7 +64,7 @@ class Plant:
         rate = math.copysign(YAW_RATE_FULL_RAD_S * math.sqrt(abs(cmd.yaw)), cmd.yaw)
         self.r_rad_s += (rate - self.r_rad_s) * dt / YAW_TAU_S
         self.u_m_s += u_dot * dt
-        self.psi_rad += self.r_rad_s * dt
+        self.psi_rad += (self.r_rad_s + self.push_rad_s) * dt
         self.x_m += self.u_m_s * math.cos(self.psi_rad) * dt
         self.y_m += self.u_m_s * math.sin(self.psi_rad) * dt
         self.diver_x_m += self.diver_speed_m_s * dt

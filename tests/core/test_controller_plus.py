@@ -190,7 +190,8 @@ def test_the_integral_zone_integrates_only_near_the_setpoint():
 
 def test_conditional_integration_does_not_wind_up_while_saturated():
     cfg = dict(kp=1.0, ki=1.0, integral_limit=10.0)
-    plain, conditional = PID(PIDConfig(**cfg), 0.6), PID(PIDConfig(**cfg, conditional_integration=True), 0.6)
+    plain = PID(PIDConfig(**cfg), 0.6)
+    conditional = PID(PIDConfig(**cfg, conditional_integration=True), 0.6)
     for k in range(50):  # 5 s with the output pinned at the limit by a large error
         plain.update(1.0, 0.0 if k == 0 else 0.1)
         conditional.update(1.0, 0.0 if k == 0 else 0.1)

@@ -32,6 +32,15 @@ frames = st.builds(
     st.one_of(st.none(), st.lists(poses, max_size=3).map(tuple)),
 )
 PRESETS = {name: load_preset(name) for name in ("paper", "released-code")}
+# Every ADROC+ controller and search behaviour on at once (issue 15): the same promises hold.
+PRESETS["plus-control"] = load_preset("paper").replace(**{
+    "controller.schedule.pd": [0.2, 0.5, 1.0], "controller.schedule.yaw": [0.5, 0.75, 1.0],
+    "controller.surge_profile.enabled": True, "controller.surge_profile.speed_gain": 1.0,
+    "controller.surge_profile.lead_s": 0.2, "controller.yaw_first.enabled": True,
+    "controller.yaw.ki": 0.2, "controller.yaw.integral_zone": 0.1,
+    "controller.yaw.conditional_integration": True,
+    "state_machine.conclude_behaviour": "hold", "state_machine.search.behaviour": "expanding",
+})
 
 
 def _safe(cmd, cap):
@@ -62,9 +71,12 @@ def test_arbitrary_perception_input_never_raises_and_commands_stay_within_the_ca
 
 @settings(max_examples=200, deadline=None)
 @given(st.lists(st.tuples(st.floats(0.01, 0.99), st.floats(0.01, 0.99), st.floats(0.001, 0.9),
-                          st.floats(0.0, 0.2)), min_size=1, max_size=60))
-def test_plausible_approach_sequences_keep_every_axis_within_the_cap_in_both_directions(seq):
-    cfg = PRESETS["paper"]
+                          st.floats(0.0, 0.2)), min_size=1, max_size=60),
+       st.sampled_from(["paper", "plus-control"]))
+def test_plausible_approach_sequences_keep_every_axis_within_the_cap_in_both_directions(
+    seq, preset
+):
+    cfg = PRESETS[preset]
     adroc = Adroc(cfg)
     t = 0.0
     for fx, fy, fw, dt in seq:

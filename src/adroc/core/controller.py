@@ -198,8 +198,10 @@ def _planned_speed_m_s(config: SurgeProfileConfig, e: float) -> float:
 
 
 class ClosingSpeed:
-    """The closing speed [m/s] from the rate of ``e = 1/PD - 1`` (``v = -d_nominal de/dt``),
-    through a first-order filter of time constant ``speed_tau_s``."""
+    """The closing speed [m/s] from the rate of ``e = 1/PD - 1``, filtered.
+
+    ``v = -d_nominal de/dt`` through a first-order filter of time constant ``speed_tau_s``.
+    """
 
     def __init__(self) -> None:
         self._e: float | None = None
