@@ -125,14 +125,19 @@ def test_yaw_first_holds_surge_while_the_diver_is_at_the_edge_of_the_view():
     assert centred.surge == pytest.approx(0.5 * 0.7)
 
 
-def test_yaw_first_keeps_the_diver_in_view_from_the_edge_of_the_image_on_the_model_plant():
-    """Start 6 m out with the diver 28 deg to starboard (the view's edge is 32 deg)."""
-    on = {"controller.yaw_first.enabled": True}
-    plant = _approach(_paper(**on), 6.0, bearing_deg=28.0, seconds=20.0)
-    assert max(abs(b) for _, _, b in plant.log) < math.radians(32.0)
-    # No forward motion before the diver is within 0.25 of the image width of the centre.
-    first_surge = next(i for i, (t, d, b) in enumerate(plant.log) if d < 6.0 - 0.29 - 0.01)
-    assert abs(plant.log[first_surge][2]) < math.atan(0.25 * 2 * math.tan(math.radians(32)))
+def test_yaw_first_turns_to_the_diver_before_driving_on_the_model_plant():
+    """Start 6 m out with the diver 28 deg to starboard (the view's edge is 32 deg): with
+    yaw first the vehicle has turned to within |error_yaw| 0.1 of the diver before it has
+    driven 0.3 m; with the paper's controller it is still 15 deg off by then."""
+    def bearing_after_0_3_m(on: bool) -> float:
+        plant = _approach(_paper(**{"controller.yaw_first.enabled": on}), 6.0,
+                          bearing_deg=28.0, seconds=20.0)
+        assert max(abs(b) for _, _, b in plant.log) < math.radians(32.0)  # never lost
+        return abs(next(b for _, d, b in plant.log if d < 6.0 - 0.3))
+
+    start_bearing = math.atan(0.1 * 2 * math.tan(math.radians(32.0)))  # |error_yaw| = 0.1
+    assert bearing_after_0_3_m(True) < start_bearing
+    assert bearing_after_0_3_m(False) > math.radians(12.0)
 
 
 # -- gain schedule --------------------------------------------------------------------------------

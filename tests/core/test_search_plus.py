@@ -136,7 +136,8 @@ def test_last_seen_bearing_is_the_pinhole_angle_of_the_target_point():
 
 
 def _machine(behaviour: str, handover: int = 3) -> StateMachine:
-    search = SearchConfig(behaviour=behaviour, handover_min_observations=handover)
+    # The configured direction is to port, so a turn to starboard can only come from a DRP.
+    search = SearchConfig(behaviour=behaviour, yaw=-0.2, handover_min_observations=handover)
     return StateMachine(StateMachineConfig(search=search))
 
 
@@ -155,12 +156,18 @@ def test_a_lone_false_positive_does_not_choose_the_search_direction():
     sm = _machine("last_seen")
     sm.tick(0.0)
     assert sm.state is State.SEARCH
-    sm.observe(drp_at(0.1, ex=-0.4, pd=0.3))  # one detection, far to port
+    sm.observe(drp_at(0.1, ex=0.4, pd=0.3))  # one detection, far to starboard
     sm.tick(0.1)
     assert sm.state is State.APPROACH
     sm.tick(1.5)
     assert sm.state is State.SEARCH
-    assert sm.search.command(1.5).yaw > 0.0  # the configured direction, not port
+    assert sm.search.command(1.5).yaw < 0.0  # the configured direction, not starboard
+    relaxed = _machine("last_seen", handover=1)  # trusting one observation: starboard
+    relaxed.tick(0.0)
+    relaxed.observe(drp_at(0.1, ex=0.4, pd=0.3))
+    relaxed.tick(0.1)
+    relaxed.tick(1.5)
+    assert relaxed.search.command(1.5).yaw > 0.0
 
 
 def test_adroc_hands_search_the_drp_it_holds_and_reacquires_a_diver_lost_to_port():
