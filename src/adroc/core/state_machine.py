@@ -132,7 +132,8 @@ class StateMachine:
             self.search_entries_after_approach += 1
         if to is State.APPROACH:
             self._approached = True
-            self._approach_observations = 0
+            # The DRP that made the diver visible is the approach's first observation.
+            self._approach_observations = 0 if self._last_drp is None else 1
         if self._clear_on_transition:
             self.stability.clear()
             self._last_judged_s = None
