@@ -11,8 +11,9 @@ from model_plant import Plant, run_closed_loop
 from adroc.config import ControllerConfig, PIDConfig, load_preset
 from adroc.config_control import GainScheduleConfig, SurgeProfileConfig, YawFirstConfig
 from adroc.core.adroc import Adroc
-from adroc.core.controller import ApproachController, surge_profile_command, yaw_first_scale
+from adroc.core.controller import ApproachController, yaw_first_scale
 from adroc.core.pid import PID
+from adroc.core.surge_profile import surge_profile_command
 from adroc.errors import ConfigError
 from adroc.types import State
 

@@ -5,9 +5,15 @@ from __future__ import annotations
 import math
 
 from adroc.config import ControllerConfig
-from adroc.config_control import SurgeProfileConfig, YawFirstConfig
+from adroc.config_control import YawFirstConfig
 from adroc.core.drp import is_fresh
 from adroc.core.pid import PID
+from adroc.core.surge_profile import (
+    ClosingSpeed,
+    lead_pseudo_distance,
+    speed_feedback,
+    surge_profile_command,
+)
 from adroc.types import DRP, Command
 
 
@@ -119,7 +125,7 @@ class ApproachController:
                 v_m_s = self._closing.update(prof, pd, dt)
                 pd = lead_pseudo_distance(prof, pd, v_m_s)
                 u_s = surge_profile_command(prof, pd, self._cap)
-                u_s = speed_feedback(prof, pd, v_m_s, u_s, self._cap)
+                u_s = speed_feedback(prof, u_s, v_m_s, self._cap)
             else:
                 u_s = surge_profile_command(prof, pd, self._cap)
         if self._yaw_first is not None:
@@ -154,30 +160,6 @@ def _interpolate(xs: tuple[float, ...], ys: tuple[float, ...], x: float) -> floa
     return ys[-1]
 
 
-def surge_profile_command(config: SurgeProfileConfig, pseudo_distance: float, cap: float) -> float:
-    """The surge command of the constant-deceleration profile at ``pseudo_distance``.
-
-    ``e = 1/PD - 1`` (``(d - d_ideal) / d_ideal`` for a pinhole camera); the desired
-    closing speed ``sqrt(2 a |e| d_nominal)`` is turned into the command whose steady
-    speed it is, linear to 0 inside the braking zone, signed as ``e``, and limited to
-    ``min(max_command, cap)``.  A PD that is not a positive finite number gives 0.
-    """
-    if not (math.isfinite(pseudo_distance) and pseudo_distance > 0.0):
-        return 0.0
-    e = 1.0 / pseudo_distance - 1.0
-    magnitude = abs(e)
-    zone = config.brake_zone
-    planned = max(magnitude, zone)
-    speed_m_s = math.sqrt(2.0 * config.deceleration_m_s2 * planned
-                          * config.nominal_ideal_distance_m)
-    ratio = min(speed_m_s / config.full_speed_m_s, 1.0)
-    u = float(ratio ** (1.0 / config.speed_exponent))
-    if magnitude < zone:
-        u *= magnitude / zone
-    u = min(u, config.max_command, cap)
-    return u if e >= 0.0 else -u
-
-
 def yaw_first_scale(config: YawFirstConfig, error_yaw: float) -> float:
     """Surge's factor at bearing error ``error_yaw``: 1 up to ``start``, 0 from ``stop``."""
     a = abs(error_yaw)
@@ -186,61 +168,3 @@ def yaw_first_scale(config: YawFirstConfig, error_yaw: float) -> float:
     if a >= config.stop:
         return 0.0
     return (config.stop - a) / (config.stop - config.start)
-
-
-def _planned_speed_m_s(config: SurgeProfileConfig, e: float) -> float:
-    """The profile's closing speed [m/s] at distance-like error ``e`` (signed as ``e``)."""
-    planned = max(abs(e), config.brake_zone)
-    v = math.sqrt(2.0 * config.deceleration_m_s2 * planned * config.nominal_ideal_distance_m)
-    if abs(e) < config.brake_zone:
-        v *= abs(e) / config.brake_zone if config.brake_zone > 0.0 else 1.0
-    return v if e >= 0.0 else -v
-
-
-class ClosingSpeed:
-    """The closing speed [m/s] from the rate of ``e = 1/PD - 1``, filtered.
-
-    ``v = -d_nominal de/dt`` through a first-order filter of time constant ``speed_tau_s``.
-    """
-
-    def __init__(self) -> None:
-        self._e: float | None = None
-        self.speed_m_s = 0.0
-
-    def update(self, config: SurgeProfileConfig, pseudo_distance: float, dt: float) -> float:
-        """Take the newest PD ``dt`` [s] after the last one; return the filtered speed."""
-        if not (math.isfinite(pseudo_distance) and pseudo_distance > 0.0):
-            return self.speed_m_s
-        e = 1.0 / pseudo_distance - 1.0
-        if self._e is not None and dt > 0.0:
-            raw = -config.nominal_ideal_distance_m * (e - self._e) / dt
-            alpha = dt / (config.speed_tau_s + dt)
-            self.speed_m_s += alpha * (raw - self.speed_m_s)
-        self._e = e
-        return self.speed_m_s
-
-
-def lead_pseudo_distance(config: SurgeProfileConfig, pseudo_distance: float,
-                         speed_m_s: float) -> float:
-    """The PD ``lead_s`` ahead at the measured closing speed (perception's latency)."""
-    if config.lead_s == 0.0 or not (math.isfinite(pseudo_distance) and pseudo_distance > 0.0
-                                    and math.isfinite(speed_m_s)):
-        return pseudo_distance
-    e = 1.0 / pseudo_distance - 1.0 - config.lead_s * speed_m_s / config.nominal_ideal_distance_m
-    return 1.0 / (1.0 + e) if e > -0.9 else 10.0  # 10: ten times closer than ideal
-
-
-def speed_feedback(config: SurgeProfileConfig, pseudo_distance: float, speed_m_s: float,
-                   u: float, cap: float) -> float:
-    """``u`` plus ``speed_gain`` times the closing speed's shortfall from the profile's.
-
-    Faster than planned gives less thrust, down to reverse (active braking); the result
-    stays within ``min(max_command, cap)`` both ways.
-    """
-    if not (math.isfinite(pseudo_distance) and pseudo_distance > 0.0
-            and math.isfinite(speed_m_s)):
-        return u
-    e = 1.0 / pseudo_distance - 1.0
-    shortfall = (_planned_speed_m_s(config, e) - speed_m_s) / config.full_speed_m_s
-    limit = min(config.max_command, cap)
-    return max(-limit, min(limit, u + config.speed_gain * shortfall))
