@@ -37,6 +37,8 @@ adroc:
         integral_limit: 1.0
         deadzone: 1.0e-05
         sign: 1.0
+        integral_zone: 0.0
+        conditional_integration: false
       yaw:
         kp: 0.8
         ki: 0.0
@@ -45,6 +47,8 @@ adroc:
         integral_limit: 1.0
         deadzone: 0.001
         sign: 1.0
+        integral_zone: 0.0
+        conditional_integration: false
       pitch:
         kp: 0.7
         ki: 0.0
@@ -53,6 +57,33 @@ adroc:
         integral_limit: 1.0
         deadzone: 0.0001
         sign: -1.0
+        integral_zone: 0.0
+        conditional_integration: false
+      schedule:
+        enabled: false
+        pd_low: 0.2
+        pd_high: 1.0
+        surge_at_low: 1.0
+        surge_at_high: 1.0
+        yaw_at_low: 1.0
+        yaw_at_high: 1.0
+        pitch_at_low: 1.0
+        pitch_at_high: 1.0
+      surge_profile:
+        enabled: false
+        deceleration_m_s2: 0.3
+        nominal_ideal_distance_m: 1.5
+        full_speed_m_s: 1.5
+        speed_exponent: 0.5
+        brake_zone: 0.05
+        max_command: 1.0
+        speed_gain: 0.0
+        speed_tau_s: 0.3
+        lead_s: 0.0
+      yaw_first:
+        enabled: false
+        start: 0.1
+        stop: 0.25
     state_machine:
       rate_hz: 10.0
       visible_timeout_s: 1.0
@@ -77,6 +108,15 @@ adroc:
         on_ticks: 10
         off_ticks: 11
         restart_on_entry: true
+        hfov_deg: 64.0
+        detector_rate_hz: 15.0
+        frames_in_view: 30
+        yaw_rate_full_rad_s: 0.77
+        yaw_rate_exponent: 0.5
+        expand_first_deg: 45.0
+        expand_step_deg: 45.0
+        handover_min_observations: 3
+      conclude_behaviour: stop
     perception:
       detector:
         enabled: false

@@ -489,20 +489,8 @@ def config_from_dict(data: Mapping[str, Any]) -> AdrocConfig:
 
 
 def config_to_dict(config: AdrocConfig) -> dict[str, Any]:
-    """Plain-data form of a configuration (round-trips through :func:`config_from_dict`).
-
-    Sequences are lists, as JSON, TOML and YAML give them back.
-    """
-    data: dict[str, Any] = _lists(dataclasses.asdict(config))
-    return data
-
-
-def _lists(value: Any) -> Any:
-    if isinstance(value, dict):
-        return {k: _lists(v) for k, v in value.items()}
-    if isinstance(value, tuple | list):
-        return [_lists(v) for v in value]
-    return value
+    """Plain-data form of a configuration (round-trips through :func:`config_from_dict`)."""
+    return dataclasses.asdict(config)
 
 
 def load_config(path: str | Path) -> AdrocConfig:

@@ -19,60 +19,68 @@ It lives beside :mod:`adroc.config`, at the bottom of the house, like
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
 
-from adroc._validate import check_finite, check_in_range, check_non_negative, check_positive
+from adroc._validate import check_in_range, check_non_negative, check_positive
 from adroc.errors import ConfigError
 
-__all__ = ["GainScheduleConfig", "SurgeProfileConfig", "YawFirstConfig", "as_float_tuple"]
-
-
-def as_float_tuple(value: Any, name: str) -> tuple[float, ...]:
-    """``value`` (a list or tuple of finite numbers) as a tuple of floats, or ConfigError."""
-    if not isinstance(value, list | tuple):
-        raise ConfigError(f"{name} must be a list of numbers, got {value!r}")
-    return tuple(check_finite(v, f"{name}[{i}]") for i, v in enumerate(value))
+__all__ = ["GainScheduleConfig", "SurgeProfileConfig", "YawFirstConfig"]
 
 
 @dataclass(frozen=True)
 class GainScheduleConfig:
     """PD-scheduled gains: each axis' kp, ki and kd times a scale interpolated over PD.
 
-    With breakpoints ``pd = [0.2, 0.6, 1.0]`` and ``yaw = [0.5, 0.8, 1.0]`` the yaw
-    gains are halved at PD 0.2 and below (far from the diver), linear in between, and
-    as configured at PD 1.0 and above.  An axis left empty keeps scale 1.
+    A two-point table per axis (scalars, so that every key is also a ROS 2 parameter):
+    the scale is ``<axis>_at_low`` at PD <= ``pd_low`` (far from the diver),
+    ``<axis>_at_high`` at PD >= ``pd_high``, and linear in between.  With ``pd_low = 0.2``,
+    ``yaw_at_low = 0.5`` and the rest 1, the yaw gains are halved at five times the ideal
+    distance and beyond (the paper's "pseudo distance-relative tuning", §V-D).
     """
 
-    pd: tuple[float, ...] = ()
-    """Breakpoints of pseudo distance, strictly increasing and > 0; empty: no schedule."""
-    surge: tuple[float, ...] = ()
-    """Scale of the surge gains at each breakpoint (empty: 1 everywhere)."""
-    yaw: tuple[float, ...] = ()
-    """Scale of the yaw gains at each breakpoint (empty: 1 everywhere)."""
-    pitch: tuple[float, ...] = ()
-    """Scale of the pitch gains at each breakpoint (empty: 1 everywhere)."""
+    enabled: bool = False
+    """Schedule the gains (off: every scale is 1)."""
+    pd_low: float = 0.2
+    """PD at and below which the ``*_at_low`` scales hold (> 0)."""
+    pd_high: float = 1.0
+    """PD at and above which the ``*_at_high`` scales hold (> pd_low)."""
+    surge_at_low: float = 1.0
+    """Scale of the surge gains at ``pd_low``."""
+    surge_at_high: float = 1.0
+    """Scale of the surge gains at ``pd_high``."""
+    yaw_at_low: float = 1.0
+    """Scale of the yaw gains at ``pd_low``."""
+    yaw_at_high: float = 1.0
+    """Scale of the yaw gains at ``pd_high``."""
+    pitch_at_low: float = 1.0
+    """Scale of the pitch gains at ``pd_low``."""
+    pitch_at_high: float = 1.0
+    """Scale of the pitch gains at ``pd_high``."""
 
     def __post_init__(self) -> None:
         path = "controller.schedule"
-        pd = as_float_tuple(self.pd, f"{path}.pd")
-        object.__setattr__(self, "pd", pd)
-        if any(b <= a for a, b in zip(pd, pd[1:], strict=False)) or (pd and pd[0] <= 0.0):
-            raise ConfigError(f"{path}.pd must be strictly increasing and > 0, got {list(pd)}")
+        if not isinstance(self.enabled, bool):
+            raise ConfigError(f"{path}.enabled must be true or false, got {self.enabled!r}")
+        check_in_range(self.pd_low, f"{path}.pd_low", 0.0, 100.0, low_open=True)
+        check_in_range(self.pd_high, f"{path}.pd_high", 0.0, 100.0, low_open=True)
+        if self.pd_high <= self.pd_low:
+            raise ConfigError(
+                f"{path}.pd_high must be > pd_low ({self.pd_low!r}), got {self.pd_high!r}"
+            )
         for axis in ("surge", "yaw", "pitch"):
-            scales = as_float_tuple(getattr(self, axis), f"{path}.{axis}")
-            object.__setattr__(self, axis, scales)
-            if scales and len(scales) != len(pd):
-                raise ConfigError(
-                    f"{path}.{axis} must have one scale per breakpoint of {path}.pd "
-                    f"({len(pd)}), got {len(scales)}"
-                )
-            for i, s in enumerate(scales):
-                check_in_range(s, f"{path}.{axis}[{i}]", 0.0, 10.0)
+            for end in ("low", "high"):
+                key = f"{axis}_at_{end}"
+                check_in_range(getattr(self, key), f"{path}.{key}", 0.0, 10.0)
 
-    @property
-    def enabled(self) -> bool:
-        """Whether any axis is scheduled."""
-        return bool(self.pd) and any((self.surge, self.yaw, self.pitch))
+    def scale(self, axis: str, pseudo_distance: float) -> float:
+        """The scale of ``axis`` ('surge', 'yaw' or 'pitch') at ``pseudo_distance``."""
+        low: float = getattr(self, f"{axis}_at_low")
+        high: float = getattr(self, f"{axis}_at_high")
+        if not pseudo_distance > self.pd_low:  # also NaN: the far end
+            return low
+        if pseudo_distance >= self.pd_high:
+            return high
+        w = (pseudo_distance - self.pd_low) / (self.pd_high - self.pd_low)
+        return low + w * (high - low)
 
 
 @dataclass(frozen=True)

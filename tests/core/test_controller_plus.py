@@ -143,14 +143,18 @@ def test_yaw_first_turns_to_the_diver_before_driving_on_the_model_plant():
 
 # -- gain schedule --------------------------------------------------------------------------------
 def test_the_gain_schedule_interpolates_each_axis_over_pd_and_holds_beyond_the_ends():
-    sch = GainScheduleConfig(pd=(0.2, 0.6, 1.0), yaw=(0.5, 0.75, 1.0))
+    sch = GainScheduleConfig(enabled=True, pd_low=0.2, pd_high=0.6, yaw_at_low=0.5)
     cfg = ControllerConfig(schedule=sch, yaw=PIDConfig(kp=0.8))
-    for pd, scale in ((0.1, 0.5), (0.2, 0.5), (0.4, 0.625), (1.0, 1.0), (3.0, 1.0)):
+    for pd, scale in ((0.1, 0.5), (0.2, 0.5), (0.4, 0.75), (0.6, 1.0), (3.0, 1.0)):
         c = ApproachController(cfg)
         c.enable(True)
         cmd = c.update(drp_at(0.0, ex=0.2, pd=pd), 0.0)
         assert cmd.yaw == pytest.approx(0.8 * 0.2 * scale), pd
         assert cmd.surge == pytest.approx(max(-0.6, min(0.6, 0.5 * (1 - pd))))  # unscheduled
+    off = ApproachController(ControllerConfig(schedule=GainScheduleConfig(yaw_at_low=0.5),
+                                              yaw=PIDConfig(kp=0.8)))
+    off.enable(True)
+    assert off.update(drp_at(0.0, ex=0.2, pd=0.1), 0.0).yaw == pytest.approx(0.16)
 
 
 def test_a_scaled_pid_scales_all_three_terms_and_stays_within_its_limit():
@@ -164,16 +168,16 @@ def test_a_scaled_pid_scales_all_three_terms_and_stays_within_its_limit():
     assert capped.update(5.0, 0.0, scale=3.0) == 0.6
 
 
-@pytest.mark.parametrize("bad", [
-    {"pd": [1.0, 0.5], "yaw": [1.0, 1.0]},
-    {"pd": [0.0, 0.5], "yaw": [1.0, 1.0]},
-    {"pd": [0.2, 0.5], "yaw": [1.0]},
-    {"pd": [0.2, 0.5], "yaw": [1.0, -1.0]},
-    {"pd": "far", "yaw": [1.0]},
+@pytest.mark.parametrize(("bad", "key"), [
+    ({"pd_low": 0.5, "pd_high": 0.5}, "controller.schedule.pd_high"),
+    ({"pd_low": 0.0}, "controller.schedule.pd_low"),
+    ({"yaw_at_low": -1.0}, "controller.schedule.yaw_at_low"),
+    ({"surge_at_high": "fast"}, "controller.schedule.surge_at_high"),
+    ({"enabled": 1}, "controller.schedule.enabled"),
 ])
-def test_a_bad_gain_schedule_is_rejected_with_its_key(bad):
+def test_a_bad_gain_schedule_is_rejected_with_its_key(bad, key):
     from adroc.config import config_from_dict
-    with pytest.raises(ConfigError, match="controller.schedule"):
+    with pytest.raises(ConfigError, match=key):
         config_from_dict({"controller": {"schedule": bad}})
 
 

@@ -34,7 +34,7 @@ frames = st.builds(
 PRESETS = {name: load_preset(name) for name in ("paper", "released-code")}
 # Every ADROC+ controller and search behaviour on at once (issue 15): the same promises hold.
 PRESETS["plus-control"] = load_preset("paper").replace(**{
-    "controller.schedule.pd": [0.2, 0.5, 1.0], "controller.schedule.yaw": [0.5, 0.75, 1.0],
+    "controller.schedule.enabled": True, "controller.schedule.yaw_at_low": 0.5,
     "controller.surge_profile.enabled": True, "controller.surge_profile.speed_gain": 1.0,
     "controller.surge_profile.lead_s": 0.2, "controller.yaw_first.enabled": True,
     "controller.yaw.ki": 0.2, "controller.yaw.integral_zone": 0.1,

@@ -115,9 +115,9 @@ class ApproachController:
         else:
             pd = drp.pseudo_distance
             sch = self._schedule
-            u_s = self.surge.update(e_fwd, dt, _interpolate(sch.pd, sch.surge, pd))
-            u_y = self.yaw.update(e_yaw, dt, _interpolate(sch.pd, sch.yaw, pd))
-            u_p = self.pitch.update(e_pitch, dt, _interpolate(sch.pd, sch.pitch, pd))
+            u_s = self.surge.update(e_fwd, dt, sch.scale("surge", pd))
+            u_y = self.yaw.update(e_yaw, dt, sch.scale("yaw", pd))
+            u_p = self.pitch.update(e_pitch, dt, sch.scale("pitch", pd))
         if self._profile is not None:
             prof = self._profile
             pd = drp.pseudo_distance
@@ -145,19 +145,6 @@ class ApproachController:
     def command(self) -> Command:
         """What the controller emits: the raw command while enabled, else zero."""
         return self._raw if self.enabled else Command.zero()
-
-
-def _interpolate(xs: tuple[float, ...], ys: tuple[float, ...], x: float) -> float:
-    """Piecewise-linear ys over xs at x, held beyond the ends; 1 when ys is empty."""
-    if not ys:
-        return 1.0
-    if x <= xs[0]:
-        return ys[0]
-    for k in range(1, len(xs)):
-        if x <= xs[k]:
-            w = (x - xs[k - 1]) / (xs[k] - xs[k - 1])
-            return ys[k - 1] + w * (ys[k] - ys[k - 1])
-    return ys[-1]
 
 
 def yaw_first_scale(config: YawFirstConfig, error_yaw: float) -> float:
