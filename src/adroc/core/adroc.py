@@ -268,9 +268,7 @@ class Adroc:
         state = self.state_machine.state
         if stale:
             command = Command.zero()
-        elif state is State.APPROACH or (
-            state is State.CONCLUDE and self.state_machine.controller_active
-        ):
+        elif self.state_machine.controller_active:  # APPROACH, or CONCLUDE with "hold"
             command = self.controller.command  # each axis already within the speed cap
         elif state is State.SEARCH:
             command = self.state_machine.search_command(t).capped(self._cap)
