@@ -4,8 +4,7 @@ from __future__ import annotations
 
 import math
 
-from adroc.config import ControllerConfig
-from adroc.config_control import YawFirstConfig
+from adroc.config import ControllerConfig, YawFirstConfig
 from adroc.core.drp import is_fresh
 from adroc.core.pid import PID
 from adroc.core.surge_profile import (

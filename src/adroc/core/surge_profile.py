@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import math
 
-from adroc.config_control import SurgeProfileConfig
+from adroc.config import SurgeProfileConfig
 
 
 def surge_profile_command(config: SurgeProfileConfig, pseudo_distance: float, cap: float) -> float:
