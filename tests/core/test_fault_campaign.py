@@ -31,6 +31,15 @@ PRESETS["paper+filter"] = load_preset("paper").replace(**{  # plus-filter: ADROC
     "state_machine.stability.policy": "filtered",
     "state_machine.stability.require_calibrated_box": True,
 })
+# Every ADROC+ controller and search behaviour on at once (issue 15): the same promises hold.
+PRESETS["plus-control"] = load_preset("paper").replace(**{
+    "controller.schedule.enabled": True, "controller.schedule.yaw_at_low": 0.5,
+    "controller.surge_profile.enabled": True, "controller.surge_profile.speed_gain": 1.0,
+    "controller.surge_profile.lead_s": 0.2, "controller.yaw_first.enabled": True,
+    "controller.yaw.ki": 0.2, "controller.yaw.integral_zone": 0.1,
+    "controller.yaw.conditional_integration": True,
+    "state_machine.conclude_behaviour": "hold", "state_machine.search.behaviour": "expanding",
+})
 CALL_BOUND_S = 1.0
 """Far above any real call (tens of microseconds): only a hang or a linear-in-jump loop fails."""
 

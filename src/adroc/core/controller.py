@@ -4,9 +4,15 @@ from __future__ import annotations
 
 import math
 
-from adroc.config import ControllerConfig
+from adroc.config import ControllerConfig, YawFirstConfig
 from adroc.core.drp import is_fresh
 from adroc.core.pid import PID
+from adroc.core.surge_profile import (
+    ClosingSpeed,
+    lead_pseudo_distance,
+    speed_feedback,
+    surge_profile_command,
+)
 from adroc.types import DRP, Command
 
 
@@ -19,6 +25,11 @@ class ApproachController:
     not the estimate's), or none at all, gives a zero command and resets the PID
     states.  Every axis is capped to ±``speed_cap`` in both
     directions.
+
+    The ADROC+ behaviours (each off by default, :mod:`adroc.config_control`): a gain
+    schedule over PD (``schedule``), a constant-deceleration surge profile on
+    ``1/PD - 1`` (``surge_profile``) and surge scaled down at large bearing errors
+    (``yaw_first``).
 
     Parameters
     ----------
@@ -38,6 +49,11 @@ class ApproachController:
         self.surge = PID(config.surge, cap, **forms)
         self.yaw = PID(config.yaw, cap, **forms)
         self.pitch = PID(config.pitch, cap, **forms)
+        self._cap = cap
+        self._schedule = config.schedule if config.schedule.enabled else None
+        self._profile = config.surge_profile if config.surge_profile.enabled else None
+        self._yaw_first = config.yaw_first if config.yaw_first.enabled else None
+        self._closing = ClosingSpeed()
         self.enabled = False
         self._raw = Command.zero()
         self._last_t: float | None = None
@@ -56,6 +72,7 @@ class ApproachController:
         self._raw = Command.zero()
         self._last_t = None
         self._last_drp_t = None
+        self._closing = ClosingSpeed()
 
     def enable(self, enabled: bool) -> None:
         """Switch motion on (APPROACH) or off (every other state)."""
@@ -90,9 +107,28 @@ class ApproachController:
         if not (math.isfinite(e_fwd) and math.isfinite(e_yaw) and math.isfinite(e_pitch)):
             self.reset()
             return self.command
-        u_s = self.surge.update(e_fwd, dt)
-        u_y = self.yaw.update(e_yaw, dt)
-        u_p = self.pitch.update(e_pitch, dt)
+        if self._schedule is None:
+            u_s = self.surge.update(e_fwd, dt)
+            u_y = self.yaw.update(e_yaw, dt)
+            u_p = self.pitch.update(e_pitch, dt)
+        else:
+            pd = drp.pseudo_distance
+            sch = self._schedule
+            u_s = self.surge.update(e_fwd, dt, sch.scale("surge", pd))
+            u_y = self.yaw.update(e_yaw, dt, sch.scale("yaw", pd))
+            u_p = self.pitch.update(e_pitch, dt, sch.scale("pitch", pd))
+        if self._profile is not None:
+            prof = self._profile
+            pd = drp.pseudo_distance
+            if prof.speed_gain > 0.0:
+                v_m_s = self._closing.update(prof, pd, dt)
+                pd = lead_pseudo_distance(prof, pd, v_m_s)
+                u_s = surge_profile_command(prof, pd, self._cap)
+                u_s = speed_feedback(prof, u_s, v_m_s, self._cap)
+            else:
+                u_s = surge_profile_command(prof, pd, self._cap)
+        if self._yaw_first is not None:
+            u_s *= yaw_first_scale(self._yaw_first, e_yaw)
         if self.surge.samples < self._min_samples:
             self._raw = Command.zero()
         else:
@@ -108,3 +144,13 @@ class ApproachController:
     def command(self) -> Command:
         """What the controller emits: the raw command while enabled, else zero."""
         return self._raw if self.enabled else Command.zero()
+
+
+def yaw_first_scale(config: YawFirstConfig, error_yaw: float) -> float:
+    """Surge's factor at bearing error ``error_yaw``: 1 up to ``start``, 0 from ``stop``."""
+    a = abs(error_yaw)
+    if a <= config.start:
+        return 1.0
+    if a >= config.stop:
+        return 0.0
+    return (config.stop - a) / (config.stop - config.start)

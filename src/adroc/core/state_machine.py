@@ -6,7 +6,11 @@ Transitions (checked at every :meth:`StateMachine.tick`):
 * SEARCH → APPROACH when a diver becomes visible;
 * APPROACH → SEARCH when the diver is no longer visible;
 * APPROACH → CONCLUDE when the DRP is stable at the ideal position;
-* CONCLUDE is terminal and commands zero.
+* CONCLUDE is terminal and commands zero, or, with ``conclude_behaviour = "hold"``,
+  keeps the approach controller regulating the DRP to the target (station keeping).
+
+On entry to SEARCH the search behaviour is handed the last DRP the machine holds (the
+filtered one when a filter is configured), so it can turn towards the diver.
 
 "Visible" means a DRP whose newest perception input is younger than
 ``visible_timeout_s``: the age is the observation's, not the estimate's, so a DRP
@@ -49,6 +53,34 @@ class StateMachine:
         self._approached = False
         self._last_drp: DRP | None = None
         self._last_judged_s: float | None = None
+        self._hold_at_conclude = config.conclude_behaviour == "hold"
+        self._handover_min = config.search.handover_min_observations
+        self._approach_observations = 0
+        self._last_observed_s: float | None = None
+
+    @property
+    def controller_active(self) -> bool:
+        """Whether the approach controller drives the vehicle in the current state.
+
+        In APPROACH, and at CONCLUDE with ``conclude_behaviour = "hold"``.
+        """
+        s = self.state
+        return s is State.APPROACH or (s is State.CONCLUDE and self._hold_at_conclude)
+
+    @property
+    def last_drp(self) -> DRP | None:
+        """The last DRP observed."""
+        return self._last_drp
+
+    def handover_drp(self) -> DRP | None:
+        """What SEARCH is handed on entry: the last DRP, or None.
+
+        None unless the APPROACH before saw at least ``search.handover_min_observations``
+        distinct observations.
+        """
+        if self._approach_observations < self._handover_min:
+            return None
+        return self._last_drp
 
     @property
     def config(self) -> StateMachineConfig:
@@ -62,6 +94,9 @@ class StateMachine:
         input as the last one judged is not judged again.
         """
         self._last_drp = drp
+        if self.state is State.APPROACH and drp.observed_at_s != self._last_observed_s:
+            self._approach_observations += 1
+        self._last_observed_s = drp.observed_at_s
         if self.state is State.APPROACH or not self._clear_on_transition:
             if self._distinct and drp.observed_at_s == self._last_judged_s:
                 return
@@ -97,12 +132,15 @@ class StateMachine:
             self.search_entries_after_approach += 1
         if to is State.APPROACH:
             self._approached = True
+            # The DRP that made the diver visible is the approach's first observation.
+            self._approach_observations = 0 if self._last_drp is None else 1
         if self._clear_on_transition:
             self.stability.clear()
             self._last_judged_s = None
         self.state = to
         if to is State.SEARCH:
-            self.search.enter(t)
+            self.search.enter(t, self.handover_drp())
+            self._approach_observations = 0
 
     def tick(self, t: float) -> State:
         """Evaluate the transition conditions at time ``t`` [s]; return the state."""
