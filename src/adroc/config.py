@@ -51,6 +51,7 @@ MissPolicy = Literal["clear", "hold"]
 AgeFrom = Literal["capture", "arrival"]
 DRPAgeFrom = Literal["observation", "estimate"]
 TargetRounding = Literal["none", "truncate"]
+EdgeBoxPD = Literal["use", "ignore"]
 ControllerUpdate = Literal["on_drp", "every_tick"]
 DerivativeForm = Literal["filtered", "released"]
 DeadzoneOn = Literal["error", "output"]
@@ -98,6 +99,13 @@ class DRPConfig:
     """An observation exactly ``observation_timeout_s`` old is still used (released: not)."""
     target_rounding: TargetRounding = "none"
     """'truncate': the target point is cut to whole pixels (released code's int32 field)."""
+    edge_box_pd: EdgeBoxPD = "use"
+    """'ignore' (ADROC+): a box cut by the image's left or right border, or spanning its whole
+    height, gives no PD. Its width is then only a lower bound on the diver's apparent width, so
+    its PD says "farther than this" (paper eq. 1 assumes the whole box). With no pose either,
+    such a frame gives no DRP, so the controller does not surge on a diver filling the view."""
+    edge_margin_fraction: float = 0.01
+    """How near a border a box edge counts as cut [fraction of the image width or height]."""
 
     def __post_init__(self) -> None:
         check_choices(self, "drp")
@@ -107,6 +115,7 @@ class DRPConfig:
         check_in_range(self.pose_target_ratio, "drp.pose_target_ratio", 0.0, 1.0, low_open=True)
         check_in_range(self.min_box_confidence, "drp.min_box_confidence", 0.0, 1.0)
         check_in_range(self.min_shoulder_confidence, "drp.min_shoulder_confidence", 0.0, 1.0)
+        check_in_range(self.edge_margin_fraction, "drp.edge_margin_fraction", 0.0, 0.25)
 
 
 @dataclass(frozen=True)

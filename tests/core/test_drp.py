@@ -240,3 +240,36 @@ def test_errors_follow_eqs_2_to_4():
     assert d.error_yaw == pytest.approx((480 - 320) / 640)
     assert d.error_pitch == pytest.approx((360 - 240) / 480)
     assert H == 480
+
+
+# -- ADROC+: a box cut by the image border gives no PD (drp.edge_box_pd = "ignore") ---------
+@pytest.mark.parametrize("edges", [(0, 100, 200, 300), (500, 100, 640, 300), (100, 0, 300, 480)])
+def test_a_box_cut_by_the_border_gives_no_pd_when_ignored(edges):
+    ignore = DRPEstimator(DRPConfig(edge_box_pd="ignore"))
+    use = DRPEstimator(DRPConfig())
+    for est in (ignore, use):
+        est.observe(frame(0.0, boxes=[box(*edges)]))
+    assert ignore.estimate(0.05) is None  # a lower bound on width is not a distance
+    d = use.estimate(0.05)
+    assert d is not None and d.pd_source is DRPSource.BOX  # the paper's eq. 1 on the cut box
+
+
+def test_a_cut_box_leaves_the_pose_pd_and_a_whole_box_keeps_its_pd():
+    est = DRPEstimator(DRPConfig(edge_box_pd="ignore"))
+    est.observe(frame(0.0, boxes=[box(500, 100, 640, 300)], poses=[shoulders(540, 150, 600, 150)]))
+    d = est.estimate(0.05)
+    assert d is not None and d.pd_source is DRPSource.POSE
+    assert d.pseudo_distance == pytest.approx(60 / (640 * 0.2))
+    whole = DRPEstimator(DRPConfig(edge_box_pd="ignore"))
+    whole.observe(frame(0.0, boxes=[box(100, 100, 292, 300)]))
+    d = whole.estimate(0.05)
+    assert d is not None and d.pseudo_distance == pytest.approx(192 / (640 * 0.3))
+
+
+def test_the_edge_margin_is_validated():
+    from adroc.errors import ConfigError
+
+    with pytest.raises(ConfigError, match="edge_margin_fraction"):
+        DRPConfig(edge_margin_fraction=0.5)
+    with pytest.raises(ConfigError, match="edge_box_pd"):
+        DRPConfig(edge_box_pd="drop")  # type: ignore[arg-type]

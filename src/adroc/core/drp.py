@@ -166,6 +166,9 @@ class DRPEstimator:
         self._age_from_arrival = config.age_from == "arrival"
         self._inclusive = config.timeout_inclusive
         self._truncate = config.target_rounding == "truncate"
+        self._edge_margin = (
+            config.edge_margin_fraction if config.edge_box_pd == "ignore" else None
+        )
         self._max_pending = max_pending_frames
         self.rejections = RejectionCounter()
         self._box: _BoxObservation | None = None
@@ -394,7 +397,7 @@ class DRPEstimator:
         cfg = self._config
         box_pd: float | None = None
         calibrated = False
-        if box is not None:
+        if box is not None and not (self._edge_margin is not None and self._cut(box)):
             if self.calibration is not None:
                 box_pd, calibrated = self._box_pd(box, pose)
             elif pose is None or self.with_components:  # else not needed: the pose's PD wins
@@ -437,6 +440,13 @@ class DRPEstimator:
             pose_pd, None if pose is None else pose.timestamp_s, calibrated,
         )
         return DRP(t, observed, tx, ty, pd, target_source, pd_source, w, h, track, comps)
+
+    def _cut(self, box: _BoxObservation) -> bool:
+        """Whether the box is cut by the image's left or right border or spans its height."""
+        assert self._edge_margin is not None
+        b, w, h = box.box, box.image_width_px, box.image_height_px
+        mx, my = self._edge_margin * w, self._edge_margin * h
+        return b.x_min <= mx or b.x_max >= w - mx or (b.y_min <= my and b.y_max >= h - my)
 
     def _box_pd(
         self, box: _BoxObservation, pose: _PoseObservation | None
