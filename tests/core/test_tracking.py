@@ -362,3 +362,31 @@ def test_under_miss_hold_an_empty_pose_output_keeps_the_targets_shoulders_anothe
     est.observe(PerceptionFrame(0.2, W, 480, None, (far_pose,)))  # only the other diver's
     other = est.estimate(0.2)
     assert other is not None and other.pd_source is DRPSource.BOX and other.track_id == 1
+
+
+def test_a_target_switch_restarts_the_filter_and_the_controller():
+    from adroc.config import FilterConfig
+
+    near = Walker(200.0, 0.0, 250.0, 80.0, 160.0, 0.9, stop_s=2.0)  # leaves the view at 2 s
+    far = Walker(450.0, 0.0, 230.0, 50.0, 100.0, 0.8)
+    frames = scene([near, far], 5.0, seed=4, dropout=0.0)
+    cfg = AdrocConfig(targeting=TargetingConfig(policy="closest", track_timeout_s=1.5),
+                      filter=FilterConfig(kind="kalman"))
+    adroc = Adroc(cfg)
+    resets: list[float] = []
+    real_reset = adroc.drp_filter.reset
+
+    def counting_reset() -> None:
+        resets.append(adroc.estimator.newest_frame_s)
+        real_reset()
+
+    adroc.drp_filter.reset = counting_reset  # type: ignore[method-assign]
+    for frame, _ in frames:
+        adroc.observe(frame)
+        adroc.step(frame.timestamp_s)
+    assert adroc.target_switches == 1
+    switch_s = adroc.target_changes[-1].time_s
+    assert len(resets) == 1 and switch_s <= resets[0] <= switch_s + 0.2
+    # After the switch the filtered target is the new diver's, not a blend of the two.
+    assert adroc.last_drp is not None and adroc.last_drp.track_id == 2
+    assert abs(adroc.last_drp.target_x_px - far.centre(adroc.last_drp.observed_at_s)[0]) < 20

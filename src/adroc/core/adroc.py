@@ -91,6 +91,7 @@ class Adroc:
         self._now = -math.inf
         self.last_drp: DRP | None = None
         self._command = Command.zero()
+        self._switches_seen = 0
         self.faults = RejectionCounter()
         """Clock faults and rejected times by reason, and entries into stale perception."""
         self._perception_stale = True  # until the first frame
@@ -290,6 +291,12 @@ class Adroc:
         if self._reset_calibration_on_lost and self.state_machine.state is State.SEARCH:
             self.estimator.reset_calibration()  # the next diver found may be another one
         raw = self.estimator.estimate(t)
+        targeting = self.estimator.targeting
+        if targeting is not None and targeting.switches != self._switches_seen:
+            # Another diver: what the filter and the controller learnt was about the last one.
+            self._switches_seen = targeting.switches
+            self.drp_filter.reset()
+            self.controller.reset()
         drp = self.drp_filter.update(raw, t, self._command)
         if drp is None:
             return
