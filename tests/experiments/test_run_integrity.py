@@ -74,7 +74,7 @@ def test_the_manifest_records_version_code_data_and_seeds(tmp_path):
     for key in ("adroc_version", "code_sha256", "data_sha256", "trial_seeds_sha256", "seed",
                 "config", "vehicle", "repeats"):
         assert key in manifest, key
-    assert "sim/profiles/loco.toml" in manifest["data_sha256"]
+    assert "sim/profiles/vehicles/loco.toml" in manifest["data_sha256"]
     assert "presets/paper.toml" in manifest["data_sha256"]
 
 

@@ -1,4 +1,4 @@
-"""The ArduSub actuation chain against closed forms (adroc.sim.actuation)."""
+"""The ArduSub actuation chain against closed forms (adroc.sim.vehicle.actuation)."""
 
 from __future__ import annotations
 
@@ -8,14 +8,15 @@ import math
 import pytest
 
 from adroc.errors import ConfigError
-from adroc.sim.actuation import (
+from adroc.sim.vehicle.actuation import (
     ActuatedVehicle,
     ArduSubChain,
     actuation_params,
     dead_zoned,
     esc_thrust_n,
 )
-from adroc.sim.vehicle import Vehicle, load_vehicle_profile
+from adroc.sim.vehicle.model import Vehicle
+from adroc.sim.vehicle.profile import load_vehicle_profile
 from adroc.types import Command
 
 LOCO = load_vehicle_profile("loco")
@@ -152,8 +153,8 @@ def test_the_packaged_profiles_carry_valid_tables_and_bad_ones_are_refused():
 
 def test_ideal_actuation_is_the_default_and_ardusub_changes_the_run():
     from adroc.config import load_preset
+    from adroc.sim.env import run_adroc
     from adroc.sim.scenario import Scenario
-    from adroc.sim.world import run_adroc
 
     cfg = load_preset("paper")
     runs = [run_adroc(Scenario(distance_m=6.0, angle_deg=45.0, actuation=a), cfg, seed=3,

@@ -9,7 +9,7 @@ import pytest
 
 from adroc.errors import ConfigError, InputError
 from adroc.sim.camera import Camera, camera_to_ned
-from adroc.sim.diver import (
+from adroc.sim.diver.model import (
     KEYPOINT_INDEX,
     KEYPOINT_NAMES,
     LEFT_SHOULDER,

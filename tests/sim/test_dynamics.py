@@ -8,8 +8,10 @@ import math
 import numpy as np
 import pytest
 
-from adroc.sim import dynamics
-from adroc.sim.vehicle import Vehicle, VehicleProfile, load_vehicle_profile
+from adroc.sim.vehicle import dynamics
+from adroc.sim.vehicle import kernel as VK
+from adroc.sim.vehicle.model import Vehicle
+from adroc.sim.vehicle.profile import VehicleProfile, load_vehicle_profile
 from adroc.types import Command
 
 LOCO = load_vehicle_profile("loco")
@@ -33,13 +35,19 @@ def run(
     eta: tuple[float, ...] = (0.0,) * 6,
     nu: tuple[float, ...] | None = None,
     current: tuple[float, float, float] = (0.0, 0.0, 0.0),
-    jit: bool | None = None,
+    plain: bool = False,
 ) -> Vehicle:
-    vehicle = Vehicle(profile, dt_s, jit=jit)
+    """``plain``: step with the plain-Python kernel (what NUMBA_DISABLE_JIT=1 runs)."""
+    vehicle = Vehicle(profile, dt_s)
     vehicle.reset(eta, nu)
     vehicle.set_command(cmd or Command.zero())
+    a = vehicle.kernel_arrays
     for _ in range(round(seconds / dt_s)):
-        vehicle.step(current)
+        if plain:
+            VK.vehicle_step(a.state, a.thr, a.alloc, a.ext, a.aux, *current, dt_s, a.params,
+                            a.work)  # fmt: skip
+        else:
+            vehicle.step(current)
     return vehicle
 
 
@@ -210,8 +218,9 @@ def test_pitch_guard_holds_pitch_inside_89_degrees_and_reports_it() -> None:
 def test_numba_and_python_kernels_give_the_same_trajectory() -> None:
     for profile in (LOCO, BLUEROV2):
         a, b = (
-            state(run(profile, 5.0, Command(0.6, 0.3, 0.2), eta=TILTED, current=CURRENT, jit=jit))
-            for jit in (True, False)
+            state(run(profile, 5.0, Command(0.6, 0.3, 0.2), eta=TILTED, current=CURRENT,
+                      plain=plain))
+            for plain in (False, True)
         )
         assert np.abs(a - b).max() < 1e-12
 

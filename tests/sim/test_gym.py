@@ -30,7 +30,7 @@ def test_the_environment_passes_gymnasiums_own_checker():
 
 
 def test_import_adroc_registers_nothing_and_importing_adroc_sim_gym_registers_the_id():
-    code = ("import gymnasium, adroc, adroc.sim.world; "
+    code = ("import gymnasium, adroc, adroc.sim.env; "
             f"assert {ENV_ID!r} not in gymnasium.registry; "
             "import adroc.sim.gym; "
             f"assert {ENV_ID!r} in gymnasium.registry; print('ok')")

@@ -13,7 +13,7 @@ pytest.importorskip("numba")
 # One small kernel, compiled (or loaded from the cache) in a fresh process.
 SCRIPT = """\
 import numpy as np
-from adroc.sim import vehicle_kernel as VK
+from adroc.sim.vehicle import kernel as VK
 from adroc.sim._jit import NUMBA_AVAILABLE, cache_dir, jit_compile
 assert NUMBA_AVAILABLE
 position = jit_compile(VK.camera_position)

@@ -10,10 +10,11 @@ import pytest
 
 from adroc.config import load_preset
 from adroc.sim import _jit
+from adroc.sim.env import DiverApproachEnv, run_adroc
 from adroc.sim.kernels import ANNOUNCEMENT, ENTRY_POINTS, prepare_kernels
 from adroc.sim.scenario import Scenario
-from adroc.sim.vehicle import Vehicle, load_vehicle_profile
-from adroc.sim.world import DiverApproachEnv, run_adroc
+from adroc.sim.vehicle.model import Vehicle
+from adroc.sim.vehicle.profile import load_vehicle_profile
 
 needs_numba = pytest.mark.skipif(not _jit.NUMBA_AVAILABLE, reason="numba is not installed")
 
@@ -45,7 +46,7 @@ def test_argument_types_name_the_bundles_of_arrays():
     import numpy as np
 
     from adroc.sim.kernels import bundles
-    from adroc.sim.perception_state import CameraPose
+    from adroc.sim.perception.state import CameraPose
 
     (pose,) = _jit.argument_types("CameraPose(f f f a1)", bundles())
     assert pose == numba.typeof(CameraPose(0.0, 1.0, 2.0, np.zeros(9)))

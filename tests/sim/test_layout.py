@@ -5,12 +5,12 @@ from __future__ import annotations
 import pytest
 
 from adroc.sim import _jit
-from adroc.sim import diver_motion as DM
-from adroc.sim import dynamics as D
-from adroc.sim import perception_state as PS
-from adroc.sim import vehicle_kernel as VK
-from adroc.sim import world_kernel as WK
+from adroc.sim import env_kernel as WK
 from adroc.sim._layout import Layout
+from adroc.sim.diver import motion as DM
+from adroc.sim.perception import state as PS
+from adroc.sim.vehicle import dynamics as D
+from adroc.sim.vehicle import kernel as VK
 
 # The offsets as they were numbered by hand before the layouts were declared: the
 # declared layouts must give exactly these (the compiled kernels and the published

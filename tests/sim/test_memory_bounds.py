@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from adroc.errors import ConfigError
-from adroc.sim.diver import Diver, DriftParams
+from adroc.sim.diver.model import Diver, DriftParams
 from adroc.sim.scenario import Scenario
 
 
@@ -51,7 +51,7 @@ def test_dropping_spent_normals_does_not_change_the_motion():
 
 
 def test_a_long_episode_keeps_bounded_perception_random_buffers():
-    from adroc.sim.world import DiverApproachEnv
+    from adroc.sim.env import DiverApproachEnv
     from adroc.types import Command
 
     env = DiverApproachEnv(Scenario(distance_m=6.0, time_limit_s=3600.0,
@@ -69,7 +69,7 @@ def test_a_long_episode_keeps_bounded_perception_random_buffers():
 
 
 def test_the_hovering_divers_legs_are_planned_as_time_goes_on_not_for_the_whole_limit():
-    from adroc.sim.world import DiverApproachEnv
+    from adroc.sim.env import DiverApproachEnv
     from adroc.types import Command
 
     env = DiverApproachEnv(Scenario(distance_m=6.0, time_limit_s=3600.0,
@@ -82,7 +82,7 @@ def test_the_hovering_divers_legs_are_planned_as_time_goes_on_not_for_the_whole_
 
 
 def test_a_script_given_lazily_plans_the_same_legs_as_the_whole_script():
-    from adroc.sim.diver import Hover, TurnTo
+    from adroc.sim.diver.model import Hover, TurnTo
 
     script = [Hover(1.5 + 0.25 * (i % 7), "arms_open" if i % 3 else "finning")
               for i in range(200)] + [TurnTo(1.0), Hover(posture="arms_side")]

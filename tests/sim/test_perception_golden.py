@@ -6,7 +6,7 @@ perception produced: the delivered frames with their arrival times, the
 detector's and pose estimator's records (truth, probabilities, ready times)
 and the stalls.  A mismatch means the outputs (or the order and number of
 random draws) changed.  The hashes were re-recorded when the model moved into
-the compiled kernel (``adroc.sim.perception_kernel``): its outputs then agreed
+the compiled kernel (``adroc.sim.perception.kernel``): its outputs then agreed
 with the earlier pure-Python model's on every event of these cases, to 4e-14
 relative (sums of products in another order than numpy's BLAS), with the
 same random draws.  Should a change be *meant* to alter the outputs, re-record the
@@ -29,21 +29,32 @@ import numpy as np
 import pytest
 
 from adroc.sim.camera import Camera, camera_to_ned
-from adroc.sim.diver import Diver, DriftParams, Hover, SwimTo, TurnTo
-from adroc.sim.dynamics import rotation_body_to_ned
-from adroc.sim.perception import SimPerception
+from adroc.sim.diver.model import Diver, DriftParams, Hover, SwimTo, TurnTo
+from adroc.sim.perception.model import SimPerception
+from adroc.sim.perception.profile import PerceptionProfile, load_perception_profile
+from adroc.sim.vehicle.dynamics import rotation_body_to_ned
 from adroc.sim.water import WaterProfile, load_water_profile
 
-CLEAR, CLOUDY = load_water_profile("clear"), load_water_profile("cloudy")
+Pool = tuple[WaterProfile, PerceptionProfile]
+"""A water profile and the perception profile it names: what a scenario's pool chooses."""
 
 
-def _rough(water: WaterProfile) -> WaterProfile:
+def _pool(name: str) -> Pool:
+    water = load_water_profile(name)
+    return water, load_perception_profile(water.perception)
+
+
+CLEAR, CLOUDY = _pool("clear"), _pool("cloudy")
+
+
+def _rough(pool: Pool) -> Pool:
     """Many drops, spikes, stalls and false positives, so every branch of the timing runs."""
-    return replace(
-        water,
-        detector=replace(water.detector, drop_probability=0.2, false_positives_per_frame=0.5),
-        pose=replace(water.pose, drop_probability=0.2),
-        lag=replace(water.lag, spike_probability=0.2, stall_rate_per_s=0.5),
+    water, p = pool
+    return water, replace(
+        p,
+        detector=replace(p.detector, drop_probability=0.2, false_positives_per_frame=0.5),
+        pose=replace(p.pose, drop_probability=0.2),
+        lag=replace(p.lag, spike_probability=0.2, stall_rate_per_s=0.5),
     )
 
 
@@ -61,7 +72,7 @@ def _camera_pose(case: str, t: float) -> tuple[np.ndarray, np.ndarray]:
     return np.array(pos), camera_to_ned(rotation_body_to_ned(roll, pitch, yaw))
 
 
-def _diver(case: str) -> tuple[Diver, WaterProfile, Camera]:
+def _diver(case: str) -> tuple[Diver, Pool, Camera]:
     cam, port = Camera.from_hfov(), Camera.behind_flat_port()
     if case == "clear":
         return Diver((0.0, 0.0, 2.0), math.pi), CLEAR, port
@@ -82,7 +93,7 @@ def _diver(case: str) -> tuple[Diver, WaterProfile, Camera]:
 def fingerprint(case: str, seed: int, duration_s: float = 20.0, dt_s: float = 0.02) -> str:
     """sha256 of the repr of every frame, record and stall of one case (see module doc)."""
     diver, water, camera = _diver(case)
-    sp = SimPerception(camera, water, np.random.default_rng(seed))
+    sp = SimPerception(camera, *water, np.random.default_rng(seed))
     diver.reset(np.random.default_rng(seed + 100))
     h = hashlib.sha256()
     last_det = last_pose = None
@@ -131,7 +142,7 @@ def test_the_cases_exercise_every_branch() -> None:
     seen: set[str] = set()
     for case, seed in GOLDEN:
         diver, water, camera = _diver(case)
-        sp = SimPerception(camera, water, np.random.default_rng(seed))
+        sp = SimPerception(camera, *water, np.random.default_rng(seed))
         diver.reset(np.random.default_rng(seed + 100))
         for k in range(1000):
             t = k * 0.02

@@ -9,41 +9,82 @@ random numbers (the comparisons are paired, hence tight).
 from __future__ import annotations
 
 import math
-from dataclasses import replace
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
 import pytest
 
 from adroc.sim.camera import Camera, camera_to_ned
-from adroc.sim.diver import Diver
-from adroc.sim.perception import DetectionRecord, PoseRecord, SimPerception
-from adroc.sim.water import WaterProfile, load_water_profile
+from adroc.sim.diver.model import Diver
+from adroc.sim.perception.model import DetectionRecord, PoseRecord, SimPerception
+from adroc.sim.perception.profile import (
+    DetectorParams,
+    LagParams,
+    PerceptionProfile,
+    PoseParams,
+    load_perception_profile,
+)
+from adroc.sim.water import load_water_profile
 from adroc.types import PerceptionFrame
 
 CAM = Camera.from_hfov()
 PORT_CAM = Camera.behind_flat_port()  # the world's default camera, the profiles' reference
 LOOK_NORTH = camera_to_ned(np.eye(3))
 ORIGIN = np.zeros(3)
-CLEAR, CLOUDY = load_water_profile("clear"), load_water_profile("cloudy")
+
+
+@dataclass(frozen=True)
+class Pool:
+    """A water profile and the perception profile it names: what a scenario's pool chooses."""
+
+    water: Pool
+    profile: PerceptionProfile
+
+    @property
+    def detector(self) -> DetectorParams:
+        return self.profile.detector
+
+    @property
+    def pose(self) -> PoseParams:
+        return self.profile.pose
+
+    @property
+    def lag(self) -> LagParams:
+        return self.profile.lag
+
+    def contrast(self, range_m: float) -> float:
+        return self.water.contrast(range_m)
+
+
+def pool(name: str) -> Pool:
+    water = load_water_profile(name)
+    return Pool(water, load_perception_profile(water.perception))
+
+
+def perception(camera: Camera, water: Pool, rng: np.random.Generator) -> SimPerception:
+    return SimPerception(camera, water.water, water.profile, rng)
+
+
+CLEAR, CLOUDY = pool("clear"), pool("cloudy")
 
 
 Changes = dict[str, Any] | None
 
 
 def quiet(
-    water: WaterProfile, *, detector: Changes = None, pose: Changes = None, lag: Changes = None
-) -> WaterProfile:
+    water: Pool, *, detector: Changes = None, pose: Changes = None, lag: Changes = None
+) -> Pool:
     """The profile without drops, false positives, spikes and stalls (plus any changes)."""
     det = replace(water.detector, drop_probability=0.0, false_positives_per_frame=0.0)
     pos = replace(water.pose, drop_probability=0.0)
     lags = replace(water.lag, spike_probability=0.0, stall_rate_per_s=0.0)
-    return replace(
-        water,
+    return replace(water, profile=replace(
+        water.profile,
         detector=replace(det, **(detector or {})),
         pose=replace(pos, **(pose or {})),
         lag=replace(lags, **(lag or {})),
-    )
+    ))  # fmt: skip
 
 
 def facing(
@@ -54,9 +95,9 @@ def facing(
     return Diver(pos, math.pi + bearing_rad + turn_rad, drift=None, **kw)  # type: ignore[arg-type]
 
 
-def detections(water: WaterProfile, diver: Diver, n: int, seed: int = 1,
+def detections(water: Pool, diver: Diver, n: int, seed: int = 1,
                camera: Camera = CAM) -> list[DetectionRecord]:  # fmt: skip
-    sp = SimPerception(camera, water, np.random.default_rng(seed))
+    sp = perception(camera, water, np.random.default_rng(seed))
     out = []
     for k in range(n):
         t = k / water.detector.rate_hz
@@ -67,9 +108,9 @@ def detections(water: WaterProfile, diver: Diver, n: int, seed: int = 1,
     return out
 
 
-def poses(water: WaterProfile, diver: Diver, n: int, seed: int = 1,
+def poses(water: Pool, diver: Diver, n: int, seed: int = 1,
           camera: Camera = CAM) -> list[PoseRecord]:  # fmt: skip
-    sp = SimPerception(camera, water, np.random.default_rng(seed))
+    sp = perception(camera, water, np.random.default_rng(seed))
     out = []
     for k in range(n):
         t = k / water.pose.rate_hz
@@ -92,10 +133,10 @@ def margin(p: float, n: int, k: float = 4.0) -> float:
     return max(k * math.sqrt(max(p * (1.0 - p), 0.25 / n) / n), 1.0 / n)
 
 
-def run(water: WaterProfile, diver: Diver, duration_s: float, dt_s: float, seed: int = 3
+def run(water: Pool, diver: Diver, duration_s: float, dt_s: float, seed: int = 3
         ) -> tuple[SimPerception, list[tuple[float, PerceptionFrame]]]:  # fmt: skip
     """Step a world at ``dt_s``; return the perception and (arrival time, frame) pairs."""
-    sp = SimPerception(CAM, water, np.random.default_rng(seed))
+    sp = perception(CAM, water, np.random.default_rng(seed))
     diver.reset(np.random.default_rng(seed + 1))
     got = []
     for k in range(round(duration_s / dt_s)):
@@ -170,7 +211,7 @@ DISTANCES_M = (2.0, 5.0, 9.0, 13.0, 17.0, 21.0, 26.0)
 
 
 @pytest.mark.parametrize("water", [CLEAR, CLOUDY], ids=["clear", "cloudy"])
-def test_detection_rate_falls_monotonically_with_distance(water: WaterProfile) -> None:
+def test_detection_rate_falls_monotonically_with_distance(water: Pool) -> None:
     n = 400
     rates = [hit_rate(detections(quiet(water), facing(d), n)) for d in DISTANCES_M]
     for near, far in zip(rates, rates[1:], strict=False):
@@ -235,7 +276,7 @@ def test_pixel_thresholds_scale_with_the_image_width() -> None:
 
 
 def test_confidence_rises_with_apparent_size_and_contrast() -> None:
-    def mean_conf(water: WaterProfile, d: float) -> float:
+    def mean_conf(water: Pool, d: float) -> float:
         confs = [r.boxes[0].confidence for r in detections(quiet(water), facing(d), 300) if r.boxes]
         return sum(confs) / len(confs)
 
@@ -334,7 +375,7 @@ def test_frames_arrive_after_their_latency_and_in_capture_order() -> None:
 
 
 def test_each_poll_returns_frames_in_capture_order_with_their_capture_time() -> None:
-    sp = SimPerception(CAM, CLEAR, np.random.default_rng(0))
+    sp = perception(CAM, CLEAR, np.random.default_rng(0))
     diver = facing(3.0)
     sp.capture(0.0, ORIGIN, LOOK_NORTH, diver)
     assert sp.poll(0.0) == [] and sp.pending == 2

@@ -8,8 +8,9 @@ import numpy as np
 import pytest
 
 from adroc.errors import ConfigError, InputError
-from adroc.sim.thrusters import Mixer, ThrusterSpec, allocation_matrix, lag_coefficients
-from adroc.sim.vehicle import Vehicle, VehicleProfile, load_vehicle_profile
+from adroc.sim.vehicle.model import Vehicle
+from adroc.sim.vehicle.profile import VehicleProfile, load_vehicle_profile
+from adroc.sim.vehicle.thrusters import Mixer, ThrusterSpec, allocation_matrix, lag_coefficients
 from adroc.types import Command
 
 LOCO = load_vehicle_profile("loco")

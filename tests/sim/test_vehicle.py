@@ -16,9 +16,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from adroc.errors import ConfigError, InputError
-from adroc.sim.dynamics import rotation_body_to_ned
-from adroc.sim.vehicle import (
-    Vehicle,
+from adroc.sim.vehicle.dynamics import rotation_body_to_ned
+from adroc.sim.vehicle.model import Vehicle
+from adroc.sim.vehicle.profile import (
     VehicleProfile,
     load_vehicle_profile,
     profile_names,
@@ -33,7 +33,8 @@ BLUEROV2 = load_vehicle_profile("bluerov2")
 
 
 def loco_data() -> dict[str, Any]:
-    text = resources.files("adroc.sim").joinpath("profiles", "loco.toml").read_text("utf-8")
+    text = resources.files("adroc.sim").joinpath("profiles", "vehicles", "loco.toml").read_text(
+        "utf-8")
     return tomllib.loads(text)
 
 
@@ -71,7 +72,8 @@ def test_bluerov2_profile_carries_wu_2018_figures() -> None:
 
 
 def test_profile_loads_from_a_path(tmp_path: Path) -> None:
-    source = resources.files("adroc.sim").joinpath("profiles", "loco.toml").read_text("utf-8")
+    source = resources.files("adroc.sim").joinpath("profiles", "vehicles", "loco.toml").read_text(
+        "utf-8")
     path = tmp_path / "mine.toml"
     path.write_text(source.replace('name = "loco"', 'name = "mine"'), encoding="utf-8")
     assert load_vehicle_profile(path).name == "mine"
@@ -298,7 +300,7 @@ def test_push_is_resisted_by_a_vehicle_that_holds_its_heading() -> None:
 
 
 def test_bundled_vehicle_profiles_are_listed_without_the_water_profiles() -> None:
-    from adroc.sim.vehicle import profile_names
+    from adroc.sim.vehicle.profile import profile_names
 
     assert profile_names() == ["bluerov2", "loco"]
     with pytest.raises(ConfigError, match="available: bluerov2, loco$"):

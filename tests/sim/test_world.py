@@ -7,8 +7,8 @@ import pytest
 
 from adroc.cli import main
 from adroc.config import load_preset
+from adroc.sim.env import DiverApproachEnv, run_adroc
 from adroc.sim.scenario import Scenario
-from adroc.sim.world import DiverApproachEnv, run_adroc
 from adroc.types import Command, State
 
 PAPER = load_preset("paper")

@@ -8,16 +8,18 @@ import os
 import subprocess
 import sys
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 from adroc.config import load_preset
 from adroc.sim import _jit
-from adroc.sim import perception_state as PS
+from adroc.sim.env import DiverApproachEnv, run_adroc
+from adroc.sim.perception import state as PS
+from adroc.sim.perception.profile import load_perception_profile
 from adroc.sim.scenario import Scenario
 from adroc.sim.water import load_water_profile
-from adroc.sim.world import DiverApproachEnv, run_adroc
 from adroc.types import Command
 
 CASES = [
@@ -62,8 +64,8 @@ def _per_step(env: DiverApproachEnv, cmd: Command, t_stop: float) -> list[tuple[
 
 def _rough_env(seed: int, **water: float) -> DiverApproachEnv:
     env = DiverApproachEnv(Scenario(distance_m=5.0, time_limit_s=200.0, warmup_s=0.0))
-    w = env.water
-    env.water = replace(
+    w = env.perception_profile
+    env.perception_profile = replace(
         w,
         detector=replace(w.detector, false_positives_per_frame=water.get("fp", 2.0),
                          latency_s=water.get("latency", w.detector.latency_s)),
@@ -117,14 +119,19 @@ def test_the_kernel_cache_is_named_after_every_kernel_source(tmp_path, monkeypat
     path = _jit.cache_dir()
     assert path.parent == tmp_path and path.name == f"numba-{_jit.kernel_fingerprint()}"
     assert _jit.kernel_fingerprint() == _jit.kernel_fingerprint()
-    assert {"perception_kernel.py", "world_kernel.py"} <= set(_jit.KERNEL_SOURCES)
+    # every file with compiled or jitable code is hashed (a moved kernel must not be missed)
+    root = Path(_jit.__file__).parent
+    kernels = {f.relative_to(root).as_posix() for f in root.rglob("*.py")
+               if "@jitable" in f.read_text(encoding="utf-8")
+               or "= compiled(" in f.read_text(encoding="utf-8")}  # fmt: skip
+    assert {"perception/kernel.py", "env_kernel.py"} <= kernels <= set(_jit.KERNEL_SOURCES)
 
 
 _FALLBACK = """
 import json, sys
 from adroc.config import load_preset
 from adroc.sim.scenario import Scenario
-from adroc.sim.world import run_adroc
+from adroc.sim.env import run_adroc
 from adroc.sim import _jit
 r = run_adroc(Scenario(distance_m=6.0, angle_deg=45.0, time_limit_s=15.0),
               load_preset("paper"), seed=7, log=False)
@@ -173,13 +180,14 @@ def test_water_profiles_are_parsed_once_and_shared():
 def test_bad_times_and_poses_are_refused_before_the_kernels_see_them():
     from adroc.errors import InputError
     from adroc.sim.camera import Camera
-    from adroc.sim.diver import Diver
-    from adroc.sim.perception import SimPerception
+    from adroc.sim.diver.model import Diver
+    from adroc.sim.perception.model import SimPerception
 
     diver = Diver((0.0, 0.0, 2.0), math.pi, drift=None)
     with pytest.raises(InputError, match="finite"):
         diver.update(math.inf)
-    sp = SimPerception(Camera.from_hfov(), load_water_profile("clear"), np.random.default_rng(0))
+    sp = SimPerception(Camera.from_hfov(), load_water_profile("clear"),
+                       load_perception_profile("clear"), np.random.default_rng(0))
     eye = np.eye(3)
     with pytest.raises(InputError, match="capture time must be finite"):
         sp.capture(math.nan, np.zeros(3), eye, diver)
@@ -191,11 +199,12 @@ def test_bad_times_and_poses_are_refused_before_the_kernels_see_them():
 
 def test_a_long_gap_between_captures_skips_the_missed_slots_at_once():
     from adroc.sim.camera import Camera, camera_to_ned
-    from adroc.sim.diver import Diver
-    from adroc.sim.perception import SimPerception
+    from adroc.sim.diver.model import Diver
+    from adroc.sim.perception.model import SimPerception
 
     diver = Diver((0.0, 0.0, 2.0), math.pi, drift=None)
-    sp = SimPerception(Camera.from_hfov(), load_water_profile("clear"), np.random.default_rng(0))
+    sp = SimPerception(Camera.from_hfov(), load_water_profile("clear"),
+                       load_perception_profile("clear"), np.random.default_rng(0))
     look = camera_to_ned(np.eye(3))
     pos = np.array([-5.0, 0.0, 2.0])
     sp.capture(0.0, pos, look, diver)

@@ -9,8 +9,8 @@ from typing import Any
 
 from adroc.bench.report import Row, at_least
 from adroc.config import load_preset
+from adroc.sim.env import run_adroc
 from adroc.sim.scenario import Scenario
-from adroc.sim.world import run_adroc
 
 
 def run(args: argparse.Namespace) -> dict[str, Any]:

@@ -45,7 +45,7 @@ class SimProducer:
 
     def __init__(self, config: AdrocConfig, scenario: Any, *, seed: int = 0,
                  period_s: float = 0.02) -> None:  # fmt: skip
-        from adroc.sim.world import DiverApproachEnv, ideal_distance_m
+        from adroc.sim.env import DiverApproachEnv, ideal_distance_m
 
         self.period_s = period_s
         self.scenario = scenario

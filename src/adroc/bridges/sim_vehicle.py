@@ -1,6 +1,6 @@
 """A simulated ArduSub vehicle that speaks MAVLink, as ArduSub SITL does, for ``adroc sim-vehicle``.
 
-It steps the simulator's vehicle dynamics (:class:`adroc.sim.vehicle.Vehicle`)
+It steps the simulator's vehicle dynamics (:class:`adroc.sim.vehicle.model.Vehicle`)
 in real time or ``speed`` times faster, and on its connection:
 
 * sends HEARTBEAT at 1 Hz as MAV_TYPE_SUBMARINE / MAV_AUTOPILOT_ARDUPILOTMEGA,
@@ -18,7 +18,7 @@ in real time or ``speed`` times faster, and on its connection:
 Pilot input becomes thrust through an actuation model: 'ideal' is the
 simulator's linear map (forward -> surge, yaw -> yaw, throttle -> the profile's
 vertical column, the one ``adroc simulate`` drives with pitch);
-'ardusub' is :mod:`adroc.sim.actuation` (flight mode, mixer, ESC, thruster curve).
+'ardusub' is :mod:`adroc.sim.vehicle.actuation` (flight mode, mixer, ESC, thruster curve).
 """
 
 from __future__ import annotations
@@ -43,7 +43,8 @@ from adroc.bridges.mavlink_link import (
 )
 from adroc.bridges.pilot import NEUTRAL, PilotAxes, axes_from_manual_control, axes_from_rc
 from adroc.errors import InputError
-from adroc.sim.vehicle import Vehicle, load_vehicle_profile
+from adroc.sim.vehicle.model import Vehicle
+from adroc.sim.vehicle.profile import load_vehicle_profile
 from adroc.types import Command
 
 log = logging.getLogger("adroc.sim_vehicle")
@@ -110,7 +111,7 @@ class SimVehicle:
         self._conn: Any = None
         self._actuation: Any = None
         if options.actuation == "ardusub":
-            from adroc.sim.actuation import ArduSubChain, actuation_params
+            from adroc.sim.vehicle.actuation import ArduSubChain, actuation_params
 
             self._actuation = ArduSubChain([t.mixing for t in self.profile.thrusters],
                                            actuation_params(self.profile.actuation), options.dt_s)

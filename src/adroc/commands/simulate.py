@@ -75,10 +75,10 @@ def run(args: argparse.Namespace) -> int:
     from adroc.experiments.manifest import write_atomic
     from adroc.experiments.rules import DEFAULT_TOLERANCE_M
     from adroc.experiments.summary import rounded_for_json
-    from adroc.sim.diver import KEYPOINT_NAMES
+    from adroc.sim.diver.model import KEYPOINT_NAMES
+    from adroc.sim.env import run_adroc
     from adroc.sim.kernels import prepare_kernels
     from adroc.sim.scenario import Scenario
-    from adroc.sim.world import run_adroc
 
     config = resolve_config(args.preset, args.config)
     scenario = Scenario(

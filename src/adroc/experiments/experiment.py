@@ -38,7 +38,9 @@ from adroc.experiments.trials import (
     scenario_for,
 )
 from adroc.sim.kernels import prepare_kernels
-from adroc.sim.vehicle import load_vehicle_profile
+from adroc.sim.perception.profile import load_perception_profile
+from adroc.sim.profile_files import is_path
+from adroc.sim.vehicle.profile import load_vehicle_profile
 from adroc.sim.water import load_water_profile
 
 PROTOCOLS: dict[str, Callable[[int], list[TrialSpec]]] = {
@@ -132,15 +134,15 @@ def run_manifest(name: str, config: AdrocConfig, protocol: Sequence[TrialSpec], 
                  repeats: int, vehicle: str) -> dict[str, Any]:  # fmt: skip
     """What the run's results depend on (``run.json``); loading the profiles also checks them.
 
-    The vehicle and the water profiles are loaded here, so a bad ``--vehicle`` or
+    The vehicle, water and perception profiles are loaded here, so a bad ``--vehicle`` or
     pool is refused before the output folder is touched.
     """
     load_vehicle_profile(vehicle)
-    paths = [vehicle] if _is_path(vehicle) else []
+    paths = [vehicle] if is_path(vehicle) else []
     for pool in sorted({s.pool for s in protocol}):
-        load_water_profile(pool)
-        if _is_path(pool):
-            paths.append(pool)
+        water = load_water_profile(pool)
+        load_perception_profile(water.perception)
+        paths += [p for p in (pool, water.perception) if is_path(p)]
     seeds = hashlib.sha256("".join(f"{s.key}={s.seed(seed)}\n" for s in protocol).encode())
     return {
         "experiment": name,
@@ -155,10 +157,6 @@ def run_manifest(name: str, config: AdrocConfig, protocol: Sequence[TrialSpec], 
         "max_search_entries": MAX_SEARCH_ENTRIES,
         **fingerprint(paths),
     }
-
-
-def _is_path(name: str) -> bool:
-    return name.endswith(".toml") or "/" in name or "\\" in name
 
 
 def _write_json(path: Path, data: Any) -> None:
@@ -241,7 +239,7 @@ def _example_timelines(config: AdrocConfig, out_dir: Path, rows: Sequence[dict[s
                        protocol: Sequence[TrialSpec], vehicle: str,
                        actuation: str | None = None) -> None:
     """Re-run one success and one failure with logging and draw their timelines."""
-    from adroc.sim.world import run_adroc
+    from adroc.sim.env import run_adroc
     from adroc.viz.sim_plots import timeline_figure
 
     by_key = {s.key: s for s in protocol}

@@ -14,14 +14,14 @@ from adroc.experiments.rules import (
     approach_time_lower_bound_s,
     classify_trial,
 )
+from adroc.sim.env import SimResult, run_adroc
 from adroc.sim.scenario import Scenario
 from adroc.sim.trial_rule import TIME_LIMIT_S as TIME_LIMIT_S  # the one time limit
-from adroc.sim.vehicle import (
+from adroc.sim.vehicle.profile import (
     load_vehicle_profile,
     steady_surge_speed_m_s,
     steady_yaw_rate_rad_s,
 )
-from adroc.sim.world import SimResult, run_adroc
 
 TRIAL_COLUMNS: tuple[str, ...] = (
     "key", "experiment", "diver", "shoulder_width_m", "pool", "distance_m", "angle_deg",

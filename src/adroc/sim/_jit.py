@@ -34,8 +34,8 @@ from typing import Any, TypeVar
 F = TypeVar("F", bound=Callable[..., Any])
 
 KERNEL_SOURCES = (
-    "dynamics.py", "thrusters.py", "vehicle_kernel.py", "diver_motion.py",
-    "perception_state.py", "perception_kernel.py", "world_kernel.py", "_layout.py",
+    "vehicle/dynamics.py", "vehicle/thrusters.py", "vehicle/kernel.py", "diver/motion.py",
+    "perception/state.py", "perception/kernel.py", "env_kernel.py", "_layout.py",
 )  # fmt: skip
 """The files of ``adroc.sim`` whose code (or offsets: ``_layout.py``) compiled kernels contain."""
 

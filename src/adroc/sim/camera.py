@@ -3,7 +3,7 @@
 Frames
 ------
 * World: NED (x north, y east, z down) [m].
-* Body: FRD (x forward, y right, z down), as in ``adroc.sim.vehicle``.
+* Body: FRD (x forward, y right, z down), as in ``adroc.sim.vehicle.model``.
 * Camera: x right, y down, z forward along the optical axis [m].
 * Image: pixels, origin at the top-left corner of the image, u to the right,
   v down.  The image spans ``[0, width_px] x [0, height_px]`` in continuous

@@ -1,6 +1,6 @@
 """A real :class:`gymnasium.Env` around the simulated world: ``adroc/DiverApproach-v0``.
 
-:class:`DiverApproachGymEnv` wraps :class:`~adroc.sim.world.DiverApproachEnv`
+:class:`DiverApproachGymEnv` wraps :class:`~adroc.sim.env.DiverApproachEnv`
 (needs the ``gym`` extra: ``pip install 'adroc[gym]'``).  Importing this
 module registers the id with Gymnasium (idempotently, :func:`register_envs`);
 ``import adroc`` does not.  Either of these then works::
@@ -74,8 +74,8 @@ from adroc._optional import require
 from adroc.config import AdrocConfig, load_preset
 from adroc.core.drp import DRPEstimator
 from adroc.errors import ConfigError
+from adroc.sim.env import DiverApproachEnv, ideal_distance_m
 from adroc.sim.scenario import Scenario
-from adroc.sim.world import DiverApproachEnv, ideal_distance_m
 from adroc.types import DRP, Command, DRPSource
 
 gymnasium = require("gymnasium", "gym", "Gymnasium")

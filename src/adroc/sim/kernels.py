@@ -50,22 +50,22 @@ class EntryPoint:
 
 
 ENTRY_POINTS: tuple[EntryPoint, ...] = (
-    EntryPoint("thruster mixer", "adroc.sim.thrusters", "set_thrust_compiled",
+    EntryPoint("thruster mixer", "adroc.sim.vehicle.thrusters", "set_thrust_compiled",
                "a2 a2 a2 f f f b", 0.6),
-    EntryPoint("camera pose", "adroc.sim.vehicle_kernel", "camera_position_compiled",
+    EntryPoint("camera pose", "adroc.sim.vehicle.kernel", "camera_position_compiled",
                "a1 a1", 0.15),
-    EntryPoint("camera rotation", "adroc.sim.vehicle_kernel", "camera_rotation_compiled",
+    EntryPoint("camera rotation", "adroc.sim.vehicle.kernel", "camera_rotation_compiled",
                "a1 a1 a1", 0.1),
-    EntryPoint("vehicle dynamics", "adroc.sim.vehicle_kernel", "vehicle_step_compiled",
+    EntryPoint("vehicle dynamics", "adroc.sim.vehicle.kernel", "vehicle_step_compiled",
                "a1 a2 a2 a1 a1 f f f f a1 a2", 1.3),
-    EntryPoint("diver motion", "adroc.sim.diver_motion", "evaluate_motion_compiled",
+    EntryPoint("diver motion", "adroc.sim.diver.motion", "evaluate_motion_compiled",
                "a1 a2 a2", 0.5),
-    EntryPoint("simulated perception", "adroc.sim.perception_kernel", "capture_compiled",
+    EntryPoint("simulated perception", "adroc.sim.perception.kernel", "capture_compiled",
                "PerceptionArrays(a1 a2 a2 a2 a1 a2 a2 a2 a2 a2) f CameraPose(f f f a1) "
                "DiverPose(f f f f i f f f f r3)", 3.1),
-    EntryPoint("frame delivery", "adroc.sim.perception_state", "mark_arrivals_compiled",
+    EntryPoint("frame delivery", "adroc.sim.perception.state", "mark_arrivals_compiled",
                "a1 a2 a2 a1 f", 0.4),
-    EntryPoint("world loop", "adroc.sim.world_kernel", "run_ticks_jit",
+    EntryPoint("world loop", "adroc.sim.env_kernel", "run_ticks_compiled",
                "a1 VehicleArrays(a1 a2 a2 a1 a1 a1 a2) DiverArrays(a1 a2 a2 r3) "
                "PerceptionArrays(a1 a2 a2 a2 a1 a2 a2 a2 a2 a2)", 1.1),
 )  # fmt: skip
@@ -76,7 +76,9 @@ _MARKER = "compiled.json"
 
 def bundles() -> dict[str, type]:
     """The NamedTuples of arrays the kernels take, by name (for the argument specs)."""
-    from adroc.sim import diver_motion, perception_state, vehicle_kernel
+    from adroc.sim.diver import motion as diver_motion
+    from adroc.sim.perception import state as perception_state
+    from adroc.sim.vehicle import kernel as vehicle_kernel
 
     classes: list[type] = [
         vehicle_kernel.VehicleArrays, diver_motion.DiverArrays, perception_state.PerceptionArrays,

@@ -47,11 +47,11 @@ class Scenario:
     'swim' (swims across the vehicle's view at ``diver_speed_m_s``)."""
     diver_speed_m_s: float = 0.3
     posture_changes: bool = True
-    """While hovering, the diver now and then opens the arms or fins (:mod:`adroc.sim.world`)."""
+    """While hovering, the diver now and then opens the arms or fins (:mod:`adroc.sim.env`)."""
     vehicle: str = "loco"
     """Vehicle profile: a bundled name or a TOML path."""
     actuation: str | None = None
-    """'ideal' (the linear map), 'ardusub' (:mod:`adroc.sim.actuation`), or None: the
+    """'ideal' (the linear map), 'ardusub' (:mod:`adroc.sim.vehicle.actuation`), or None: the
     profile's ``actuation.model``."""
     depth_m: float = 2.0
     time_limit_s: float = TIME_LIMIT_S

@@ -32,7 +32,7 @@ from numpy.typing import NDArray
 
 from adroc._validate import check_finite, check_non_negative, check_positive
 from adroc.errors import ConfigError, InputError
-from adroc.sim.diver_motion import (
+from adroc.sim.diver.motion import (
     D_BLOCK,
     D_DRIFT,
     D_EVAL_T,
@@ -285,7 +285,7 @@ class Diver:
             ds[D_OUK : D_OUK + 13] = (a, *(k for s in sigmas for k in (b * s, -3.0 * s, 3.0 * s)))
             ds[D_DRIFT], ds[D_STEP] = 1.0, d.step_s
         self.kernel_state = ds
-        """The motion's state vector (offsets in :mod:`adroc.sim.diver_motion`)."""
+        """The motion's state vector (offsets in :mod:`adroc.sim.diver.motion`)."""
         self.normals = np.empty((0, NORMAL_BLOCK))
         """The drift's standard normals, in rows drawn as needed (see :meth:`ensure_normals`)."""
         self._sil_t = math.nan
@@ -316,7 +316,7 @@ class Diver:
 
     @property
     def legs_array(self) -> FloatArray:
-        """The planned legs as kernel rows (see :mod:`adroc.sim.diver_motion`).
+        """The planned legs as kernel rows (see :mod:`adroc.sim.diver.motion`).
 
         With a lazily given script they reach past the time of the last
         :meth:`ensure_legs`; the last row holds the end state for ever.

@@ -1,14 +1,14 @@
-"""The simulated perception model as kernels on flat float arrays (see :mod:`adroc.sim.perception`).
+"""The simulated perception model as kernels on flat float arrays (see :mod:`.model`).
 
-:class:`~adroc.sim.perception.SimPerception` owns the arrays and turns what
+:class:`~adroc.sim.perception.model.SimPerception` owns the arrays and turns what
 the kernels queue into :class:`~adroc.types.PerceptionFrame` objects; the
-closed-loop world (:mod:`adroc.sim.world_kernel`) calls :func:`capture` from
+closed-loop world (:mod:`adroc.sim.env_kernel`) calls :func:`capture` from
 compiled code between two visits to Python.  The functions use only indexing
 and scalar ``math``, so numba compiles them when it is importable and the
 very same functions run as plain Python otherwise.
 
 The state vector ``ps`` and the queues, the outbox and the records are laid
-out in :mod:`adroc.sim.perception_state`, which also keeps the books (random
+out in :mod:`adroc.sim.perception.state`, which also keeps the books (random
 draws, slots, latency, delivery).
 """
 
@@ -20,7 +20,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from adroc.sim._jit import compiled, jitable
-from adroc.sim.perception_state import (
+from adroc.sim.perception.state import (
     ATTENUATION,
     BOX,
     BOX_CONF,
@@ -422,7 +422,7 @@ def _silhouette_map(
     """``out`` (10, 5): the map from template rows [local | A | B | 1] to pixel rows.
 
     NED = R(psi) (local + (cos(phi) - 1) A + sin(phi) B) + position (see
-    ``adroc.sim.diver._leg_basis``); pixel rows = (K R^T (NED - camera)); ``rk`` (3, 5)
+    ``adroc.sim.diver.model._leg_basis``); pixel rows = (K R^T (NED - camera)); ``rk`` (3, 5)
     is scratch.
     """
     c, s = math.cos(psi), math.sin(psi)

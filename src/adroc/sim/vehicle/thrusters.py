@@ -2,7 +2,7 @@
 
 Frames: positions and directions are in the body frame FRD (x forward, y to
 starboard, z down) [m], relative to the body origin (the origin of the
-dynamics, see :mod:`adroc.sim.dynamics`).
+dynamics, see :mod:`adroc.sim.vehicle.dynamics`).
 
 The chain from a controller's :class:`~adroc.types.Command` to the wrench on
 the hull is
@@ -32,7 +32,7 @@ from numpy.typing import NDArray
 from adroc._validate import check_finite, check_non_negative, check_positive
 from adroc.errors import ConfigError
 from adroc.sim._jit import compiled, jitable
-from adroc.sim.dynamics import Buffer, Rows
+from adroc.sim.vehicle.dynamics import Buffer, Rows
 from adroc.types import Command
 
 FloatArray = NDArray[np.float64]

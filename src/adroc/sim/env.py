@@ -20,11 +20,9 @@ import numpy as np
 
 from adroc.config import AdrocConfig
 from adroc.core.adroc import Adroc
-from adroc.sim import vehicle_kernel as VK
-from adroc.sim import world_kernel as WK
-from adroc.sim.actuation import actuated
+from adroc.sim import env_kernel as WK
 from adroc.sim.camera import Camera
-from adroc.sim.diver import (
+from adroc.sim.diver.model import (
     LEFT_SHOULDER,
     RIGHT_SHOULDER,
     Diver,
@@ -33,16 +31,18 @@ from adroc.sim.diver import (
     Posture,
     SwimTo,
 )
-from adroc.sim.diver_motion import DiverArrays
+from adroc.sim.diver.motion import DiverArrays
 from adroc.sim.log import RunLog, ViewFrame
-from adroc.sim.perception import SimPerception
+from adroc.sim.perception.model import SimPerception
+from adroc.sim.perception.profile import load_perception_profile
 from adroc.sim.scenario import Scenario
 from adroc.sim.trial_rule import TrialOutcome, classify_trial
-from adroc.sim.vehicle import Vehicle, load_vehicle_profile
+from adroc.sim.vehicle import kernel as VK
+from adroc.sim.vehicle.actuation import actuated
+from adroc.sim.vehicle.model import Vehicle
+from adroc.sim.vehicle.profile import load_vehicle_profile
 from adroc.sim.water import load_water_profile
 from adroc.types import DRP, Command, PerceptionFrame, State, Transition
-
-_run_ticks = WK.run_ticks_jit if WK.run_ticks_jit is not None else WK.run_ticks
 
 POSTURE_HOLD_S = (6.0, 14.0)
 """While hovering, the diver holds "arms at the sides" for a uniform 6-14 s ... (assumption)"""
@@ -119,6 +119,7 @@ class DiverApproachEnv:
         self.camera = camera if camera is not None else default_camera()
         self.profile = load_vehicle_profile(scenario.vehicle)
         self.water = load_water_profile(scenario.pool)
+        self.perception_profile = load_perception_profile(self.water.perception)
         self.vehicle = Vehicle(self.profile, scenario.physics_dt_s)
         self.diver: Diver | None = None
         self.perception: SimPerception | None = None
@@ -131,7 +132,6 @@ class DiverApproachEnv:
         self._ctl[WK.C_CURRENT : WK.C_CURRENT + 3] = self._current
         self._ctl[WK.C_DT] = self.vehicle.dt_s
         self._kernel_args: tuple[Any, ...] = ()
-        self._kernel: Any = _run_ticks if self.vehicle.jit else WK.run_ticks
 
     # -- Gymnasium-style API -------------------------------------------------------------
     def reset(
@@ -151,7 +151,8 @@ class DiverApproachEnv:
             script=_diver_script(s, self.rng),
         )
         self.diver.reset(self.rng)
-        self.perception = SimPerception(self.camera, self.water, self.rng)
+        self.perception = SimPerception(self.camera, self.water, self.perception_profile,
+                                        self.rng)
         self.perception.reset()
         self._fail_at_s = None if s.thruster_failure is None else s.thruster_failure_time_s
         self._pushed = False
@@ -234,7 +235,7 @@ class DiverApproachEnv:
         ctl = self._ctl
         ctl[WK.C_UNTIL], ctl[WK.C_T_STOP] = until_steps, t_stop_s
         ctl[WK.C_STOP_ON_FRAMES] = 1.0 if stop_on_frames else 0.0
-        kernel = self._kernel
+        kernel = WK.run_ticks_compiled
         # The diver's legs are planned as time goes on: far enough for this call.
         dt = v.dt_s
         horizon = min(until_steps * dt, t_stop_s + dt) + dt

@@ -7,19 +7,16 @@ end), a frame arrives (if asked to stop for that), a thruster failure is
 due, or a random-number block or queue row is missing (the owner supplies it
 and calls again; nothing has changed in that case).  One call replaces many
 ``DiverApproachEnv.advance`` calls with the same result; numba compiles it,
-and without numba the same code runs as plain Python.
+and under ``NUMBA_DISABLE_JIT=1`` the same code runs as plain Python.
 """
 
 from __future__ import annotations
 
 import math
 
-from adroc.sim import perception_kernel as PK
-from adroc.sim import perception_state as PS
-from adroc.sim import vehicle_kernel as VK
-from adroc.sim._jit import NUMBA_AVAILABLE, jit_compile
+from adroc.sim._jit import compiled
 from adroc.sim._layout import Layout
-from adroc.sim.diver_motion import (
+from adroc.sim.diver.motion import (
     D_POS,
     D_POSTURE,
     D_PSI,
@@ -29,7 +26,10 @@ from adroc.sim.diver_motion import (
     evaluate_motion_compiled,
     leg_swing,
 )
-from adroc.sim.dynamics import FloatArray
+from adroc.sim.perception import kernel as PK
+from adroc.sim.perception import state as PS
+from adroc.sim.vehicle import kernel as VK
+from adroc.sim.vehicle.dynamics import FloatArray
 
 # Return codes of run_ticks.
 DONE = 0
@@ -144,5 +144,5 @@ def run_ticks(
     return DONE
 
 
-run_ticks_jit = jit_compile(run_ticks) if NUMBA_AVAILABLE else None
-""":func:`run_ticks` compiled by numba (on first call, cached on disk), or None without numba."""
+run_ticks_compiled = compiled(run_ticks)
+""":func:`run_ticks` compiled by numba (on first call, cached on disk)."""

@@ -33,7 +33,7 @@ is outside the model.
 
 Performance: :func:`step_kernel` (and the :func:`derivative` and
 :func:`rk4_step` it calls) use only indexing and scalar ``math``, so numba
-compiles them into their callers (``adroc.sim.vehicle_kernel``) when it is
+compiles them into their callers (``adroc.sim.vehicle.kernel``) when it is
 importable, and the very same functions run as plain Python on lists otherwise.
 """
 
@@ -327,7 +327,7 @@ def step_kernel(
     thr
         (4, n) rows: thrust [N] (advanced in place), thrust setpoint [N], and
         the lag factors over half a step and a whole step (see
-        :func:`adroc.sim.thrusters.lag_coefficients`).
+        :func:`adroc.sim.vehicle.thrusters.lag_coefficients`).
     alloc
         (6, n) thrust allocation matrix.
     ext

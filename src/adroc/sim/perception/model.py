@@ -1,7 +1,8 @@
 """Simulated perception: a diver detector and a shoulder pose estimator with noise and lag.
 
 Both modules look at the diver through the :class:`~adroc.sim.camera.Camera`;
-every figure comes from a :class:`~adroc.sim.water.WaterProfile`.
+the contrast comes from a :class:`~adroc.sim.water.WaterProfile`, every other figure
+from a :class:`~adroc.sim.perception.profile.PerceptionProfile`.
 
 * Detector: the box is the extent of the projected silhouette, clipped to the
   image (open arms widen it, a side-on diver narrows it, a diver at the edge
@@ -22,8 +23,8 @@ Randomness comes from streams spawned from the Generator at :meth:`SimPerception
 one per module, each drawing a fixed count per frame, so runs are reproducible
 and two profiles under one seed share their random numbers.
 
-The model itself is :mod:`adroc.sim.perception_kernel` (its books in
-:mod:`adroc.sim.perception_state`), compiled when numba is
+The model itself is :mod:`adroc.sim.perception.kernel` (its books in
+:mod:`adroc.sim.perception.state`), compiled when numba is
 importable; this class owns its arrays, draws the random blocks it needs and
 turns delivered rows into :class:`~adroc.types.PerceptionFrame` objects.
 """
@@ -37,12 +38,13 @@ import numpy as np
 from numpy.typing import NDArray
 
 from adroc.errors import InputError
-from adroc.sim import perception_kernel as K
-from adroc.sim import perception_state as S
 from adroc.sim.camera import Camera
-from adroc.sim.diver import Diver
-from adroc.sim.diver_motion import D_POSTURE, leg_swing
-from adroc.sim.water import LagParams, ModuleParams, WaterProfile
+from adroc.sim.diver.model import Diver
+from adroc.sim.diver.motion import D_POSTURE, leg_swing
+from adroc.sim.perception import kernel as K
+from adroc.sim.perception import state as S
+from adroc.sim.perception.profile import LagParams, ModuleParams, PerceptionProfile
+from adroc.sim.water import WaterProfile
 from adroc.types import BoundingBox, Keypoint, PerceptionFrame, Shoulders
 
 FloatArray = NDArray[np.float64]
@@ -162,22 +164,26 @@ class SimPerception:
     ----------
     camera
         The camera both modules look through.
-    water_profile
-        Water and perception figures.
+    water
+        The water: contrast over range.
+    profile
+        The detector's and pose estimator's figures and the lag.
     rng
         Source of all randomness; child streams are drawn from it at :meth:`reset`.
     """
 
-    def __init__(self, camera: Camera, water_profile: WaterProfile, rng: np.random.Generator):
+    def __init__(self, camera: Camera, water: WaterProfile, profile: PerceptionProfile,
+                 rng: np.random.Generator) -> None:  # fmt: skip
         self.camera = camera
-        self.profile = water_profile
+        self.water = water
+        self.profile = profile
         self._rng = rng
         self._constants = self._pack_constants()
         self.reset()
 
     def _pack_constants(self) -> FloatArray:
         """The kernel state with the model's constants filled in (see perception_state)."""
-        camera, w = self.camera, self.profile
+        camera, w, water = self.camera, self.profile, self.water
         d, p = w.detector, w.pose
         k = camera.width_px / w.reference_image_width_px  # pixel figures scale with the width
         ps = np.zeros(S.N_STATE)
@@ -201,7 +207,8 @@ class SimPerception:
         ps[S.FP_MEAN] = d.false_positives_per_frame
         f, cx, cy = camera.focal_length_px, camera.cx_px, camera.cy_px
         ps[S.IMG : S.IMG + 6] = (camera.width_px, camera.height_px, camera.near_m, f, cx, cy)
-        ps[S.LN_C0], ps[S.ATTENUATION] = math.log(w.inherent_contrast), w.beam_attenuation_per_m
+        ps[S.LN_C0] = math.log(water.inherent_contrast)
+        ps[S.ATTENUATION] = water.beam_attenuation_per_m
         kk = [[f, 0.0, cx], [0.0, f, cy], [-f, 0.0, -cx], [0.0, -f, -cy], [0.0, 0.0, 1.0]]
         ps[S.KK : S.KK + 15] = np.array(kk).T.ravel()  # camera (x, y, z) -> (u z, v z, -u z, ...)
         ps[S.DET_LAG : S.DET_LAG + S.LAG] = _lag_constants(d, w.lag)
@@ -228,7 +235,7 @@ class SimPerception:
         for at in (S.DET_U, S.DET_N, S.FP_U, S.POSE_U, S.POSE_N):
             ps[at] = -1.0  # no block yet
         self.state = ps
-        """The kernel's state vector (offsets in :mod:`adroc.sim.perception_state`)."""
+        """The kernel's state vector (offsets in :mod:`adroc.sim.perception.state`)."""
         self.det_queue = np.zeros((_QUEUE_ROWS, S.DET_ROW))
         self.pose_queue = np.zeros((_QUEUE_ROWS, S.POSE_ROW))
         self.outbox = np.zeros(_QUEUE_ROWS * (S.DET_ROW + S.POSE_ROW))

@@ -2,9 +2,9 @@
 
 The layout (offsets into the state vector ``ps``, the rows of the delivery
 queues, the outbox and the records) is shared by the model
-(:mod:`adroc.sim.perception_kernel`), the closed-loop world
-(:mod:`adroc.sim.world_kernel`) and the owner of the arrays
-(:class:`~adroc.sim.perception.SimPerception`).  The kernels here keep the
+(:mod:`adroc.sim.perception.kernel`), the closed-loop world
+(:mod:`adroc.sim.env_kernel`) and the owner of the arrays
+(:class:`~adroc.sim.perception.model.SimPerception`).  The kernels here keep the
 books: random draws, module slots, latency, the in-order queues, arrival
 into the outbox, and what the arrays lack before the next capture.
 

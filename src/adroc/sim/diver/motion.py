@@ -3,7 +3,7 @@
 Segments are :class:`Hover`, :class:`TurnTo` and :class:`SwimTo`; a script is
 planned into legs of linear motion in position and heading, and
 :class:`DriftParams` sets the Ornstein-Uhlenbeck wander laid on top.  The body
-itself is in :mod:`adroc.sim.diver`.
+itself is in :mod:`adroc.sim.diver.model`.
 """
 
 from __future__ import annotations
@@ -17,7 +17,7 @@ from adroc._validate import check_finite, check_non_negative, check_positive
 from adroc.errors import ConfigError
 from adroc.sim._jit import compiled, jitable
 from adroc.sim._layout import Layout
-from adroc.sim.dynamics import FloatArray
+from adroc.sim.vehicle.dynamics import FloatArray
 
 Posture = Literal["arms_side", "arms_open", "finning"]
 POSTURES: tuple[Posture, ...] = ("arms_side", "arms_open", "finning")

@@ -1,7 +1,7 @@
 """The actuation chain of an ArduSub vehicle: pilot input -> flight mode -> mixer -> ESC -> thrust.
 
 The simulator's ``ideal`` actuation maps a Command linearly to thrust
-(:mod:`adroc.sim.thrusters`).  ``ardusub`` models the chain between LoCO's
+(:mod:`adroc.sim.vehicle.thrusters`).  ``ardusub`` models the chain between LoCO's
 pilot node and the water (sources and assumptions in ``docs/sources.md#actuation-chain``):
 
 1. **Pilot mapping**: each axis becomes an RC value ``1500 + round(400 v)`` [us]
@@ -212,7 +212,7 @@ class ArduSubChain:
 
 
 class ActuatedVehicle:
-    """The chain in front of a :class:`~adroc.sim.vehicle.Vehicle`, for the in-process simulator.
+    """The chain in front of a :class:`~adroc.sim.vehicle.model.Vehicle`, in-process.
 
     ADROC's command is the pilot input (surge -> forward, yaw -> yaw, pitch ->
     the vertical column, as ``adroc mavlink`` maps it with ``pitch_axis = 'heave'``),

@@ -1,8 +1,8 @@
 """One vehicle step with its scripted push, and the camera's pose, as kernels on flat arrays.
 
-:class:`~adroc.sim.vehicle.Vehicle` owns the arrays; the closed-loop world
-(:mod:`adroc.sim.world_kernel`) steps them from compiled code.  Like
-:mod:`adroc.sim.dynamics`, the functions use only indexing and scalar ``math``
+:class:`~adroc.sim.vehicle.model.Vehicle` owns the arrays; the closed-loop world
+(:mod:`adroc.sim.env_kernel`) steps them from compiled code.  Like
+:mod:`adroc.sim.vehicle.dynamics`, the functions use only indexing and scalar ``math``
 and run as plain Python without numba.
 
 The auxiliary vector ``aux`` (offsets below) holds the step count, the push
@@ -16,7 +16,7 @@ from typing import NamedTuple
 
 from adroc.sim._jit import compiled, jitable
 from adroc.sim._layout import Layout
-from adroc.sim.dynamics import Buffer, Rows, rotation_rows, step_kernel
+from adroc.sim.vehicle.dynamics import Buffer, Rows, rotation_rows, step_kernel
 
 _AUX = Layout("aux")  # see adroc.sim._layout
 A_STEPS = _AUX.field("A_STEPS")  # physics steps since reset
@@ -84,7 +84,7 @@ def vehicle_step(
     p: Buffer,
     work: Rows,
 ) -> None:
-    """Advance one ``dt`` [s]: the push's torque, then :func:`~adroc.sim.dynamics.step_kernel`."""
+    """Advance one ``dt`` [s]: the push's torque, then :func:`.dynamics.step_kernel`."""
     if aux[A_PUSH] != 0.0:
         ext[5] = push_torque(aux, dt)
     if step_kernel(state, thr, alloc, ext, cur_n, cur_e, cur_d, dt, p, work):

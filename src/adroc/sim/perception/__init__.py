@@ -1,0 +1,1 @@
+"""Simulated perception: the detector and pose model, its random streams and its kernel."""

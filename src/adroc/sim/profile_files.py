@@ -1,0 +1,124 @@
+"""Where the simulator's profiles come from: one resolver, "bundled name or path", for all kinds.
+
+Three kinds of profile ship with the package, one folder each under
+``adroc/sim/profiles/``:
+
+- ``vehicles/``: a vehicle's mass, damping and thrusters (``--vehicle loco``);
+- ``water/``: a pool's or a sea's optics (``pool = "clear"``); the water file
+  names the perception profile that goes with it (``perception = "clear"``);
+- ``perception/``: the simulated detector's and pose estimator's figures and the
+  system lag (rates, latency, stalls).
+
+A profile is named either by a bundled name (``"loco"``, ``"clear"``) or by the
+path of a TOML file.  A file may start from a bundled profile of its kind with
+``base = "NAME"`` at its top level and override only the keys it names.  The
+kinds' builders (:func:`adroc.sim.vehicle.profile.load_vehicle_profile`,
+:func:`adroc.sim.water.load_water_profile`,
+:func:`adroc.sim.perception.profile.load_perception_profile`) turn the data into
+validated dataclasses.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+from collections.abc import Mapping
+from importlib import resources
+from pathlib import Path
+from typing import Any, TypeVar
+
+from adroc._loading import deep_merge, parse_table, read_table
+from adroc._validate import check_finite
+from adroc.errors import ConfigError
+
+KINDS = {"vehicle": "vehicles", "water": "water", "perception": "perception"}
+"""Profile kind -> its folder under ``adroc/sim/profiles``."""
+
+
+def _check_kind(kind: str) -> str:
+    if kind not in KINDS:
+        raise ValueError(f"unknown profile kind {kind!r}; known: {', '.join(KINDS)}")
+    return KINDS[kind]
+
+
+@functools.cache
+def bundled_names(kind: str) -> tuple[str, ...]:
+    """Names of the bundled profiles of ``kind`` (``"vehicle"``, ``"water"``, ``"perception"``)."""
+    folder = resources.files("adroc.sim").joinpath("profiles", _check_kind(kind))
+    return tuple(sorted(p.name[: -len(".toml")] for p in folder.iterdir()
+                        if p.name.endswith(".toml")))  # fmt: skip
+
+
+def is_path(name_or_path: str | Path) -> bool:
+    """Whether ``name_or_path`` names a file (a Path, a ``.toml`` name or one with a separator)."""
+    text = str(name_or_path)
+    return (isinstance(name_or_path, Path) or text.lower().endswith(".toml") or "/" in text
+            or "\\" in text)  # fmt: skip
+
+
+def bundled_data(kind: str, name: str) -> dict[str, Any]:
+    """The data of the bundled profile ``name`` of ``kind`` (a fresh dict each call)."""
+    names = bundled_names(kind)
+    if name not in names:
+        raise ConfigError(f"unknown {kind} profile {name!r}; available: {', '.join(names)}")
+    text = resources.files("adroc.sim").joinpath("profiles", KINDS[kind], f"{name}.toml")
+    return parse_table(text.read_text(encoding="utf-8"), suffix=".toml",
+                       what=f"{kind} profile", where=name)  # fmt: skip
+
+
+def profile_data(kind: str, name_or_path: str | Path) -> tuple[dict[str, Any], Path | None]:
+    """The data of a profile named by bundled name or path, and the file's path (None if bundled).
+
+    A file's ``base = "NAME"`` is resolved here: the bundled profile ``NAME`` of the same
+    kind with the file's keys laid over it (tables merged key by key).
+
+    Raises
+    ------
+    ConfigError
+        For an unknown name, an unreadable or malformed file, or a bad ``base``.
+    """
+    _check_kind(kind)
+    if not is_path(name_or_path):
+        return bundled_data(kind, str(name_or_path)), None
+    path = Path(name_or_path)
+    data = read_table(path, what=f"{kind} profile", suffixes=(".toml",))
+    base = data.pop("base", None)
+    if base is not None:
+        if not isinstance(base, str):
+            raise ConfigError(f"{kind} profile {str(path)!r}: base must be a bundled "
+                              f"profile name, got {base!r}")  # fmt: skip
+        data = deep_merge(bundled_data(kind, base), data)
+    return data, path
+
+
+_T = TypeVar("_T")
+
+
+def build_flat(cls: type[_T], data: Mapping[str, Any], where: str,
+               sections: Mapping[str, type[Any]], strings: tuple[str, ...] = ("name", "description")
+               ) -> _T:  # fmt: skip
+    """Build a dataclass of numbers (and ``strings``) and ``sections`` (dataclasses of numbers).
+
+    Unknown, missing or mistyped keys are named with their path (``detector.rate_hz``).
+    """
+    if not isinstance(data, Mapping):
+        raise ConfigError(f"{where or 'profile'} must be a table, got {data!r}")
+    prefix = f"{where}." if where else ""
+    fields = {f.name: f for f in dataclasses.fields(cls)}  # type: ignore[arg-type]
+    for key in data:
+        if key not in fields:
+            raise ConfigError(f"unknown key {prefix}{key} (value {data[key]!r})")
+    kwargs: dict[str, Any] = {}
+    for name in fields:
+        if name not in data:
+            raise ConfigError(f"missing key {prefix}{name}")
+        value = data[name]
+        if name in sections and not where:
+            kwargs[name] = build_flat(sections[name], value, name, {})
+        elif name in strings:
+            if not isinstance(value, str):
+                raise ConfigError(f"{prefix}{name} must be a string, got {value!r}")
+            kwargs[name] = value
+        else:
+            kwargs[name] = check_finite(value, f"{prefix}{name}")
+    return cls(**kwargs)

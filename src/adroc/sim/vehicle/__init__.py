@@ -1,0 +1,1 @@
+"""The simulated vehicle: profile, 6-DOF dynamics, thrusters and the actuation chain."""
