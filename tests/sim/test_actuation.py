@@ -153,7 +153,7 @@ def test_the_packaged_profiles_carry_valid_tables_and_bad_ones_are_refused():
 
 def test_ideal_actuation_is_the_default_and_ardusub_changes_the_run():
     from adroc.config import load_preset
-    from adroc.sim.env import run_adroc
+    from adroc.sim.closed_loop import run_adroc
     from adroc.sim.scenario import Scenario
 
     cfg = load_preset("paper")

@@ -10,7 +10,8 @@ import pytest
 
 from adroc.config import load_preset
 from adroc.sim import _jit
-from adroc.sim.env import DiverApproachEnv, run_adroc
+from adroc.sim.closed_loop import run_adroc
+from adroc.sim.env import DiverApproachEnv
 from adroc.sim.kernels import ANNOUNCEMENT, ENTRY_POINTS, prepare_kernels
 from adroc.sim.scenario import Scenario
 from adroc.sim.vehicle.model import Vehicle

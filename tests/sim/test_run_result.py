@@ -7,7 +7,8 @@ import pytest
 from adroc.config import load_preset
 from adroc.core.adroc import Adroc
 from adroc.experiments.rules import classify_trial
-from adroc.sim.env import DiverApproachEnv, RunResult, SimResult, run_adroc
+from adroc.sim.closed_loop import RunResult, SimResult, run_adroc
+from adroc.sim.env import DiverApproachEnv
 from adroc.sim.scenario import Scenario
 from adroc.types import Command
 

@@ -7,7 +7,8 @@ import pytest
 
 from adroc.cli import main
 from adroc.config import load_preset
-from adroc.sim.env import DiverApproachEnv, run_adroc
+from adroc.sim.closed_loop import run_adroc
+from adroc.sim.env import DiverApproachEnv
 from adroc.sim.scenario import Scenario
 from adroc.types import Command, State
 

@@ -15,7 +15,8 @@ import pytest
 
 from adroc.config import load_preset
 from adroc.sim import _jit
-from adroc.sim.env import DiverApproachEnv, run_adroc
+from adroc.sim.closed_loop import run_adroc
+from adroc.sim.env import DiverApproachEnv
 from adroc.sim.perception import state as PS
 from adroc.sim.perception.profile import load_perception_profile
 from adroc.sim.scenario import Scenario
@@ -131,7 +132,7 @@ _FALLBACK = """
 import json, sys
 from adroc.config import load_preset
 from adroc.sim.scenario import Scenario
-from adroc.sim.env import run_adroc
+from adroc.sim.closed_loop import run_adroc
 from adroc.sim import _jit
 r = run_adroc(Scenario(distance_m=6.0, angle_deg=45.0, time_limit_s=15.0),
               load_preset("paper"), seed=7, log=False)

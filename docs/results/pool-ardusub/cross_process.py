@@ -20,7 +20,7 @@ from adroc.config import load_preset
 from adroc.experiments.rules import DEFAULT_TOLERANCE_M, classify_trial
 from adroc.experiments.summary import wilson_interval
 from adroc.sim.scenario import Scenario
-from adroc.sim.env import run_adroc
+from adroc.sim.closed_loop import run_adroc
 from adroc.types import State, Transition
 
 ADROC = [sys.executable, "-m", "adroc"]

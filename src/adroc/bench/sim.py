@@ -9,7 +9,7 @@ from typing import Any
 
 from adroc.bench.report import Row, at_least
 from adroc.config import load_preset
-from adroc.sim.env import run_adroc
+from adroc.sim.closed_loop import run_adroc
 from adroc.sim.scenario import Scenario
 
 

@@ -239,7 +239,7 @@ def _example_timelines(config: AdrocConfig, out_dir: Path, rows: Sequence[dict[s
                        protocol: Sequence[TrialSpec], vehicle: str,
                        actuation: str | None = None) -> None:
     """Re-run one success and one failure with logging and draw their timelines."""
-    from adroc.sim.env import run_adroc
+    from adroc.sim.closed_loop import run_adroc
     from adroc.viz.sim_plots import timeline_figure
 
     by_key = {s.key: s for s in protocol}

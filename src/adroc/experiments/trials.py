@@ -14,7 +14,7 @@ from adroc.experiments.rules import (
     approach_time_lower_bound_s,
     classify_trial,
 )
-from adroc.sim.env import SimResult, run_adroc
+from adroc.sim.closed_loop import SimResult, run_adroc
 from adroc.sim.scenario import Scenario
 from adroc.sim.trial_rule import TIME_LIMIT_S as TIME_LIMIT_S  # the one time limit
 from adroc.sim.vehicle.profile import (

@@ -1,7 +1,7 @@
 """The paper's trial rule (§V-B) and failure classes (§V-C): one rule, shared.
 
 It lives here, below the experiments, so that a simulated run can say whether
-it succeeded (:attr:`adroc.sim.env.SimResult.success`) by the very rule the
+it succeeded (:attr:`adroc.sim.closed_loop.SimResult.success`) by the very rule the
 experiments count with (:mod:`adroc.experiments.rules` re-exports it).
 
 A trial succeeds when ADROC reaches CONCLUDE at the desired position before

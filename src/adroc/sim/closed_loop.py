@@ -1,0 +1,278 @@
+"""The closed loop: ADROC's core driving the simulated world, one trial, with its log.
+
+:func:`run_adroc` runs one :class:`~adroc.sim.scenario.Scenario` with an ADROC
+configuration until CONCLUDE, the search limit or the time limit, and returns a
+:class:`SimResult` (judged by :mod:`adroc.sim.trial_rule`) with, if asked, the
+per-tick log (:mod:`adroc.sim.log`).  One seed gives one byte-identical log.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+from adroc.config import AdrocConfig
+from adroc.core.adroc import Adroc
+from adroc.sim.camera import Camera
+from adroc.sim.env import DiverApproachEnv, ideal_distance_m
+from adroc.sim.log import RunLog, ViewFrame
+from adroc.sim.scenario import Scenario
+from adroc.sim.trial_rule import TrialOutcome, classify_trial
+from adroc.sim.vehicle.actuation import actuated
+from adroc.types import DRP, Command, State, Transition
+
+
+@dataclass(slots=True)
+class SimResult:
+    """The outcome of one closed-loop run."""
+
+    scenario: Scenario
+    seed: int | None
+    transitions: list[Transition]
+    end_time_s: float
+    end_reason: str
+    """'concluded', 'search_limit' or 'time_limit'."""
+    final_state: State
+    final_distance_m: float
+    distance_at_conclude_m: float | None
+    ideal_distance_m: float
+    search_entries: int
+    image_size_px: tuple[int, int]
+    """The camera's (width, height) [px], for drawing the log."""
+    min_distance_m: float
+    """Closest camera-to-diver distance during the run (checked at 10 Hz) [m]."""
+    log: RunLog | None
+    rejections: dict[str, int]
+    """Perception inputs the DRP estimator refused, by reason (see the README's "Outputs")."""
+    start_distance_m: float = math.nan
+    """True camera-to-shoulders distance at the start [m].
+
+    The scenario's ``distance_m`` separates the vehicle's and the diver's centres; the
+    camera sits ahead of the vehicle's centre (LoCO: 0.29 m), so this is up to that much
+    shorter, depending on the start angle."""
+
+    @property
+    def outcome(self) -> TrialOutcome:
+        """The run judged by the trial rule, as the experiments judge their trials.
+
+        Success, failure class, time and SEARCH entries, by
+        :func:`adroc.sim.trial_rule.classify_trial` with its default tolerance.
+        """
+        return classify_trial(self.transitions, end_time_s=self.end_time_s,
+                              distance_at_conclude_m=self.distance_at_conclude_m,
+                              ideal_distance_m=self.ideal_distance_m)  # fmt: skip
+
+    @property
+    def success(self) -> bool:
+        """Whether the run succeeded by the trial rule.
+
+        CONCLUDE within 0.5 m of the ideal distance, before the third SEARCH
+        after the first APPROACH; ``end_reason == 'concluded'`` alone is not success.
+        """
+        return self.outcome.success
+
+    @property
+    def failure(self) -> str | None:
+        """The failure class by the trial rule, or None on success.
+
+        One of ``search``, ``early_conclusion``, ``no_conclusion``, ``conclusion_too_close``.
+        """
+        return self.outcome.failure
+
+
+RunResult = SimResult
+"""The result of :func:`run_adroc` (another name for :class:`SimResult`)."""
+
+
+def run_adroc(
+    scenario: Scenario,
+    config: AdrocConfig,
+    *,
+    seed: int | None = None,
+    log: bool = True,
+    view_every_s: float | None = None,
+    camera: Camera | None = None,
+    core: Adroc | None = None,
+) -> SimResult:
+    """Run ADROC in the simulated world until CONCLUDE, the search limit or the time limit.
+
+    Parameters
+    ----------
+    scenario
+        The trial's setting.
+    config
+        The ADROC configuration.
+    seed
+        Seed of the run's random generator.
+    log
+        Record every physics tick (:data:`adroc.sim.log.LOG_COLUMNS`).
+    view_every_s
+        Also record the camera view this often (for the animation); None: never.
+    camera
+        The camera (default: 80° HFOV, 640×480).
+    core
+        The ADROC core to run, built from ``config`` (default: a new
+        :class:`~adroc.core.adroc.Adroc`); e.g. one that records its calls.
+    """
+    env = DiverApproachEnv(scenario, camera=camera, truth_in_info=log)
+    chain = actuated(env.vehicle, scenario.actuation)
+    adroc = core if core is not None else Adroc(config)
+    sm = adroc.state_machine
+    obs, _ = env.reset(seed=seed)
+    start_distance_m = env.truth()[0]  # the diver was evaluated at t = 0 by reset: no draw
+    # Frames with their arrival times (what drp.age_from = "arrival" ages them from).
+    t = obs.time_s
+    frames = [(t, f) for f in obs.frames]
+    while t < scenario.warmup_s - 1e-9:  # perception up before ADROC starts
+        for arrival_s, f in frames:
+            adroc.observe(f, arrival_s)
+        t, arrived = env.advance(Command.zero())
+        frames = [(t, f) for f in arrived]
+    t_start = t
+    next_view = t_start
+    rl = RunLog() if log else None
+    approach_t: float | None = None
+    conclude_distance: float | None = None
+    reason = "time_limit"
+    last_box: tuple[float, ...] = (math.nan,) * 5
+    last_sh: tuple[float, ...] = (math.nan,) * 4
+    prev_drp: DRP | None = None
+    cmd = Command.zero()
+    env.track_closest_approach(every_steps=5)  # 10 Hz
+    t_end = env.end_time_s
+    push_deg, push_delay_s = scenario.push_deg, scenario.push_delay_s
+    max_searches = scenario.max_search_entries
+    while True:
+        box_cells: tuple[float, ...] = (math.nan,) * 5
+        sh_cells: tuple[float, ...] = (math.nan,) * 4
+        if frames:
+            for arrival_s, f in frames:
+                adroc.observe(f, arrival_s)
+                if rl is None:
+                    continue
+                if f.boxes:
+                    b = max(f.boxes, key=lambda bb: bb.confidence)
+                    box_cells = (b.x_min, b.y_min, b.x_max, b.y_max, b.confidence)
+                    last_box = box_cells
+                elif f.boxes is not None:
+                    last_box = (math.nan,) * 5
+                if f.shoulders:
+                    p = f.shoulders[0]
+                    sh_cells = (p.left.x_px, p.left.y_px, p.right.x_px, p.right.y_px)
+                    last_sh = sh_cells
+                elif f.shoulders is not None:
+                    last_sh = (math.nan,) * 4
+            cmd = adroc.step(t)
+        elif t >= adroc.next_tick_s:
+            cmd = adroc.step(t)
+        state = sm.state
+        if state is State.APPROACH and approach_t is None:
+            approach_t = t
+        if push_deg and approach_t is not None and not env.pushed and (
+            t >= approach_t + push_delay_s
+        ):
+            env.push()
+        if rl is not None:
+            info = env.info()
+            new_drp = adroc.last_drp if adroc.last_drp is not prev_drp else None
+            prev_drp = adroc.last_drp
+            _log_tick(rl, env, t - t_start, info, box_cells, sh_cells, new_drp, adroc, cmd)
+            if view_every_s is not None and t + 1e-9 >= next_view:
+                rl.view.append(_view_frame(env, t, t_start, last_box, last_sh, adroc, cmd))
+                next_view += view_every_s
+        if state is State.CONCLUDE:
+            conclude_distance = env.truth()[0]
+            reason = "concluded"
+            break
+        if max_searches is not None and sm.search_entries_after_approach > max_searches:
+            reason = "search_limit"
+            break
+        if chain is not None:  # the ArduSub chain: step by step (the slower path)
+            chain.apply(cmd, t)
+            t, arrived = env.advance(Command.zero())
+            frames = [(t, f) for f in arrived]
+        elif rl is not None:
+            t, arrived = env.advance(cmd)
+            frames = [(t, f) for f in arrived]
+        else:
+            # The command cannot change before ADROC's next state-machine or controller
+            # tick, so run the world to it in one call.  The frames that arrived on the
+            # way are handed in (in arrival order) as the step-by-step loop would have:
+            # those that had arrived by each DRP tick on the way, then that tick.
+            t_stop = min(adroc.next_command_tick_s, t_end)
+            if push_deg and approach_t is not None and not env.pushed:
+                t_stop = min(t_stop, approach_t + push_delay_s)
+            t, timed = env.run_until(cmd, t_stop)
+            i = 0
+            for tick_s in adroc.drp_ticks_before(t_stop):
+                t_tick = env.step_time_s(tick_s)
+                while i < len(timed) and timed[i][0] <= t_tick:
+                    adroc.observe(timed[i][1], timed[i][0])
+                    i += 1
+                cmd = adroc.step(t_tick)
+            frames = timed[i:]
+        if t >= t_end:
+            break
+    assert env.diver is not None
+    return SimResult(
+        scenario=scenario,
+        seed=seed,
+        transitions=[Transition(tr.time_s - t_start, tr.from_state, tr.to_state, tr.reason)
+                     for tr in sm.transitions],
+        end_time_s=t - t_start,
+        end_reason=reason,
+        final_state=sm.state,
+        final_distance_m=env.truth()[0],
+        distance_at_conclude_m=conclude_distance,
+        ideal_distance_m=ideal_distance_m(env.camera, scenario.shoulder_width_m,
+                                          config.drp.pose_target_ratio),
+        search_entries=sm.search_entries_after_approach,
+        image_size_px=(env.camera.width_px, env.camera.height_px),
+        min_distance_m=min(env.closest_approach_m, env.distance_m()),
+        log=rl,
+        rejections=dict(adroc.estimator.rejections.counts),
+        start_distance_m=start_distance_m,
+    )
+
+
+def _log_tick(rl: RunLog, env: DiverApproachEnv, time_s: float, info: dict[str, Any],
+              box_cells: tuple[float, ...], sh_cells: tuple[float, ...], d: DRP | None,
+              adroc: Adroc, cmd: Command) -> None:
+    """One log row; ``d`` is the DRP made in this tick, if any."""
+    assert env.diver is not None
+    v = env.vehicle
+    eta, nu = v.eta, v.nu
+    dp = env.diver.position_ned
+    if d is not None:
+        drp_cells: tuple[float | str, ...] = (d.target_x_px, d.target_y_px, d.pseudo_distance,
+                                              d.target_source.value, d.pd_source.value)
+    else:
+        drp_cells = (math.nan, math.nan, math.nan, "", "")
+    rl.append((
+        time_s, *eta.tolist(), *nu.tolist(),
+        float(dp[0]), float(dp[1]), float(dp[2]), env.diver.heading_rad,
+        info["distance_m"], info["bearing_deg"],
+        *box_cells, *sh_cells, *drp_cells,
+        adroc.state.value, cmd.surge, cmd.yaw, cmd.pitch,
+    ))
+
+
+def _view_frame(env: DiverApproachEnv, t: float, t_start: float, box: tuple[float, ...],
+                sh: tuple[float, ...], adroc: Adroc, cmd: Command) -> ViewFrame:
+    d = adroc.last_drp
+    drp = None
+    if d is not None and t - d.timestamp_s <= adroc.config.state_machine.visible_timeout_s:
+        drp = (d.target_x_px, d.target_y_px, d.pseudo_distance)
+    return ViewFrame(
+        time_s=t - t_start,
+        keypoints_uv=env.view(),
+        box=None if math.isnan(box[0]) else (box[0], box[1], box[2], box[3]),
+        shoulders=None if math.isnan(sh[0]) else (sh[0], sh[1], sh[2], sh[3]),
+        drp=drp,
+        state=adroc.state.value,
+        command=(cmd.surge, cmd.yaw, cmd.pitch),
+    )
+
+
+__all__ = ["RunResult", "SimResult", "run_adroc"]
