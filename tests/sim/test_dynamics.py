@@ -44,8 +44,7 @@ def run(
     a = vehicle.kernel_arrays
     for _ in range(round(seconds / dt_s)):
         if plain:
-            VK.vehicle_step(a.state, a.thr, a.alloc, a.ext, a.aux, *current, dt_s, a.params,
-                            a.work)  # fmt: skip
+            VK.vehicle_step(a, *current, dt_s)
         else:
             vehicle.step(current)
     return vehicle

@@ -78,8 +78,7 @@ def run_ticks(
     ``ctl[C_MD_ORIGIN]`` the camera-to-diver distance updates ``ctl[C_MD_MIN]``.
     The vehicle, diver and perception arrays are their owners' (``kernel_arrays``).
     """
-    state, thr, alloc, ext = vehicle.state, vehicle.thr, vehicle.alloc, vehicle.ext
-    aux, params, work = vehicle.aux, vehicle.params, vehicle.work
+    state, aux = vehicle.state, vehicle.aux
     ds, legs, normals = diver.state, diver.legs, diver.normals
     ps = perception.ps
     until_steps, t_stop, fail_at_s = ctl[C_UNTIL], ctl[C_T_STOP], ctl[C_FAIL_AT]
@@ -114,7 +113,7 @@ def run_ticks(
                 return SHORT_PERCEPTION + short
         if drift_normals_short(ds, n_normal_rows, t_next):
             return SHORT_NORMALS
-        VK.vehicle_step_compiled(state, thr, alloc, ext, aux, cur_n, cur_e, cur_d, dt, params, work)
+        VK.vehicle_step_compiled(vehicle, cur_n, cur_e, cur_d, dt)
         t = aux[VK.A_STEPS] * dt
         ds[D_T] = t
         if t >= ps[PS.NEXT_EVENT]:

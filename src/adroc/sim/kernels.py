@@ -57,7 +57,7 @@ ENTRY_POINTS: tuple[EntryPoint, ...] = (
     EntryPoint("camera rotation", "adroc.sim.vehicle.kernel", "camera_rotation_compiled",
                "a1 a1 a1", 0.1),
     EntryPoint("vehicle dynamics", "adroc.sim.vehicle.kernel", "vehicle_step_compiled",
-               "a1 a2 a2 a1 a1 f f f f a1 a2", 1.3),
+               "VehicleArrays(a1 a2 a2 a1 a1 a1 a2) f f f f", 1.3),
     EntryPoint("diver motion", "adroc.sim.diver.motion", "evaluate_motion_compiled",
                "a1 a2 a2", 0.5),
     EntryPoint("simulated perception", "adroc.sim.perception.kernel", "capture_compiled",

@@ -61,6 +61,21 @@ PITCH_LIMIT_RAD = math.radians(89.0)
 """Pitch is held within +-89 deg (ZYX Euler angles are singular at +-90 deg)."""
 _COS_GUARD = 1e-6
 
+# Layout of the state vector (eta, nu) the kernels advance (see adroc.sim._layout).
+_STATE = Layout("state")
+X_POS = _STATE.field("X_POS", 3)  # x, y, z NED [m]
+X_ROLL = _STATE.field("X_ROLL")  # phi [rad]
+X_PITCH = _STATE.field("X_PITCH")  # theta [rad]
+X_YAW = _STATE.field("X_YAW")  # psi [rad]
+X_U = _STATE.field("X_U")  # body velocity over ground, FRD [m/s]
+X_V = _STATE.field("X_V")
+X_W = _STATE.field("X_W")
+X_P = _STATE.field("X_P")  # body rates [rad/s]
+X_Q = _STATE.field("X_Q")
+X_R = _STATE.field("X_R")
+N_STATE = _STATE.size
+_STATE.check(globals())
+
 # Layout of the flat parameter vector built by pack_parameters() (see adroc.sim._layout).
 _PARAMS = Layout("params")
 P_MASS = _PARAMS.field("P_MASS")
@@ -77,7 +92,7 @@ N_PARAMS = _PARAMS.size
 _PARAMS.check(globals())
 WORK_ROWS = 8
 """Scratch rows: k1..k4, stage state, and the wrench at the start, midpoint and end of a step."""
-WORK_COLS = 12
+WORK_COLS = N_STATE
 
 
 def mass_matrix(
@@ -156,20 +171,20 @@ def derivative(
     xg = p[P_RG]
     yg = p[P_RG + 1]
     zg = p[P_RG + 2]
-    phi = x[3]
-    th = x[4]
-    u = x[6]
-    v = x[7]
-    w = x[8]
-    pr = x[9]
-    q = x[10]
-    r = x[11]
+    phi = x[X_ROLL]
+    th = x[X_PITCH]
+    u = x[X_U]
+    v = x[X_V]
+    w = x[X_W]
+    pr = x[X_P]
+    q = x[X_Q]
+    r = x[X_R]
     cf = math.cos(phi)
     sf = math.sin(phi)
     ct = math.cos(th)
     st = math.sin(th)
-    cp = math.cos(x[5])
-    sp = math.sin(x[5])
+    cp = math.cos(x[X_YAW])
+    sp = math.sin(x[X_YAW])
     # Rotation body -> NED, R = Rz(psi) Ry(theta) Rx(phi).
     r11 = cp * ct
     r12 = cp * st * sf - sp * cf
@@ -180,14 +195,14 @@ def derivative(
     r31 = -st
     r32 = ct * sf
     r33 = ct * cf
-    out[0] = r11 * u + r12 * v + r13 * w
-    out[1] = r21 * u + r22 * v + r23 * w
-    out[2] = r31 * u + r32 * v + r33 * w
+    out[X_POS] = r11 * u + r12 * v + r13 * w
+    out[X_POS + 1] = r21 * u + r22 * v + r23 * w
+    out[X_POS + 2] = r31 * u + r32 * v + r33 * w
     ctg = ct if abs(ct) > _COS_GUARD else math.copysign(_COS_GUARD, ct)
     qr = sf * q + cf * r
-    out[3] = pr + qr * st / ctg
-    out[4] = cf * q - sf * r
-    out[5] = qr / ctg
+    out[X_ROLL] = pr + qr * st / ctg
+    out[X_PITCH] = cf * q - sf * r
+    out[X_YAW] = qr / ctg
     # Current in the body frame, and velocity relative to the water.
     uc = r11 * cur_n + r21 * cur_e + r31 * cur_d
     vc = r12 * cur_n + r22 * cur_e + r32 * cur_d
@@ -252,12 +267,12 @@ def derivative(
     b5 = tau[5] - mz
     # nu_r' = M^-1 (tau - C nu_r - D nu_r - g);  nu' = nu_r' - w x nu_c.
     for i in range(6):
-        k = P_MINV + 6 * i
+        k = P_MINV + 6 * i  # row i of M^-1
         force_part = p[k] * b0 + p[k + 1] * b1 + p[k + 2] * b2
-        out[6 + i] = force_part + p[k + 3] * b3 + p[k + 4] * b4 + p[k + 5] * b5
-    out[6] -= q * wc - r * vc
-    out[7] -= r * uc - pr * wc
-    out[8] -= pr * vc - q * uc
+        out[X_U + i] = force_part + p[k + 3] * b3 + p[k + 4] * b4 + p[k + 5] * b5
+    out[X_U] -= q * wc - r * vc
+    out[X_V] -= r * uc - pr * wc
+    out[X_W] -= pr * vc - q * uc
 
 
 @jitable
@@ -287,17 +302,17 @@ def rk4_step(
     xt = work[4]
     h2 = 0.5 * dt
     derivative(state, tau0, cur_n, cur_e, cur_d, p, k1)
-    for i in range(12):
+    for i in range(N_STATE):
         xt[i] = state[i] + h2 * k1[i]
     derivative(xt, tau_mid, cur_n, cur_e, cur_d, p, k2)
-    for i in range(12):
+    for i in range(N_STATE):
         xt[i] = state[i] + h2 * k2[i]
     derivative(xt, tau_mid, cur_n, cur_e, cur_d, p, k3)
-    for i in range(12):
+    for i in range(N_STATE):
         xt[i] = state[i] + dt * k3[i]
     derivative(xt, tau1, cur_n, cur_e, cur_d, p, k4)
     h6 = dt / 6.0
-    for i in range(12):
+    for i in range(N_STATE):
         state[i] += h6 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
 
 
@@ -371,11 +386,11 @@ def step_kernel(
     for i in range(n):
         thrust[i] = setpoint[i] + (thrust[i] - setpoint[i]) * keep[i]
     rk4_step(state, tau0, tau_mid, tau1, cur_n, cur_e, cur_d, dt, p, work)
-    if state[4] > PITCH_LIMIT_RAD:
-        state[4] = PITCH_LIMIT_RAD
+    if state[X_PITCH] > PITCH_LIMIT_RAD:
+        state[X_PITCH] = PITCH_LIMIT_RAD
         return 1
-    if state[4] < -PITCH_LIMIT_RAD:
-        state[4] = -PITCH_LIMIT_RAD
+    if state[X_PITCH] < -PITCH_LIMIT_RAD:
+        state[X_PITCH] = -PITCH_LIMIT_RAD
         return 1
     return 0
 

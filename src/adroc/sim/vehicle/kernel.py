@@ -71,23 +71,17 @@ def push_torque(aux: Buffer, dt: float) -> float:
 
 
 @jitable
-def vehicle_step(
-    state: Buffer,
-    thr: Rows,
-    alloc: Rows,
-    ext: Buffer,
-    aux: Buffer,
-    cur_n: float,
-    cur_e: float,
-    cur_d: float,
-    dt: float,
-    p: Buffer,
-    work: Rows,
-) -> None:
-    """Advance one ``dt`` [s]: the push's torque, then :func:`.dynamics.step_kernel`."""
+def vehicle_step(va: VehicleArrays, cur_n: float, cur_e: float, cur_d: float, dt: float
+                 ) -> None:  # fmt: skip
+    """Advance one ``dt`` [s] in the current (NED [m/s]): the push's torque, then the dynamics.
+
+    The dynamics are :func:`.dynamics.step_kernel` on the arrays of ``va``.
+    """
+    aux = va.aux
     if aux[A_PUSH] != 0.0:
-        ext[5] = push_torque(aux, dt)
-    if step_kernel(state, thr, alloc, ext, cur_n, cur_e, cur_d, dt, p, work):
+        va.ext[5] = push_torque(aux, dt)
+    if step_kernel(va.state, va.thr, va.alloc, va.ext, cur_n, cur_e, cur_d, dt, va.params,
+                   va.work):  # fmt: skip
         aux[A_PITCH_LIMITED] = 1.0
     aux[A_STEPS] += 1.0
 

@@ -60,6 +60,8 @@ class Vehicle:
         self._limits = np.array([[t.max_forward_n, t.max_reverse_n, 0.0]
                                  for t in profile.thrusters])  # fmt: skip
         self._clip = profile.mixer_saturation == "clip"
+        self._arrays = VK.VehicleArrays(self._state, self._thr, self._alloc, self._ext, self._aux,
+                                        self._params, self._work)  # fmt: skip
         self.reset([0.0] * 6)
 
     def reset(self, eta: Vector, nu: Vector | None = None) -> None:
@@ -116,16 +118,12 @@ class Vehicle:
     def step(self, current_ned_m_s: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> None:
         """Advance one ``dt_s`` in a constant ocean current (NED velocity [m/s])."""
         cn, ce, cd = current_ned_m_s
-        VK.vehicle_step_compiled(
-            self._state, self._thr, self._alloc, self._ext, self._aux, float(cn), float(ce),
-            float(cd), self.dt_s, self._params, self._work,
-        )  # fmt: skip
+        VK.vehicle_step_compiled(self.kernel_arrays, float(cn), float(ce), float(cd), self.dt_s)
 
     @property
     def kernel_arrays(self) -> VK.VehicleArrays:
         """The kernel's arrays: state, thrust rows, allocation, wrench, aux, parameters, work."""
-        return VK.VehicleArrays(self._state, self._thr, self._alloc, self._ext, self._aux,
-                                self._params, self._work)  # fmt: skip
+        return self._arrays
 
     def fail_thruster(self, index: int) -> None:
         """Fail thruster ``index`` now: its thrust drops to 0 and stays there until reset."""
