@@ -17,7 +17,7 @@ from adroc.experiments.protocol import pool_protocol  # noqa: E402
 from adroc.experiments.summary import PAPER_TABLE, summarize  # noqa: E402
 from adroc.experiments.trials import scenario_for  # noqa: E402
 from adroc.sim.closed_loop import run_adroc  # noqa: E402
-from adroc.sim.diver.model import KEYPOINT_NAMES  # noqa: E402
+from adroc.sim.diver.body import KEYPOINT_NAMES  # noqa: E402
 from adroc.sim.scenario import Scenario  # noqa: E402
 from adroc.viz.sim_plots import (  # noqa: E402
     camera_animation,

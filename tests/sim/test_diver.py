@@ -9,19 +9,8 @@ import pytest
 
 from adroc.errors import ConfigError, InputError
 from adroc.sim.camera import Camera, camera_to_ned
-from adroc.sim.diver.model import (
-    KEYPOINT_INDEX,
-    KEYPOINT_NAMES,
-    LEFT_SHOULDER,
-    POSTURES,
-    RIGHT_SHOULDER,
-    Diver,
-    DriftParams,
-    Hover,
-    Posture,
-    SwimTo,
-    TurnTo,
-)
+from adroc.sim.diver.body import KEYPOINT_INDEX, KEYPOINT_NAMES, LEFT_SHOULDER, RIGHT_SHOULDER
+from adroc.sim.diver.model import POSTURES, Diver, DriftParams, Hover, Posture, SwimTo, TurnTo
 
 LOOK_NORTH = camera_to_ned(np.eye(3))
 

@@ -17,7 +17,7 @@ import pytest
 
 from adroc.sim.camera import Camera, camera_to_ned
 from adroc.sim.diver.model import Diver
-from adroc.sim.perception.model import DetectionRecord, PoseRecord, SimPerception
+from adroc.sim.perception.model import SimPerception
 from adroc.sim.perception.profile import (
     DetectorParams,
     LagParams,
@@ -25,6 +25,7 @@ from adroc.sim.perception.profile import (
     PoseParams,
     load_perception_profile,
 )
+from adroc.sim.perception.records import DetectionRecord, PoseRecord
 from adroc.sim.water import load_water_profile
 from adroc.types import PerceptionFrame
 

@@ -76,7 +76,7 @@ def run(args: argparse.Namespace) -> int:
     from adroc.experiments.rules import DEFAULT_TOLERANCE_M
     from adroc.experiments.summary import rounded_for_json
     from adroc.sim.closed_loop import run_adroc
-    from adroc.sim.diver.model import KEYPOINT_NAMES
+    from adroc.sim.diver.body import KEYPOINT_NAMES
     from adroc.sim.kernels import prepare_kernels
     from adroc.sim.scenario import Scenario
 

@@ -35,7 +35,8 @@ F = TypeVar("F", bound=Callable[..., Any])
 
 KERNEL_SOURCES = (
     "vehicle/dynamics.py", "vehicle/thrusters.py", "vehicle/kernel.py", "diver/motion.py",
-    "perception/state.py", "perception/kernel.py", "env_kernel.py", "_layout.py",
+    "perception/state.py", "perception/detector_kernel.py", "perception/kernel.py",
+    "env_kernel.py", "_layout.py",
 )  # fmt: skip
 """The files of ``adroc.sim`` whose code (or offsets: ``_layout.py``) compiled kernels contain."""
 

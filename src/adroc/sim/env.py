@@ -20,15 +20,8 @@ import numpy as np
 
 from adroc.sim import env_kernel as WK
 from adroc.sim.camera import Camera
-from adroc.sim.diver.model import (
-    LEFT_SHOULDER,
-    RIGHT_SHOULDER,
-    Diver,
-    DriftParams,
-    Hover,
-    Posture,
-    SwimTo,
-)
+from adroc.sim.diver.body import LEFT_SHOULDER, RIGHT_SHOULDER
+from adroc.sim.diver.model import Diver, DriftParams, Hover, Posture, SwimTo
 from adroc.sim.diver.motion import DiverArrays
 from adroc.sim.perception.model import SimPerception
 from adroc.sim.perception.profile import load_perception_profile

@@ -32,7 +32,6 @@ turns delivered rows into :class:`~adroc.types.PerceptionFrame` objects.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
@@ -44,107 +43,14 @@ from adroc.sim.diver.motion import D_POSTURE, leg_swing
 from adroc.sim.perception import kernel as K
 from adroc.sim.perception import state as S
 from adroc.sim.perception.profile import LagParams, ModuleParams, PerceptionProfile
+from adroc.sim.perception.records import Box, DetectionRecord, PoseRecord
+from adroc.sim.perception.streams import PairStream
 from adroc.sim.water import WaterProfile
 from adroc.types import BoundingBox, Keypoint, PerceptionFrame, Shoulders
 
 FloatArray = NDArray[np.float64]
-_Box = tuple[float, float, float, float]
 _capture = K.capture_compiled
 _mark_arrivals = S.mark_arrivals_compiled
-
-
-class _PairStream:
-    """Uniform and normal blocks from one Generator, for frames drawing a fixed count of each.
-
-    Blocks are drawn in the order the frames exhaust them (a frame takes its
-    uniforms first), so how far ahead they are drawn does not change a number.
-    """
-
-    def __init__(self, rng: np.random.Generator, n_uniform: int, n_normal: int) -> None:
-        self._rng = rng
-        # A block serves this many frames (the rest of it is lost), uniforms then normals.
-        self._per_block = (S.BLOCK // n_uniform, S.BLOCK // n_normal)
-        self.uniforms = np.empty((0, S.BLOCK))
-        self.normals = np.empty((0, S.BLOCK))
-        self.frames = 0
-        """Frames the blocks drawn so far are enough for."""
-        self._dropped = [0, 0]  # spent blocks dropped from the front: uniforms, normals
-
-    def drop_spent(self, ps: FloatArray, at_u: int, at_n: int) -> None:
-        """Drop the blocks before the current ones (rows ``ps[at_u]``, ``ps[at_n]``) and shift.
-
-        Spent blocks are never read again, so a long run keeps a bounded buffer.
-        """
-        spent_u, spent_n = max(0, int(ps[at_u])), max(0, int(ps[at_n]))
-        if spent_u:
-            self.uniforms = self.uniforms[spent_u:]
-            ps[at_u] -= spent_u
-        if spent_n:
-            self.normals = self.normals[spent_n:]
-            ps[at_n] -= spent_n
-        self._dropped[0] += spent_u
-        self._dropped[1] += spent_n
-
-    def cover(self, frames: int) -> None:
-        """Draw blocks until the first ``frames`` frames are covered.
-
-        Block b of a kind is first needed by frame b x (frames per block), so
-        the blocks are drawn in the order of those frames, uniforms first on a tie.
-        """
-        f_u, f_n = self._per_block
-        have_u = self._dropped[0] + len(self.uniforms)  # blocks drawn so far
-        have_n = self._dropped[1] + len(self.normals)
-        need_u, need_n = -(-frames // f_u), -(-frames // f_n)
-        order = sorted([(b * f_u, 0) for b in range(have_u, need_u)]
-                       + [(b * f_n, 1) for b in range(have_n, need_n)])  # fmt: skip
-        new: tuple[list[FloatArray], list[FloatArray]] = ([], [])
-        for _, kind in order:
-            new[kind].append(self._rng.random(S.BLOCK) if kind == 0
-                             else self._rng.standard_normal(S.BLOCK))  # fmt: skip
-        if new[0]:
-            self.uniforms = np.concatenate([self.uniforms, np.array(new[0])])
-        if new[1]:
-            self.normals = np.concatenate([self.normals, np.array(new[1])])
-        drawn_u = self._dropped[0] + len(self.uniforms)
-        drawn_n = self._dropped[1] + len(self.normals)
-        self.frames = max(self.frames, min(drawn_u * f_u, drawn_n * f_n))
-
-
-@dataclass(frozen=True, slots=True)
-class DetectionRecord:
-    """What the simulated detector did on one capture, with the truth (for logging)."""
-
-    capture_s: float
-    """Capture time [s]; the frame's timestamp."""
-    ready_s: float | None
-    """When the frame is delivered [s]; None if it was dropped."""
-    boxes: tuple[BoundingBox, ...]
-    """What the detector reported (true detection and false positives) [px]."""
-    true_box_px: _Box | None
-    """Noise-free (x_min, y_min, x_max, y_max) of the visible silhouette, None if out of view."""
-    probability: float
-    """Chance of detecting the diver on this capture."""
-    contrast: float
-    """Apparent contrast C0 exp(-c R)."""
-    range_m: float
-    """Camera to shoulder-midpoint distance [m]."""
-
-
-@dataclass(frozen=True, slots=True)
-class PoseRecord:
-    """What the simulated pose estimator did on one capture, with the truth (for logging)."""
-
-    capture_s: float
-    ready_s: float | None
-    shoulders: tuple[Shoulders, ...]
-    true_shoulders_px: _Box | None
-    """Noise-free (u_left, v_left, u_right, v_right) [px], None if either is out of view."""
-    shoulder_width_px: float
-    """Noise-free apparent shoulder width [px] (0 when out of view)."""
-    probability: float
-    contrast: float
-    range_m: float
-
 
 
 _QUEUE_ROWS = 64
@@ -223,8 +129,8 @@ class SimPerception:
             self._rng = rng
         seeds = self._rng.integers(0, 2**63 - 1, size=4).tolist()
         det, fp, pose, lag = (np.random.default_rng(s) for s in seeds)
-        self._det_stream = _PairStream(det, 4, 6)  # detect, drop, spike, size | corners, conf, lag
-        self._pose_stream = _PairStream(pose, 7, 9)
+        self._det_stream = PairStream(det, 4, 6)  # detect, drop, spike, size | corners, conf, lag
+        self._pose_stream = PairStream(pose, 7, 9)
         self._fp_rng, self._lag_rng = fp, lag
         self.fp_uniforms = np.empty((0, S.BLOCK))
         ps = self._constants.copy()
@@ -462,7 +368,7 @@ def _boxes(v: list[float], at: int, n: int) -> tuple[BoundingBox, ...]:
     )
 
 
-def _truth(record: list[float]) -> _Box | None:
+def _truth(record: list[float]) -> Box | None:
     """The noise-free box or shoulder pair of a record, None if there was none."""
     if not record[S.R_HAS_TRUE]:
         return None
