@@ -163,8 +163,7 @@ def test_shortage_reports_what_the_arrays_lack():
     det, pose, fp = p.coverage
 
     def short(t: float, det_cov: int = det, pose_cov: int = pose, n_fp: int = fp) -> int:
-        return PS.shortage(p.state, p.stall_schedule, len(p.stall_schedule), p.det_queue,
-                           p.pose_queue, p.outbox, det_cov, pose_cov, n_fp, t)  # fmt: skip
+        return PS.shortage(p.kernel_arrays, det_cov, pose_cov, n_fp, t)
 
     assert short(0.1) == 0
     assert short(0.1, det_cov=int(p.state[PS.DET_FRAMES])) == PS.SHORT_DET

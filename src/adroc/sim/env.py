@@ -249,7 +249,6 @@ class DiverApproachEnv:
     def _pack_kernel_args(self) -> tuple[Any, ...]:
         diver, perception, ctl = self.diver, self.perception, self._ctl
         assert diver is not None and perception is not None
-        ctl[WK.C_N_STALLS] = len(perception.stall_schedule)
         ctl[WK.C_DET_COVERED], ctl[WK.C_POSE_COVERED], _ = perception.coverage
         diver_arrays = DiverArrays(diver.kernel_state, diver.legs_array, diver.normals,
                                    diver.kernel_columns)  # fmt: skip

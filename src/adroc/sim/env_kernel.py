@@ -54,8 +54,7 @@ C_CURRENT = _CTL.field("C_CURRENT", 3)  # current, NED [m/s]
 C_DT = _CTL.field("C_DT")  # physics step [s]
 C_HALF_WIDTH = _CTL.field("C_HALF_WIDTH")  # diver half shoulder width [m]
 C_RADIUS = _CTL.field("C_RADIUS")  # diver reach [m]
-C_N_STALLS = _CTL.field("C_N_STALLS")  # what the perception arrays cover
-C_DET_COVERED = _CTL.field("C_DET_COVERED")
+C_DET_COVERED = _CTL.field("C_DET_COVERED")  # frames the random blocks drawn so far cover
 C_POSE_COVERED = _CTL.field("C_POSE_COVERED")
 C_MD_MIN = _CTL.field("C_MD_MIN")  # closest approach [m]
 C_MD_ORIGIN = _CTL.field("C_MD_ORIGIN")  # from step
@@ -84,11 +83,7 @@ def run_ticks(
     until_steps, t_stop, fail_at_s = ctl[C_UNTIL], ctl[C_T_STOP], ctl[C_FAIL_AT]
     cur_n, cur_e, cur_d, dt = ctl[C_CURRENT], ctl[C_CURRENT + 1], ctl[C_CURRENT + 2], ctl[C_DT]
     half_width, radius = ctl[C_HALF_WIDTH], ctl[C_RADIUS]
-    n_stalls, det_covered, pose_covered = (
-        int(ctl[C_N_STALLS]),
-        int(ctl[C_DET_COVERED]),
-        int(ctl[C_POSE_COVERED]),
-    )
+    det_covered, pose_covered = int(ctl[C_DET_COVERED]), int(ctl[C_POSE_COVERED])
     cam_r = ctl[C_CAM_R : C_CAM_R + 9]
     n_normal_rows = normals.shape[0]
     n_fp_rows = perception.fp_u.shape[0]
@@ -97,18 +92,7 @@ def run_ticks(
             return FAILURE_DUE
         t_next = (aux[VK.A_STEPS] + 1.0) * dt
         if t_next >= ps[PS.NEXT_EVENT]:
-            short = PS.shortage(
-                ps,
-                perception.stalls,
-                n_stalls,
-                perception.det_q,
-                perception.pose_q,
-                perception.outbox,
-                det_covered,
-                pose_covered,
-                n_fp_rows,
-                t_next,
-            )
+            short = PS.shortage(perception, det_covered, pose_covered, n_fp_rows, t_next)
             if short:
                 return SHORT_PERCEPTION + short
         if drift_normals_short(ds, n_normal_rows, t_next):
@@ -135,7 +119,7 @@ def run_ticks(
             if dist < ctl[C_MD_MIN]:
                 ctl[C_MD_MIN] = dist
         if t >= ps[PS.NEXT_READY]:
-            PS.mark_arrivals_compiled(ps, perception.det_q, perception.pose_q, perception.outbox, t)
+            PS.mark_arrivals_compiled(perception, t)
             if ctl[C_STOP_ON_FRAMES] != 0.0:
                 return FRAMES
         if t >= t_stop:

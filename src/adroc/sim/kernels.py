@@ -64,7 +64,7 @@ ENTRY_POINTS: tuple[EntryPoint, ...] = (
                "PerceptionArrays(a1 a2 a2 a2 a1 a2 a2 a2 a2 a2) f CameraPose(f f f a1) "
                "DiverPose(f f f f i f f f f r3)", 3.1),
     EntryPoint("frame delivery", "adroc.sim.perception.state", "mark_arrivals_compiled",
-               "a1 a2 a2 a1 f", 0.4),
+               "PerceptionArrays(a1 a2 a2 a2 a1 a2 a2 a2 a2 a2) f", 0.4),
     EntryPoint("world loop", "adroc.sim.env_kernel", "run_ticks_compiled",
                "a1 VehicleArrays(a1 a2 a2 a1 a1 a1 a2) DiverArrays(a1 a2 a2 r3) "
                "PerceptionArrays(a1 a2 a2 a2 a1 a2 a2 a2 a2 a2)", 1.1),

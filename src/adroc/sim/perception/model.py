@@ -174,11 +174,8 @@ class SimPerception:
 
     def prepare(self, t_s: float) -> None:
         """Give the kernel what it needs for one more capture at ``t_s`` [s]."""
-        while code := S.shortage(
-            self.state, self.stall_schedule, len(self._stall_list), self.det_queue,
-            self.pose_queue, self.outbox, self._det_stream.frames, self._pose_stream.frames,
-            len(self.fp_uniforms), t_s,
-        ):  # fmt: skip
+        while code := S.shortage(self.kernel_arrays, self._det_stream.frames,
+                                 self._pose_stream.frames, len(self.fp_uniforms), t_s):  # fmt: skip
             self.supply(code, t_s)
 
     def supply(self, code: int, t_s: float) -> None:
@@ -335,7 +332,7 @@ class SimPerception:
         """:meth:`poll`, each frame with the time it arrived [s] (the step that found it ready)."""
         ps = self.state
         if t_s >= ps[S.NEXT_READY]:
-            _mark_arrivals(ps, self.det_queue, self.pose_queue, self.outbox, float(t_s))
+            _mark_arrivals(self.kernel_arrays, float(t_s))
         n = int(ps[S.OUTBOX_LEN])
         if not n:
             return []

@@ -301,9 +301,7 @@ def _move_to_outbox(
 
 
 @jitable
-def mark_arrivals(
-    ps: FloatArray, det_q: FloatArray, pose_q: FloatArray, outbox: FloatArray, t: float
-) -> None:
+def mark_arrivals(pa: PerceptionArrays, t: float) -> None:
     """Frames ready by ``t`` [s] arrive: they move to the outbox, in capture order.
 
     Frames of one module never overtake each other; frames that arrive
@@ -311,6 +309,7 @@ def mark_arrivals(
     after every frame that arrived before.  ``ps[NEXT_READY]`` becomes the
     ready time of the next frame on its way.
     """
+    ps, det_q, pose_q, outbox = pa.ps, pa.det_q, pa.pose_q, pa.outbox
     while True:
         d_ok = ps[DET_Q_COUNT] > 0.0 and det_q[int(ps[DET_Q_HEAD]), Q_READY] <= t
         p_ok = ps[POSE_Q_COUNT] > 0.0 and pose_q[int(ps[POSE_Q_HEAD]), Q_READY] <= t
@@ -351,19 +350,15 @@ def enqueue(
 
 
 @jitable
-def shortage(
-    ps: FloatArray,
-    stalls: FloatArray,
-    n_stalls: int,
-    det_q: FloatArray,
-    pose_q: FloatArray,
-    outbox: FloatArray,
-    det_covered: int,
-    pose_covered: int,
-    n_fp_blocks: int,
-    t: float,
-) -> int:
-    """What the arrays lack for one more capture at ``t`` (a SHORT_* code), 0 if nothing."""
+def shortage(pa: PerceptionArrays, det_covered: int, pose_covered: int, n_fp_blocks: int,
+             t: float) -> int:  # fmt: skip
+    """What the arrays lack for one more capture at ``t`` (a SHORT_* code), 0 if nothing.
+
+    ``det_covered`` and ``pose_covered`` are the frames the random blocks drawn so far
+    cover, ``n_fp_blocks`` the false-positive blocks drawn.
+    """
+    ps, stalls, det_q, pose_q, outbox = pa.ps, pa.stalls, pa.det_q, pa.pose_q, pa.outbox
+    n_stalls = len(stalls)
     if ps[DET_FRAMES] + 1.0 > det_covered:
         return SHORT_DET
     if ps[POSE_FRAMES] + 1.0 > pose_covered:
