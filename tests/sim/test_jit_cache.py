@@ -48,3 +48,22 @@ def test_a_corrupt_kernel_cache_is_wiped_rebuilt_and_reported(tmp_path, damage):
     assert "Traceback" not in second.stderr
     third = _run(str(tmp_path))  # rebuilt: loads silently
     assert third.returncode == 0 and third.stdout == first.stdout and not third.stderr.strip()
+
+
+_IMPORT_ONLY = """\
+from adroc.sim import _jit
+calls = []
+real = _jit.kernel_fingerprint
+_jit.kernel_fingerprint = lambda: calls.append(1) or real()
+import adroc.sim.closed_loop, adroc.sim.kernels  # every kernel module
+from adroc.sim import env_kernel
+print(len(calls), len(env_kernel.run_ticks_compiled.signatures))
+"""
+
+
+def test_importing_the_simulator_hashes_and_compiles_nothing() -> None:
+    # The decorator only wraps: the kernel sources are hashed (to name the cache) and the
+    # kernels compiled on their first call, not when their modules are imported.
+    out = subprocess.run([sys.executable, "-c", _IMPORT_ONLY], capture_output=True, text=True,
+                         timeout=120, check=True)  # fmt: skip
+    assert out.stdout.split() == ["0", "0"]

@@ -1,8 +1,11 @@
 """Numba plumbing for the simulator's kernels: optional import, jitable helpers, a safe cache.
 
 Kernels are plain Python functions on flat arrays.  :func:`jitable` lets a
-compiled caller inline one; :func:`jit_compile` compiles an entry point with
-numba (lazily, on first call) and caches the machine code on disk.
+compiled caller inline one; :func:`compiled` (the one decorator the kernel
+modules use) compiles an entry point with numba on its first call and caches
+the machine code on disk; at import it does nothing but wrap the function.
+numba is the one execution model: plain Python runs only where numba is
+missing or disabled (``NUMBA_DISABLE_JIT=1``).
 
 Numba keys its disk cache on the entry point's own file only, so a change to
 a kernel it calls in another file would leave stale machine code in use.
@@ -170,16 +173,32 @@ def _guard_cache_loads(compiled: Any, directory: Path) -> None:
 
 
 def jit_compile(fn: F) -> F:
-    """``fn`` compiled by numba (lazily, on first call, cached on disk); needs numba."""
+    """``fn`` compiled by numba on its first call (cached on disk); needs numba.
+
+    Nothing happens at import: the dispatcher is made without a cache, and the
+    cache (whose directory names a hash of the kernel sources) is attached
+    just before the first compilation, which then loads the machine code from
+    it when it is there.  A call from another compiled kernel counts as a
+    first call too (numba compiles the callee through the same method).
+    """
     if _numba is None:
         raise RuntimeError("jit_compile needs numba")
-    config = _numba.core.config
-    saved = config.CACHE_DIR
-    directory = cache_dir()
-    config.CACHE_DIR = str(directory)  # read once, when the dispatcher sets up its cache
-    try:
-        compiled: F = _numba.njit(cache=True)(fn)
-    finally:
-        config.CACHE_DIR = saved
-    _guard_cache_loads(compiled, directory)
-    return compiled
+    dispatcher: Any = _numba.njit(cache=False)(fn)
+    first_compile = dispatcher.compile
+
+    def compile_with_cache(sig: Any) -> Any:
+        del dispatcher.compile  # from now on numba's own method, straight
+        config = _numba.core.config
+        saved = config.CACHE_DIR
+        directory = cache_dir()
+        config.CACHE_DIR = str(directory)  # read once, when the dispatcher sets up its cache
+        try:
+            dispatcher.enable_caching()
+        finally:
+            config.CACHE_DIR = saved
+        _guard_cache_loads(dispatcher, directory)
+        return first_compile(sig)
+
+    dispatcher.compile = compile_with_cache
+    compiled_fn: F = dispatcher
+    return compiled_fn
