@@ -33,7 +33,8 @@ FROZEN_PS = {
 FROZEN_WK = {
     "C_UNTIL": 0, "C_T_STOP": 1, "C_FAIL_AT": 2, "C_CURRENT": 3, "C_DT": 6, "C_HALF_WIDTH": 7,
     "C_RADIUS": 8, "C_DET_COVERED": 9, "C_POSE_COVERED": 10, "C_MD_MIN": 11,
-    "C_MD_ORIGIN": 12, "C_MD_EVERY": 13, "C_STOP_ON_FRAMES": 14, "C_CAM_R": 15, "N_CONTROL": 24,
+    "C_MD_ORIGIN": 12, "C_MD_EVERY": 13, "C_STOP_ON_FRAMES": 14, "C_CAM_R": 15, "C_PUSH_AT": 24,
+    "N_CONTROL": 25,
 }  # fmt: skip
 FROZEN_PARAMS = {
     "P_MASS": 0, "P_RG": 1, "P_INERTIA": 4, "P_ADDED": 7, "P_DLIN": 13, "P_DQUAD": 19,

@@ -141,7 +141,6 @@ def run_adroc(
     cmd = Command.zero()
     env.track_closest_approach(every_steps=5)  # 10 Hz
     t_end = env.end_time_s
-    push_deg, push_delay_s = scenario.push_deg, scenario.push_delay_s
     max_searches = scenario.max_search_entries
     while True:
         box_cells: tuple[float, ...] = (math.nan,) * 5
@@ -169,10 +168,7 @@ def run_adroc(
         state = sm.state
         if state is State.APPROACH and approach_t is None:
             approach_t = t
-        if push_deg and approach_t is not None and not env.pushed and (
-            t >= approach_t + push_delay_s
-        ):
-            env.push()
+            env.approach_started(t)  # the scenario's push, if any, is the env's event
         if rl is not None:
             info = env.info()
             new_drp = adroc.last_drp if adroc.last_drp is not prev_drp else None
@@ -201,8 +197,6 @@ def run_adroc(
             # way are handed in (in arrival order) as the step-by-step loop would have:
             # those that had arrived by each DRP tick on the way, then that tick.
             t_stop = min(adroc.next_command_tick_s, t_end)
-            if push_deg and approach_t is not None and not env.pushed:
-                t_stop = min(t_stop, approach_t + push_delay_s)
             t, timed = env.run_until(cmd, t_stop)
             i = 0
             for tick_s in adroc.drp_ticks_before(t_stop):

@@ -115,7 +115,7 @@ class DiverApproachEnv:
         cn, ce, cd = scenario.current_ned_m_s
         self._current = (float(cn), float(ce), float(cd))
         self._fail_at_s: float | None = None
-        self._pushed = False
+        self._push_at_s: float | None = None
         self._ctl = np.zeros(WK.N_CONTROL)
         self._ctl[WK.C_CURRENT : WK.C_CURRENT + 3] = self._current
         self._ctl[WK.C_DT] = self.vehicle.dt_s
@@ -143,8 +143,9 @@ class DiverApproachEnv:
                                         self.rng)
         self.perception.reset()
         self._fail_at_s = None if s.thruster_failure is None else s.thruster_failure_time_s
-        self._pushed = False
+        self._push_at_s = None
         ctl = self._ctl
+        ctl[WK.C_PUSH_AT] = math.inf
         ctl[WK.C_MD_MIN], ctl[WK.C_MD_EVERY] = math.inf, 0.0
         ctl[WK.C_FAIL_AT] = math.inf if self._fail_at_s is None else self._fail_at_s
         ctl[WK.C_HALF_WIDTH] = 0.5 * self.diver.shoulder_width_m
@@ -238,6 +239,8 @@ class DiverApproachEnv:
                 v.fail_thruster(self.scenario.thruster_failure)
                 self._fail_at_s = None
                 ctl[WK.C_FAIL_AT] = math.inf
+            elif code == WK.PUSH_DUE:
+                self._push()
             elif code == WK.SHORT_NORMALS:
                 self.diver.ensure_normals(v.time_s + v.dt_s)
             else:
@@ -256,16 +259,23 @@ class DiverApproachEnv:
                              perception.kernel_arrays)  # fmt: skip
         return self._kernel_args
 
-    @property
-    def pushed(self) -> bool:
-        """Whether the scenario's push has been started in this episode."""
-        return self._pushed
+    def approach_started(self, t_s: float) -> None:
+        """The robot reports its first APPROACH at ``t_s`` [s]: the scenario's push follows.
 
-    def push(self) -> None:
+        The push (``Scenario.push_deg``, if any) is an event of the env, as the
+        thruster failure is: it starts ``push_delay_s`` later, at the first step at
+        or after that time, and happens once an episode (later reports change nothing).
+        """
+        s = self.scenario
+        if s.push_deg and self._push_at_s is None:
+            self._push_at_s = t_s + s.push_delay_s
+            self._ctl[WK.C_PUSH_AT] = self._push_at_s
+
+    def _push(self) -> None:
         """Start the scenario's yaw push now (positive ``push_deg``: to port)."""
         s = self.scenario
         self.vehicle.push_yaw(-math.radians(s.push_deg), s.push_duration_s)
-        self._pushed = True
+        self._ctl[WK.C_PUSH_AT] = math.inf
 
     # -- internals ----------------------------------------------------------------------
     def _camera_pose(self) -> tuple[np.ndarray, np.ndarray]:

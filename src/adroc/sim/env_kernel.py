@@ -42,6 +42,8 @@ FAILURE_DUE = 3
 """The thruster failure is due before the next step (fail it, call again)."""
 SHORT_NORMALS = 4
 """The diver's drift needs more normals (``Diver.ensure_normals``, call again)."""
+PUSH_DUE = 5
+"""The scenario's push is due before the next step (start it, call again)."""
 SHORT_PERCEPTION = 10
 """Plus a ``perception_state.SHORT_*`` code: supply it (``SimPerception.supply``), call again."""
 
@@ -61,6 +63,7 @@ C_MD_ORIGIN = _CTL.field("C_MD_ORIGIN")  # from step
 C_MD_EVERY = _CTL.field("C_MD_EVERY")  # every so many steps
 C_STOP_ON_FRAMES = _CTL.field("C_STOP_ON_FRAMES")  # 1.0: return when frames arrive; 0.0: wait
 C_CAM_R = _CTL.field("C_CAM_R", 9)  # scratch: camera-to-NED rotation, row-major
+C_PUSH_AT = _CTL.field("C_PUSH_AT")  # the scenario's push due [s] (inf: none scheduled)
 N_CONTROL = _CTL.size
 _CTL.check(globals())
 
@@ -81,6 +84,7 @@ def run_ticks(
     ds, legs, normals = diver.state, diver.legs, diver.normals
     ps = perception.ps
     until_steps, t_stop, fail_at_s = ctl[C_UNTIL], ctl[C_T_STOP], ctl[C_FAIL_AT]
+    push_at_s = ctl[C_PUSH_AT]
     cur_n, cur_e, cur_d, dt = ctl[C_CURRENT], ctl[C_CURRENT + 1], ctl[C_CURRENT + 2], ctl[C_DT]
     half_width, radius = ctl[C_HALF_WIDTH], ctl[C_RADIUS]
     det_covered, pose_covered = int(ctl[C_DET_COVERED]), int(ctl[C_POSE_COVERED])
@@ -90,6 +94,8 @@ def run_ticks(
     while aux[VK.A_STEPS] < until_steps:
         if aux[VK.A_STEPS] * dt >= fail_at_s:
             return FAILURE_DUE
+        if aux[VK.A_STEPS] * dt >= push_at_s:
+            return PUSH_DUE
         t_next = (aux[VK.A_STEPS] + 1.0) * dt
         if t_next >= ps[PS.NEXT_EVENT]:
             short = PS.shortage(perception, det_covered, pose_covered, n_fp_rows, t_next)
