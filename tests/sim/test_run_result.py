@@ -55,3 +55,20 @@ def test_out_of_order_frames_in_a_clean_run_are_ones_the_latency_let_the_other_m
     counts = dict(adroc.estimator.rejections.counts)
     assert set(counts) == {"frame_out_of_order"}
     assert 0 < counts["frame_out_of_order"] <= overtaken
+
+
+def test_the_run_stops_and_is_judged_by_one_search_limit() -> None:
+    # The closed loop stops at the scenario's search limit, and its outcome is judged by that
+    # same limit (a scenario without a limit is not a 'search' failure at the third entry).
+    from adroc.sim.trial_rule import end_of_trial
+    from adroc.types import State
+
+    assert end_of_trial(State.CONCLUDE, 0) == "concluded"
+    assert end_of_trial(State.SEARCH, 3) == "search_limit"
+    assert end_of_trial(State.SEARCH, 3, None) is None
+    assert end_of_trial(State.APPROACH, 2) is None
+    s = Scenario(distance_m=9.0, angle_deg=90.0, pool="cloudy", max_search_entries=None,
+                 time_limit_s=20.0)  # fmt: skip
+    r = run_adroc(s, load_preset("paper"), seed=0, log=False)
+    assert r.search_entries > 2 and r.end_reason != "search_limit"
+    assert r.outcome.failure != "search"

@@ -18,7 +18,7 @@ from adroc.sim.camera import Camera
 from adroc.sim.env import DiverApproachEnv, ideal_distance_m
 from adroc.sim.log import RunLog, ViewFrame
 from adroc.sim.scenario import Scenario
-from adroc.sim.trial_rule import TrialOutcome, classify_trial
+from adroc.sim.trial_rule import TrialOutcome, classify_trial, end_of_trial
 from adroc.sim.vehicle.actuation import actuated
 from adroc.types import DRP, Command, State, Transition
 
@@ -57,11 +57,13 @@ class SimResult:
         """The run judged by the trial rule, as the experiments judge their trials.
 
         Success, failure class, time and SEARCH entries, by
-        :func:`adroc.sim.trial_rule.classify_trial` with its default tolerance.
+        :func:`adroc.sim.trial_rule.classify_trial` with its default tolerance and the
+        scenario's search limit (the one the run stopped by).
         """
         return classify_trial(self.transitions, end_time_s=self.end_time_s,
                               distance_at_conclude_m=self.distance_at_conclude_m,
-                              ideal_distance_m=self.ideal_distance_m)  # fmt: skip
+                              ideal_distance_m=self.ideal_distance_m,
+                              max_search_entries=self.scenario.max_search_entries)  # fmt: skip
 
     @property
     def success(self) -> bool:
@@ -177,12 +179,11 @@ def run_adroc(
             if view_every_s is not None and t + 1e-9 >= next_view:
                 rl.view.append(_view_frame(env, t, t_start, last_box, last_sh, adroc, cmd))
                 next_view += view_every_s
-        if state is State.CONCLUDE:
-            conclude_distance = env.truth()[0]
-            reason = "concluded"
-            break
-        if max_searches is not None and sm.search_entries_after_approach > max_searches:
-            reason = "search_limit"
+        ended = end_of_trial(state, sm.search_entries_after_approach, max_searches)
+        if ended is not None:
+            if ended == "concluded":
+                conclude_distance = env.truth()[0]
+            reason = ended
             break
         if chain is not None:  # the ArduSub chain: step by step (the slower path)
             chain.apply(cmd, t)

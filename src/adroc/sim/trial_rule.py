@@ -51,6 +51,21 @@ class TrialOutcome:
     """SEARCH entries after the first APPROACH, up to the end of the trial."""
 
 
+def end_of_trial(state: State, search_entries_after_approach: int,
+                 max_search_entries: int | None = MAX_SEARCH_ENTRIES) -> str | None:  # fmt: skip
+    """Whether a running trial ends now, by the same rule :func:`classify_trial` judges with.
+
+    ``"concluded"`` in CONCLUDE, ``"search_limit"`` past ``max_search_entries`` SEARCH
+    entries after the first APPROACH (None: no limit), else None: the trial goes on
+    (until its time limit, which the caller keeps).
+    """
+    if state is State.CONCLUDE:
+        return "concluded"
+    if max_search_entries is not None and search_entries_after_approach > max_search_entries:
+        return "search_limit"
+    return None
+
+
 def classify_trial(
     transitions: Sequence[Transition],
     *,
@@ -58,7 +73,7 @@ def classify_trial(
     distance_at_conclude_m: float | None,
     ideal_distance_m: float,
     tolerance_m: float = DEFAULT_TOLERANCE_M,
-    max_search_entries: int = MAX_SEARCH_ENTRIES,
+    max_search_entries: int | None = MAX_SEARCH_ENTRIES,
 ) -> TrialOutcome:
     """Apply the trial rules to a trial's state transitions.
 
@@ -75,7 +90,7 @@ def classify_trial(
     tolerance_m
         Allowed |distance − ideal| at CONCLUDE.
     max_search_entries
-        SEARCH entries allowed after the first APPROACH.
+        SEARCH entries allowed after the first APPROACH (None: any number).
     """
     approached = False
     searches = 0
@@ -84,7 +99,7 @@ def classify_trial(
             approached = True
         elif tr.to_state is State.SEARCH and approached:
             searches += 1
-            if searches > max_search_entries:
+            if max_search_entries is not None and searches > max_search_entries:
                 return TrialOutcome(False, "search", tr.time_s, searches)
         elif tr.to_state is State.CONCLUDE:
             if distance_at_conclude_m is None:
