@@ -10,7 +10,7 @@ import pytest
 SRC = Path(__file__).resolve().parents[1] / "src" / "adroc"
 BASE = {"adroc.types", "adroc.config", "adroc.config_perception", "adroc.errors",
         "adroc._validate", "adroc._loading", "adroc._optional", "adroc._paths",
-        "adroc.config_vehicle_link"}
+        "adroc.config_vehicle_link", "adroc.record"}
 
 # room -> adroc modules (prefixes) it may import, beyond itself
 ALLOWED = {

@@ -91,7 +91,7 @@ def test_node_commands_equal_video_replay_twist_for_twist(tmp_path):
         rows = list(csv.DictReader(fh))
     from_csv = _at_control_ticks([(float(r["time_s"]), r) for r in rows], 10.0)
     for row, tw in zip(from_csv, got, strict=True):
-        for column, value in (("surge", tw[0]), ("yaw", -tw[5]), ("pitch", -tw[4])):
+        for column, value in (("cmd_surge", tw[0]), ("cmd_yaw", -tw[5]), ("cmd_pitch", -tw[4])):
             assert abs(float(row[column]) - value) <= 0.0005 + 1e-12, (column, row, tw)
     _check_the_recording(log, got, len(paths))
 

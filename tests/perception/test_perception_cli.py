@@ -15,7 +15,8 @@ pytest.importorskip("mediapipe")
 from adroc.cli import main  # noqa: E402
 from adroc.perception.synthetic import zoom_frame  # noqa: E402
 
-REQUIRED = ["frame", "time_s", "target_x", "target_y", "pseudo_distance", "source"]
+REQUIRED = ["frame", "time_s", "drp_target_x", "drp_target_y", "drp_pseudo_distance",
+            "drp_pd_source"]
 
 
 def _approach_video(path, frames=24, size=(640, 480)):
@@ -41,8 +42,8 @@ def test_video_command_replays_adroc_with_pose_alone_and_writes_video_and_csv(tm
     assert summary["frames_processed"] == 24 and summary["frames_skipped"] == 0
     assert summary["pose_runs"] == 8 and summary["detector"] is None
     rows = _rows(out)
-    assert all(c in rows[0] for c in REQUIRED + ["state", "surge", "yaw", "pitch"])
-    assert len(rows) == 24 and all(r["source"] == "pose" for r in rows)
+    assert all(c in rows[0] for c in REQUIRED + ["state", "cmd_surge", "cmd_yaw", "cmd_pitch"])
+    assert len(rows) == 24 and all(r["drp_pd_source"] == "pose" for r in rows)
     assert {r["state"] for r in rows} == {"APPROACH"}
     cap = cv2.VideoCapture(str(out / "annotated.mp4"))
     count = 0
@@ -69,7 +70,7 @@ def test_image_folder_with_broken_empty_gray_rgba_and_odd_frames_skips_and_count
     rows = _rows(out)
     bad = "skipped:undecodable"
     assert [r["status"] for r in rows] == ["ok", "ok", "ok", bad, bad, "ok"]
-    assert all(r["pseudo_distance"] for r in rows if r["status"] == "ok")
+    assert all(r["drp_pseudo_distance"] for r in rows if r["status"] == "ok")
 
 
 def test_video_command_runs_a_darknet_detector_without_pose(tmp_path, capsys):
@@ -83,9 +84,9 @@ def test_video_command_runs_a_darknet_detector_without_pose(tmp_path, capsys):
     summary = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
     assert summary["detector_runs"] == 3  # 15 Hz on a 30-fps video
     rows = _rows(out)
-    assert {r["source"] for r in rows} == {"box"}
-    assert float(rows[0]["target_x"]) == pytest.approx(160.0, abs=1.0)
-    assert float(rows[0]["pseudo_distance"]) == pytest.approx(120.0 / (320 * 0.3), abs=0.01)
+    assert {r["drp_pd_source"] for r in rows} == {"box"}
+    assert float(rows[0]["drp_target_x"]) == pytest.approx(160.0, abs=1.0)
+    assert float(rows[0]["drp_pseudo_distance"]) == pytest.approx(120.0 / (320 * 0.3), abs=0.01)
 
 
 @pytest.mark.parametrize(

@@ -134,3 +134,25 @@ def test_a_written_log_reads_back_to_the_same_bytes(tmp_path):
     read_log_csv(first).write_csv(again)
     assert again.read_bytes() == first.read_bytes()
     assert r.image_size_px == (640, 480)
+
+
+def test_the_logged_box_is_the_one_the_estimator_uses() -> None:
+    # log.csv records the box the DRP estimator takes from a detector output
+    # (core.drp_input.select_diver_box), not merely the most confident one: with a
+    # confidence floor, boxes below it leave the box columns empty.
+    import dataclasses
+
+    import numpy as np
+
+    from adroc.config import load_preset
+    from adroc.sim.closed_loop import run_adroc
+    from adroc.sim.scenario import Scenario
+
+    paper = load_preset("paper")
+    floor = dataclasses.replace(paper, drp=dataclasses.replace(paper.drp, min_box_confidence=0.9))
+    s = Scenario(distance_m=9.0, time_limit_s=6.0)
+    runs = [run_adroc(s, c, seed=4, log=True) for c in (paper, floor)]
+    conf = [r.log.column("box_confidence") for r in runs if r.log is not None]
+    seen = [c[np.isfinite(c)] for c in conf]
+    assert (seen[0] < 0.9).any() and (seen[1] >= 0.9).all()
+    assert 0 < len(seen[1]) < len(seen[0])

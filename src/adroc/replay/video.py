@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import math
 import time
 from collections import Counter
 from pathlib import Path
@@ -10,54 +11,44 @@ from typing import Any
 
 from adroc.perception.images import FrameError, rgb_to_bgr, to_rgb
 from adroc.perception.sources import FrameSource
+from adroc.record import RECORD_COLUMNS, TickRecord
 from adroc.replay.pipeline import FrameResult, Pipeline
 
 CSV_COLUMNS = (
-    "frame", "time_s", "status", "target_x", "target_y", "pseudo_distance", "source",
-    "target_source", "detector_ran", "pose_ran", "boxes", "box_x_min", "box_y_min", "box_x_max",
-    "box_y_max", "box_confidence", "left_x", "left_y", "left_confidence", "right_x", "right_y",
-    "right_confidence", "state", "surge", "yaw", "pitch", "detector_ms", "pose_ms",
+    "frame", "status", *RECORD_COLUMNS, "detector_ran", "pose_ran", "boxes",
+    "left_shoulder_confidence", "right_shoulder_confidence", "detector_ms", "pose_ms",
 )  # fmt: skip
-"""Columns of ``drp.csv``.  ``source`` is where PD came from ('box' or 'pose'; empty with
-no DRP); ``status`` is 'ok' or 'skipped:<reason>' for a frame that could not be used."""
+"""Columns of ``drp.csv``: the frame, its status, the frame's :class:`~adroc.record.TickRecord`
+(the column names of the simulator's ``log.csv``: the diver box and shoulders in use, the
+DRP, state and command), then what ran and how long it took.  ``drp_pd_source`` is where PD
+came from ('box' or 'pose'; empty with no DRP); ``status`` is 'ok' or 'skipped:<reason>'
+for a frame that could not be used."""
+
+_PLACES = {"time_s": 4, "drp_pseudo_distance": 4}
+"""Decimals of a record column in ``drp.csv`` (3 for the others)."""
 
 
-def _fmt(value: float | None) -> str:
-    return "" if value is None else f"{value:.3f}"
+def _fmt(value: float | None, places: int = 3) -> str:
+    return "" if value is None or not math.isfinite(value) else f"{value:.{places}f}"
 
 
 def _row(index: int, result: FrameResult) -> dict[str, Any]:
-    d, b, s, c = result.drp, result.last_box, result.last_shoulders, result.command
-    return {
-        "frame": index,
-        "time_s": f"{result.timestamp_s:.4f}",
-        "status": "ok",
-        "target_x": _fmt(d.target_x_px if d else None),
-        "target_y": _fmt(d.target_y_px if d else None),
-        "pseudo_distance": "" if d is None else f"{d.pseudo_distance:.4f}",
-        "source": d.pd_source.value if d else "",
-        "target_source": d.target_source.value if d else "",
+    s = result.last_shoulders
+    record = TickRecord(result.timestamp_s, result.last_box, s, result.drp, result.state,
+                        result.command)  # fmt: skip
+    row: dict[str, Any] = {"frame": index, "status": "ok"}
+    for name, cell in zip(RECORD_COLUMNS, record.cells(), strict=True):
+        row[name] = cell if isinstance(cell, str) else _fmt(cell, _PLACES.get(name, 3))
+    row.update({
         "detector_ran": int(result.boxes is not None),
         "pose_ran": int(result.shoulders is not None),
         "boxes": "" if result.boxes is None else len(result.boxes),
-        "box_x_min": _fmt(b.x_min if b else None),
-        "box_y_min": _fmt(b.y_min if b else None),
-        "box_x_max": _fmt(b.x_max if b else None),
-        "box_y_max": _fmt(b.y_max if b else None),
-        "box_confidence": _fmt(b.confidence if b else None),
-        "left_x": _fmt(s.left.x_px if s else None),
-        "left_y": _fmt(s.left.y_px if s else None),
-        "left_confidence": _fmt(s.left.confidence if s else None),
-        "right_x": _fmt(s.right.x_px if s else None),
-        "right_y": _fmt(s.right.y_px if s else None),
-        "right_confidence": _fmt(s.right.confidence if s else None),
-        "state": result.state.value if result.state else "",
-        "surge": _fmt(c.surge if c else None),
-        "yaw": _fmt(c.yaw if c else None),
-        "pitch": _fmt(c.pitch if c else None),
+        "left_shoulder_confidence": _fmt(s.left.confidence if s else None),
+        "right_shoulder_confidence": _fmt(s.right.confidence if s else None),
         "detector_ms": f"{result.detector_ms:.2f}",
         "pose_ms": f"{result.pose_ms:.2f}",
-    }
+    })  # fmt: skip
+    return row
 
 
 def run_video(

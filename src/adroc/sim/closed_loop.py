@@ -12,15 +12,17 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
-from adroc.config import AdrocConfig
+from adroc.config import AdrocConfig, DRPConfig
 from adroc.core.adroc import Adroc
+from adroc.core.drp_input import select_diver_box
+from adroc.record import TickRecord
 from adroc.sim.camera import Camera
 from adroc.sim.env import DiverApproachEnv, ideal_distance_m
 from adroc.sim.log import RunLog, ViewFrame
 from adroc.sim.scenario import Scenario
 from adroc.sim.trial_rule import TrialOutcome, classify_trial, end_of_trial
 from adroc.sim.vehicle.actuation import actuated
-from adroc.types import DRP, Command, State, Transition
+from adroc.types import DRP, BoundingBox, Command, PerceptionFrame, Shoulders, State, Transition
 
 
 @dataclass(slots=True)
@@ -137,33 +139,19 @@ def run_adroc(
     approach_t: float | None = None
     conclude_distance: float | None = None
     reason = "time_limit"
-    last_box: tuple[float, ...] = (math.nan,) * 5
-    last_sh: tuple[float, ...] = (math.nan,) * 4
+    seen = _Seen(config.drp)
     prev_drp: DRP | None = None
     cmd = Command.zero()
     env.track_closest_approach(every_steps=5)  # 10 Hz
     t_end = env.end_time_s
     max_searches = scenario.max_search_entries
     while True:
-        box_cells: tuple[float, ...] = (math.nan,) * 5
-        sh_cells: tuple[float, ...] = (math.nan,) * 4
+        seen.new_tick()
         if frames:
             for arrival_s, f in frames:
                 adroc.observe(f, arrival_s)
-                if rl is None:
-                    continue
-                if f.boxes:
-                    b = max(f.boxes, key=lambda bb: bb.confidence)
-                    box_cells = (b.x_min, b.y_min, b.x_max, b.y_max, b.confidence)
-                    last_box = box_cells
-                elif f.boxes is not None:
-                    last_box = (math.nan,) * 5
-                if f.shoulders:
-                    p = f.shoulders[0]
-                    sh_cells = (p.left.x_px, p.left.y_px, p.right.x_px, p.right.y_px)
-                    last_sh = sh_cells
-                elif f.shoulders is not None:
-                    last_sh = (math.nan,) * 4
+                if rl is not None:
+                    seen.add(f)
             cmd = adroc.step(t)
         elif t >= adroc.next_tick_s:
             cmd = adroc.step(t)
@@ -175,9 +163,10 @@ def run_adroc(
             info = env.info()
             new_drp = adroc.last_drp if adroc.last_drp is not prev_drp else None
             prev_drp = adroc.last_drp
-            _log_tick(rl, env, t - t_start, info, box_cells, sh_cells, new_drp, adroc, cmd)
+            record = TickRecord(t - t_start, seen.box, seen.shoulders, new_drp, adroc.state, cmd)
+            _log_tick(rl, env, info, record)
             if view_every_s is not None and t + 1e-9 >= next_view:
-                rl.view.append(_view_frame(env, t, t_start, last_box, last_sh, adroc, cmd))
+                rl.view.append(_view_frame(env, t, t_start, seen, adroc, cmd))
                 next_view += view_every_s
         ended = end_of_trial(state, sm.search_entries_after_approach, max_searches)
         if ended is not None:
@@ -231,39 +220,63 @@ def run_adroc(
     )
 
 
-def _log_tick(rl: RunLog, env: DiverApproachEnv, time_s: float, info: dict[str, Any],
-              box_cells: tuple[float, ...], sh_cells: tuple[float, ...], d: DRP | None,
-              adroc: Adroc, cmd: Command) -> None:
-    """One log row; ``d`` is the DRP made in this tick, if any."""
+class _Seen:
+    """The estimator's box and shoulders in the frames of one tick, and the newest ones.
+
+    The box is the one the DRP estimator uses from a detector output
+    (:func:`adroc.core.drp_input.select_diver_box`), the shoulders the pose
+    estimator's first pair.
+    """
+
+    def __init__(self, config: DRPConfig) -> None:
+        self._config = config
+        self.box: BoundingBox | None = None
+        self.shoulders: Shoulders | None = None
+        self.last_box: BoundingBox | None = None
+        self.last_shoulders: Shoulders | None = None
+
+    def new_tick(self) -> None:
+        self.box = self.shoulders = None
+
+    def add(self, frame: PerceptionFrame) -> None:
+        """A frame delivered in this tick (a later one in the same tick wins)."""
+        if frame.boxes is not None:
+            box = select_diver_box(frame.boxes, self._config, frame.image_width_px,
+                                   frame.image_height_px)  # fmt: skip
+            self.last_box = box
+            self.box = box if box is not None else self.box
+        if frame.shoulders is not None:
+            pair = frame.shoulders[0] if frame.shoulders else None
+            self.last_shoulders = pair
+            self.shoulders = pair if pair is not None else self.shoulders
+
+
+def _log_tick(rl: RunLog, env: DiverApproachEnv, info: dict[str, Any], record: TickRecord
+              ) -> None:  # fmt: skip
+    """One log row: the truth at this tick around the tick's record."""
     assert env.diver is not None
     v = env.vehicle
-    eta, nu = v.eta, v.nu
     dp = env.diver.position_ned
-    if d is not None:
-        drp_cells: tuple[float | str, ...] = (d.target_x_px, d.target_y_px, d.pseudo_distance,
-                                              d.target_source.value, d.pd_source.value)
-    else:
-        drp_cells = (math.nan, math.nan, math.nan, "", "")
+    cells = record.cells()
     rl.append((
-        time_s, *eta.tolist(), *nu.tolist(),
+        cells[0], *v.eta.tolist(), *v.nu.tolist(),
         float(dp[0]), float(dp[1]), float(dp[2]), env.diver.heading_rad,
-        info["distance_m"], info["bearing_deg"],
-        *box_cells, *sh_cells, *drp_cells,
-        adroc.state.value, cmd.surge, cmd.yaw, cmd.pitch,
+        info["distance_m"], info["bearing_deg"], *cells[1:],
     ))
 
 
-def _view_frame(env: DiverApproachEnv, t: float, t_start: float, box: tuple[float, ...],
-                sh: tuple[float, ...], adroc: Adroc, cmd: Command) -> ViewFrame:
+def _view_frame(env: DiverApproachEnv, t: float, t_start: float, seen: _Seen, adroc: Adroc,
+                cmd: Command) -> ViewFrame:  # fmt: skip
     d = adroc.last_drp
     drp = None
     if d is not None and t - d.timestamp_s <= adroc.config.state_machine.visible_timeout_s:
         drp = (d.target_x_px, d.target_y_px, d.pseudo_distance)
+    b, s = seen.last_box, seen.last_shoulders
     return ViewFrame(
         time_s=t - t_start,
         keypoints_uv=env.view(),
-        box=None if math.isnan(box[0]) else (box[0], box[1], box[2], box[3]),
-        shoulders=None if math.isnan(sh[0]) else (sh[0], sh[1], sh[2], sh[3]),
+        box=None if b is None else (b.x_min, b.y_min, b.x_max, b.y_max),
+        shoulders=None if s is None else (s.left.x_px, s.left.y_px, s.right.x_px, s.right.y_px),
         drp=drp,
         state=adroc.state.value,
         command=(cmd.surge, cmd.yaw, cmd.pitch),

@@ -1,4 +1,4 @@
-"""The per-tick log of a simulated run, and the camera-view record for animations."""
+"""The per-tick log of a simulated run (``log.csv``), and the camera-view record for animations."""
 
 from __future__ import annotations
 
@@ -10,20 +10,22 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
-LOG_COLUMNS: tuple[str, ...] = (
-    "time_s",
+from adroc.record import RECORD_COLUMNS, TEXT_COLUMNS
+
+TRUTH_COLUMNS: tuple[str, ...] = (
     "x_m", "y_m", "z_m", "roll_rad", "pitch_rad", "yaw_rad",
     "u_m_s", "v_m_s", "w_m_s", "p_rad_s", "q_rad_s", "r_rad_s",
     "diver_x_m", "diver_y_m", "diver_z_m", "diver_heading_rad",
     "distance_m", "bearing_deg",
-    "box_x_min", "box_y_min", "box_x_max", "box_y_max", "box_confidence",
-    "left_shoulder_x", "left_shoulder_y", "right_shoulder_x", "right_shoulder_y",
-    "drp_target_x", "drp_target_y", "drp_pseudo_distance", "drp_target_source", "drp_pd_source",
-    "state", "cmd_surge", "cmd_yaw", "cmd_pitch",
-)
-"""Columns of ``log.csv``: vehicle pose (NED, ZYX Euler) and body velocity, diver pose,
-true camera-to-diver distance and bearing (positive: diver to starboard of the optical
-axis), perception outputs delivered in the tick (empty when none), DRP, state, command."""
+)  # fmt: skip
+"""The simulator's truth at a tick: vehicle pose (NED, ZYX Euler) and body velocity, diver
+pose, true camera-to-diver distance and bearing (positive: diver to starboard of the optical
+axis)."""
+LOG_COLUMNS: tuple[str, ...] = (RECORD_COLUMNS[0], *TRUTH_COLUMNS, *RECORD_COLUMNS[1:])
+"""Columns of ``log.csv``: time, the truth, then the rest of the tick's
+:class:`~adroc.record.TickRecord` (the column names ``drp.csv`` uses too): the
+estimator's box and the shoulders delivered in the tick (empty when none), the DRP made
+in the tick, the state and the command."""
 
 Row = tuple[float | str, ...]
 
@@ -92,7 +94,7 @@ def _num(v: float | str) -> float:
 
 def read_log_csv(path: Path) -> RunLog:
     """Read a ``log.csv`` back (numbers as floats, text columns as text)."""
-    text_cols = {"drp_target_source", "drp_pd_source", "state"}
+    text_cols = TEXT_COLUMNS
     log = RunLog()
     with path.open(newline="", encoding="utf-8") as fh:
         reader = csv.reader(fh)
