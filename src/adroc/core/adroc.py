@@ -132,7 +132,9 @@ class Adroc:
 
         ``-inf`` before the first step.  Before it only DRP ticks run (see
         :meth:`drp_ticks_before`); they update the DRP and the state machine's
-        view of it, but not the command.
+        view of it, but not the command.  Kept for the simulator's batched closed
+        loop (:func:`adroc.sim.closed_loop.run_adroc`), which runs the world to this
+        time in one compiled call; nothing else needs it.
         """
         if self._t0 is None:
             return -math.inf
@@ -146,6 +148,8 @@ class Adroc:
 
         A caller that batches its input can use them to step to each of these
         ticks with the frames that had arrived by then (empty before the first step).
+        Kept for the simulator's batched closed loop (:func:`adroc.sim.closed_loop.run_adroc`);
+        nothing else needs it.
         """
         if self._t0 is None:
             return []
