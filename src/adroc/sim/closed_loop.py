@@ -125,14 +125,7 @@ def run_adroc(
     sm = adroc.state_machine
     obs, _ = env.reset(seed=seed)
     start_distance_m = env.truth()[0]  # the diver was evaluated at t = 0 by reset: no draw
-    # Frames with their arrival times (what drp.age_from = "arrival" ages them from).
-    t = obs.time_s
-    frames = [(t, f) for f in obs.frames]
-    while t < scenario.warmup_s - 1e-9:  # perception up before ADROC starts
-        for arrival_s, f in frames:
-            adroc.observe(f, arrival_s)
-        t, arrived = env.advance(Command.zero())
-        frames = [(t, f) for f in arrived]
+    t, frames = _warm_up(env, adroc, obs.time_s, [(obs.time_s, f) for f in obs.frames])
     t_start = t
     next_view = t_start
     rl = RunLog() if log else None
@@ -182,20 +175,7 @@ def run_adroc(
             t, arrived = env.advance(cmd)
             frames = [(t, f) for f in arrived]
         else:
-            # The command cannot change before ADROC's next state-machine or controller
-            # tick, so run the world to it in one call.  The frames that arrived on the
-            # way are handed in (in arrival order) as the step-by-step loop would have:
-            # those that had arrived by each DRP tick on the way, then that tick.
-            t_stop = min(adroc.next_command_tick_s, t_end)
-            t, timed = env.run_until(cmd, t_stop)
-            i = 0
-            for tick_s in adroc.drp_ticks_before(t_stop):
-                t_tick = env.step_time_s(tick_s)
-                while i < len(timed) and timed[i][0] <= t_tick:
-                    adroc.observe(timed[i][1], timed[i][0])
-                    i += 1
-                cmd = adroc.step(t_tick)
-            frames = timed[i:]
+            t, frames, cmd = _run_to_next_command(env, adroc, cmd, t_end)
         if t >= t_end:
             break
     assert env.diver is not None
@@ -218,6 +198,46 @@ def run_adroc(
         rejections=dict(adroc.estimator.rejections.counts),
         start_distance_m=start_distance_m,
     )
+
+
+Timed = list[tuple[float, PerceptionFrame]]
+"""Perception frames with their arrival times (what ``drp.age_from = "arrival"`` ages from)."""
+
+
+def _warm_up(env: DiverApproachEnv, adroc: Adroc, t: float, frames: Timed
+             ) -> tuple[float, Timed]:  # fmt: skip
+    """Run the world with the thrusters off until the scenario's warm-up ends.
+
+    The perception is up before ADROC starts: ADROC observes, but is not stepped.
+    Returns the time and the frames that arrived in the last step (not yet observed).
+    """
+    while t < env.scenario.warmup_s - 1e-9:
+        for arrival_s, f in frames:
+            adroc.observe(f, arrival_s)
+        t, arrived = env.advance(Command.zero())
+        frames = [(t, f) for f in arrived]
+    return t, frames
+
+
+def _run_to_next_command(env: DiverApproachEnv, adroc: Adroc, cmd: Command, t_end: float
+                         ) -> tuple[float, Timed, Command]:  # fmt: skip
+    """Run the world to ADROC's next command tick in one call; (time, unobserved frames, cmd).
+
+    The command cannot change before ADROC's next state-machine or controller tick.
+    The frames that arrived on the way are handed in (in arrival order) as the
+    step-by-step loop would have: those that had arrived by each DRP tick on the way,
+    then that tick.
+    """
+    t_stop = min(adroc.next_command_tick_s, t_end)
+    t, timed = env.run_until(cmd, t_stop)
+    i = 0
+    for tick_s in adroc.drp_ticks_before(t_stop):
+        t_tick = env.step_time_s(tick_s)
+        while i < len(timed) and timed[i][0] <= t_tick:
+            adroc.observe(timed[i][1], timed[i][0])
+            i += 1
+        cmd = adroc.step(t_tick)
+    return t, timed[i:], cmd
 
 
 class _Seen:
