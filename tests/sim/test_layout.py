@@ -5,12 +5,12 @@ from __future__ import annotations
 import pytest
 
 from adroc.sim import _jit
-from adroc.sim import diver_motion as DM
-from adroc.sim import dynamics as D
-from adroc.sim import perception_state as PS
-from adroc.sim import vehicle_kernel as VK
-from adroc.sim import world_kernel as WK
+from adroc.sim import env_kernel as WK
 from adroc.sim._layout import Layout
+from adroc.sim.diver import motion as DM
+from adroc.sim.perception import state as PS
+from adroc.sim.vehicle import dynamics as D
+from adroc.sim.vehicle import kernel as VK
 
 # The offsets as they were numbered by hand before the layouts were declared: the
 # declared layouts must give exactly these (the compiled kernels and the published
@@ -32,8 +32,9 @@ FROZEN_PS = {
 }  # fmt: skip
 FROZEN_WK = {
     "C_UNTIL": 0, "C_T_STOP": 1, "C_FAIL_AT": 2, "C_CURRENT": 3, "C_DT": 6, "C_HALF_WIDTH": 7,
-    "C_RADIUS": 8, "C_N_STALLS": 9, "C_DET_COVERED": 10, "C_POSE_COVERED": 11, "C_MD_MIN": 12,
-    "C_MD_ORIGIN": 13, "C_MD_EVERY": 14, "C_STOP_ON_FRAMES": 15, "C_CAM_R": 16, "N_CONTROL": 25,
+    "C_RADIUS": 8, "C_DET_COVERED": 9, "C_POSE_COVERED": 10, "C_MD_MIN": 11,
+    "C_MD_ORIGIN": 12, "C_MD_EVERY": 13, "C_STOP_ON_FRAMES": 14, "C_CAM_R": 15, "C_PUSH_AT": 24,
+    "N_CONTROL": 25,
 }  # fmt: skip
 FROZEN_PARAMS = {
     "P_MASS": 0, "P_RG": 1, "P_INERTIA": 4, "P_ADDED": 7, "P_DLIN": 13, "P_DQUAD": 19,
