@@ -8,12 +8,13 @@ from pathlib import Path
 import pytest
 
 SRC = Path(__file__).resolve().parents[1] / "src" / "adroc"
-BASE = {"adroc.types", "adroc.config", "adroc.config_perception", "adroc.errors",
-        "adroc._validate", "adroc._loading", "adroc._optional", "adroc._paths",
-        "adroc.config_vehicle_link"}
+BASE = {"adroc.types", "adroc.config", "adroc.errors", "adroc._validate", "adroc._loading",
+        "adroc._optional", "adroc._paths"}
 
 # room -> adroc modules (prefixes) it may import, beyond itself
 ALLOWED = {
+    # The configuration tree and its file builder: at the bottom, above the value objects only.
+    "config": {"adroc.types", "adroc.errors", "adroc._validate"},
     "core": BASE,
     "sim": BASE | {"adroc.core"},
     "viz": BASE | {"adroc.core"},

@@ -6,7 +6,7 @@ from importlib import resources
 
 import pytest
 
-from adroc._loading import parse_table
+from adroc.config.files import parse_table
 from adroc.config import load_config
 from adroc.errors import ConfigError
 

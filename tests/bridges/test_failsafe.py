@@ -7,7 +7,7 @@ import math
 import pytest
 
 from adroc.bridges.failsafe import Action, Inputs, Supervisor
-from adroc.config_vehicle_link import VehicleLinkConfig
+from adroc.config.vehicle_link import VehicleLinkConfig
 from adroc.errors import ConfigError
 
 pytestmark = pytest.mark.mavlink

@@ -15,7 +15,7 @@ from perception_helpers import letterbox_by_hand, tiny_darknet  # noqa: E402
 
 from adroc.bridges.ros2.worker import PerceptionWorker  # noqa: E402
 from adroc.config import load_preset  # noqa: E402
-from adroc.config_perception import DetectorConfig  # noqa: E402
+from adroc.config.perception import DetectorConfig  # noqa: E402
 from adroc.perception.registry import make_detector  # noqa: E402
 from adroc.replay.pipeline import Pipeline  # noqa: E402
 

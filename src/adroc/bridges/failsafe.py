@@ -22,7 +22,7 @@ import math
 from collections import Counter
 from dataclasses import dataclass
 
-from adroc.config_vehicle_link import VehicleLinkConfig
+from adroc.config.vehicle_link import VehicleLinkConfig
 
 log = logging.getLogger("adroc.mavlink")
 

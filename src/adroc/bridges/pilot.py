@@ -24,7 +24,7 @@ import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
-from adroc.config_vehicle_link import PitchAxis
+from adroc.config.vehicle_link import PitchAxis
 from adroc.errors import ConfigError, InputError
 from adroc.types import Command
 

@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from adroc.config_perception import PoseConfig
+from adroc.config.perception import PoseConfig
 from adroc.errors import InputError
 from adroc.perception.base import Image
 from adroc.types import BoundingBox

@@ -2,7 +2,7 @@
 
 Part of :class:`adroc.config.AdrocConfig` (``[perception.detector]`` and
 ``[perception.pose]`` tables in a configuration file); the backends in
-:mod:`adroc.perception` read it.  It lives beside :mod:`adroc.config`, at the
+:mod:`adroc.perception` read it.  It lives in :mod:`adroc.config`, at the
 bottom of the house, so the tree needs nothing from the perception room.
 """
 

@@ -1,24 +1,17 @@
-"""One typed, validated configuration tree, its presets and its loaders.
+"""The sections of the configuration tree: frozen dataclasses that validate themselves.
 
-The tree is frozen dataclasses.  :func:`config_from_dict` builds it from plain
-data (as read from TOML or YAML), rejecting unknown keys and out-of-range
-values with a :class:`~adroc.errors.ConfigError` that names the key path and
-the value.  Presets are data files in ``adroc/presets``.
+Every section checks all its fields in ``__post_init__``, however it is built
+(from a file through :mod:`adroc.config.tree`, or in Python), so an invalid
+section cannot exist.  The defaults are the ``paper`` preset's values:
+``AdrocConfig()`` is that preset (``adroc/presets/paper.toml`` states and
+annotates them; a test keeps the two equal).
 """
 
 from __future__ import annotations
 
-import dataclasses
-import tomllib
-import types
-import typing
-from collections.abc import Mapping
 from dataclasses import dataclass, field
-from importlib import resources
-from pathlib import Path
-from typing import Any, Literal, TypeVar
+from typing import Any, Literal
 
-from adroc._loading import deep_merge, read_table
 from adroc._validate import (
     check_choices,
     check_finite,
@@ -26,19 +19,10 @@ from adroc._validate import (
     check_int_in_range,
     check_non_negative,
     check_positive,
-    short_repr,
 )
-from adroc.config_perception import DetectorConfig, PerceptionConfig, PoseConfig
-from adroc.config_vehicle_link import VehicleLinkConfig
+from adroc.config.perception import PerceptionConfig
+from adroc.config.vehicle_link import VehicleLinkConfig
 from adroc.errors import ConfigError
-
-__all__ = [
-    "AdrocConfig", "ControllerConfig", "DRPConfig", "DetectorConfig", "PIDConfig",
-    "PerceptionConfig", "PoseConfig", "SearchConfig", "StabilityConfig", "StateMachineConfig",
-    "PilotConfig", "WatchdogConfig",
-    "config_from_dict", "config_to_dict", "load_config", "load_preset", "preset_names",
-    "resolve_config", "VehicleLinkConfig",
-]  # fmt: skip
 
 TargetPointMode = Literal["mean", "pose_only"]
 StabilityPolicyName = Literal["mean_error", "window"]
@@ -340,128 +324,6 @@ class AdrocConfig:
 
     def replace(self, **changes: Any) -> AdrocConfig:
         """Return a copy with dotted-path overrides, e.g. ``{'drp.box_target_ratio': 0.25}``."""
-        data = config_to_dict(self)
-        for dotted, value in changes.items():
-            _set_dotted(data, dotted.replace("__", "."), value)
-        return config_from_dict(data)
+        from adroc.config.tree import replace_dotted  # the builder sits above the sections
 
-
-T = TypeVar("T")
-
-
-def _set_dotted(data: dict[str, Any], dotted: str, value: Any) -> None:
-    keys = dotted.split(".")
-    node = data
-    for key in keys[:-1]:
-        child = node.get(key)
-        if not isinstance(child, dict):
-            raise ConfigError(f"unknown configuration key {dotted!r}")
-        node = child
-    if keys[-1] not in node:
-        raise ConfigError(f"unknown configuration key {dotted!r}")
-    node[keys[-1]] = value
-
-
-def _build(cls: type[T], data: Mapping[str, Any], path: str) -> T:
-    if not isinstance(data, Mapping):
-        raise ConfigError(f"{path or 'configuration'} must be a table, got {short_repr(data)}")
-    hints = typing.get_type_hints(cls)
-    known = {f.name: f for f in dataclasses.fields(cls)}  # type: ignore[arg-type]
-    kwargs: dict[str, Any] = {}
-    for key, value in data.items():
-        where = f"{path}.{key}" if path else str(key)
-        if key not in known:
-            raise ConfigError(
-                f"unknown configuration key {where!r} (value {short_repr(value)}); "
-                f"known keys here: {', '.join(sorted(known))}"
-            )
-        kwargs[key] = _coerce(hints[key], value, where)
-    try:
-        return cls(**kwargs)
-    except TypeError as exc:  # pragma: no cover - guarded by the key check above
-        raise ConfigError(f"{path}: {exc}") from exc
-    except ConfigError as exc:  # a section that names itself by class: name the key path
-        own = f"{cls.__name__}."
-        if path and str(exc).startswith(own):
-            raise ConfigError(f"{path}.{str(exc)[len(own):]}") from None
-        raise
-
-
-def _coerce(hint: Any, value: Any, where: str) -> Any:
-    if dataclasses.is_dataclass(hint):
-        return _build(hint, value, where)  # type: ignore[arg-type]
-    origin = typing.get_origin(hint)
-    if origin is Literal:
-        return value  # each section checks its choices in __post_init__ (check_choices)
-    if hint is float:
-        if isinstance(value, bool) or not isinstance(value, int | float):
-            raise ConfigError(f"{where} must be a number, got {short_repr(value)}")
-        return float(value)
-    if hint is int:
-        if isinstance(value, bool) or not isinstance(value, int):
-            raise ConfigError(f"{where} must be an integer, got {short_repr(value)}")
-        return value
-    if hint is bool:
-        if not isinstance(value, bool):
-            raise ConfigError(f"{where} must be true or false, got {short_repr(value)}")
-        return value
-    if hint is str:
-        if not isinstance(value, str):
-            raise ConfigError(f"{where} must be a string, got {short_repr(value)}")
-        return value
-    if origin in (typing.Union, types.UnionType):
-        args = [a for a in typing.get_args(hint) if a is not type(None)]
-        if type(None) in typing.get_args(hint) and (value is None or value == "none"):
-            return None  # an optional section or value switched off
-        if len(args) == 1:
-            return _coerce(args[0], value, where)
-        return value  # pragma: no cover - no wider unions in the tree
-    return value  # pragma: no cover
-
-
-def config_from_dict(data: Mapping[str, Any]) -> AdrocConfig:
-    """Build and validate an :class:`AdrocConfig` from plain data."""
-    return _build(AdrocConfig, data, "")
-
-
-def config_to_dict(config: AdrocConfig) -> dict[str, Any]:
-    """Plain-data form of a configuration (round-trips through :func:`config_from_dict`)."""
-    return dataclasses.asdict(config)
-
-
-def load_config(path: str | Path) -> AdrocConfig:
-    """Load and validate a configuration file (TOML or YAML).
-
-    A top-level ``preset = "paper"`` key starts from that preset and applies
-    the file's other keys on top of it.
-    """
-    data = read_table(path, what="configuration file")
-    base = data.pop("preset", None)
-    if base is None:
-        return config_from_dict(data)
-    if not isinstance(base, str):
-        raise ConfigError(f"preset must be a preset name, got {short_repr(base)}")
-    merged = deep_merge(config_to_dict(load_preset(base)), data)
-    return config_from_dict(merged)
-
-
-def preset_names() -> list[str]:
-    """Names of the bundled presets."""
-    root = resources.files("adroc") / "presets"
-    return sorted(p.name[: -len(".toml")] for p in root.iterdir() if p.name.endswith(".toml"))
-
-
-def load_preset(name: str) -> AdrocConfig:
-    """Load a bundled preset by name (``paper``, ``released-code``)."""
-    names = preset_names()
-    if name not in names:
-        raise ConfigError(f"unknown preset {name!r}; available: {', '.join(names)}")
-    resource = resources.files("adroc") / "presets" / f"{name}.toml"
-    return config_from_dict(tomllib.loads(resource.read_text(encoding="utf-8")))
-
-
-def resolve_config(preset: str | None = None, config_path: str | Path | None = None) -> AdrocConfig:
-    """The configuration a command line asks for: a file, else a preset, else ``paper``."""
-    if config_path is not None:
-        return load_config(config_path)
-    return load_preset(preset or "paper")
+        return replace_dotted(self, changes)

@@ -1,7 +1,7 @@
 """The ``vehicle_link`` section of the configuration tree: flying an ArduSub vehicle over MAVLink.
 
 Part of :class:`adroc.config.AdrocConfig` (a ``[vehicle_link]`` table in a
-configuration file); :mod:`adroc.bridges.mavlink` reads it.  It lives beside
+configuration file); :mod:`adroc.bridges.mavlink` reads it.  It lives in
 :mod:`adroc.config`, at the bottom of the house, so the tree needs nothing
 from the bridges room.  ArduSub's conventions are in ``docs/sources.md#vehicle-link``.
 """

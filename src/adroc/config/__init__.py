@@ -1,0 +1,43 @@
+"""One typed, validated configuration tree, and the one builder for every data file.
+
+* :mod:`adroc.config.sections`: the tree's sections, frozen dataclasses that
+  validate themselves; their defaults are the ``paper`` preset;
+* :mod:`adroc.config.perception`, :mod:`adroc.config.vehicle_link`: the
+  ``perception`` and ``vehicle_link`` sections;
+* :mod:`adroc.config.files`: reading TOML/YAML data files (bounded), bundled
+  name or path, ``preset =`` inheritance, deep merge; every data file of the
+  project (presets, configuration files, simulator profiles) goes through it;
+* :mod:`adroc.config.tree`: the tree from plain data, files and presets.
+"""
+
+from __future__ import annotations
+
+from adroc.config.files import DataFiles as DataFiles
+from adroc.config.perception import DetectorConfig as DetectorConfig
+from adroc.config.perception import PerceptionConfig as PerceptionConfig
+from adroc.config.perception import PoseConfig as PoseConfig
+from adroc.config.sections import MAX_RATE_HZ as MAX_RATE_HZ
+from adroc.config.sections import AdrocConfig as AdrocConfig
+from adroc.config.sections import ControllerConfig as ControllerConfig
+from adroc.config.sections import DRPConfig as DRPConfig
+from adroc.config.sections import PIDConfig as PIDConfig
+from adroc.config.sections import PilotConfig as PilotConfig
+from adroc.config.sections import SearchConfig as SearchConfig
+from adroc.config.sections import StabilityConfig as StabilityConfig
+from adroc.config.sections import StateMachineConfig as StateMachineConfig
+from adroc.config.sections import WatchdogConfig as WatchdogConfig
+from adroc.config.tree import config_from_dict as config_from_dict
+from adroc.config.tree import config_to_dict as config_to_dict
+from adroc.config.tree import load_config as load_config
+from adroc.config.tree import load_preset as load_preset
+from adroc.config.tree import preset_names as preset_names
+from adroc.config.tree import resolve_config as resolve_config
+from adroc.config.vehicle_link import VehicleLinkConfig as VehicleLinkConfig
+
+__all__ = [
+    "AdrocConfig", "ControllerConfig", "DRPConfig", "DataFiles", "DetectorConfig", "PIDConfig",
+    "PerceptionConfig", "PoseConfig", "SearchConfig", "StabilityConfig", "StateMachineConfig",
+    "PilotConfig", "WatchdogConfig",
+    "config_from_dict", "config_to_dict", "load_config", "load_preset", "preset_names",
+    "resolve_config", "VehicleLinkConfig",
+]  # fmt: skip
