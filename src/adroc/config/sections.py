@@ -128,8 +128,8 @@ class ControllerConfig:
     """A DRP older than this gives a zero command [s]."""
     speed_cap: float = 0.6
     """Every axis is clamped to [-speed_cap, speed_cap] (paper: 60 %)."""
-    min_samples: int = 1
-    """No output until this many DRPs have been seen since the last reset."""
+    min_samples: int = 3
+    """No output until this many DRPs have been seen since the last reset (released code: 3)."""
     reset_on_enable: bool = True
     """Reset the PID states when APPROACH is entered, so no stale derivative kicks."""
     reset_on_timeout: bool = True
@@ -149,9 +149,13 @@ class ControllerConfig:
     estimated (released code, which adds the DRP node's timeout to this one)."""
     drp_timeout_inclusive: bool = True
     """A DRP exactly ``drp_timeout_s`` old is still used (released: not)."""
-    surge: PIDConfig = field(default_factory=lambda: PIDConfig(kp=0.5))
-    yaw: PIDConfig = field(default_factory=lambda: PIDConfig(kp=0.8, kd=0.04))
-    pitch: PIDConfig = field(default_factory=lambda: PIDConfig(kp=0.7, kd=0.21, sign=-1.0))
+    # The gains: the released code's (the paper: "tuned separately"); presets state only
+    # what differs.  The pitch sign: diver below centre (image y down) -> bow down.
+    surge: PIDConfig = field(default_factory=lambda: PIDConfig(kp=0.5, deadzone=1e-5))
+    yaw: PIDConfig = field(default_factory=lambda: PIDConfig(kp=0.8, kd=0.04, deadzone=1e-3))
+    pitch: PIDConfig = field(
+        default_factory=lambda: PIDConfig(kp=0.7, kd=0.21, deadzone=1e-4, sign=-1.0)
+    )
 
     def __post_init__(self) -> None:
         check_choices(self, "controller")
@@ -170,7 +174,7 @@ class ControllerConfig:
 class StabilityConfig:
     """When is the DRP "stable at the ideal position"? (paper §III-B)."""
 
-    policy: StabilityPolicyName = "window"
+    policy: StabilityPolicyName = "mean_error"
     """'mean_error': |mean of signed errors| over the last ``samples`` DRPs under tolerance
     (released code; lets an oscillation pass).  'window': every |error| over the last
     ``window_s`` seconds under tolerance."""
@@ -220,7 +224,7 @@ class SearchConfig:
     """Yaw command while turning (sign chooses the direction)."""
     on_s: float = 1.0
     """'pulsed_yaw': turn for this long [s] ..."""
-    off_s: float = 1.0
+    off_s: float = 1.1
     """... then hold still for this long [s]."""
     on_ticks: int = 10
     """'pulsed_yaw_ticks': turn for this many state-machine ticks ..."""

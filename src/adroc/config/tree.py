@@ -19,7 +19,7 @@ from pathlib import Path
 from typing import Any, Literal, TypeVar
 
 from adroc._validate import short_repr
-from adroc.config.files import DataFiles
+from adroc.config.files import DataFiles, deep_merge
 from adroc.config.sections import AdrocConfig
 from adroc.errors import ConfigError
 
@@ -55,7 +55,7 @@ def _build(cls: type[T], data: Mapping[str, Any], path: str) -> T:
                 f"unknown configuration key {where!r} (value {short_repr(value)}); "
                 f"known keys here: {', '.join(sorted(known))}"
             )
-        kwargs[key] = _coerce(hints[key], value, where)
+        kwargs[key] = _coerce(hints[key], _over_default(known[key], value), where)
     try:
         return cls(**kwargs)
     except TypeError as exc:  # pragma: no cover - guarded by the key check above
@@ -65,6 +65,25 @@ def _build(cls: type[T], data: Mapping[str, Any], path: str) -> T:
         if path and str(exc).startswith(own):
             raise ConfigError(f"{path}.{str(exc)[len(own):]}") from None
         raise
+
+
+def _over_default(f: dataclasses.Field[Any], value: Any) -> Any:
+    """A partial table for a section laid over that section's default (else ``value``).
+
+    So ``[controller.yaw]`` with only ``deadzone`` keeps the default yaw gains, not
+    those of a bare :class:`PIDConfig`: a table states what differs from the default.
+    """
+    if not isinstance(value, Mapping):
+        return value
+    if f.default is not dataclasses.MISSING:
+        default = f.default
+    elif f.default_factory is not dataclasses.MISSING:
+        default = f.default_factory()
+    else:
+        return value
+    if not dataclasses.is_dataclass(default) or isinstance(default, type):
+        return value
+    return deep_merge(dataclasses.asdict(default), value)
 
 
 def _coerce(hint: Any, value: Any, where: str) -> Any:

@@ -1,0 +1,103 @@
+"""The one builder for data files: bundled name or path, one ``preset =`` key, deep merge."""
+
+from __future__ import annotations
+
+import pytest
+
+from adroc.config import AdrocConfig, load_config, load_preset
+from adroc.config.files import MAX_CHAIN, DataFiles
+from adroc.errors import ConfigError
+
+# The simulator's water profiles as they are bundled today (the builder serves every family).
+WATER = DataFiles(what="water profile", kind="water profile", package="adroc",
+                  folder="sim/profiles", prefix="water_", suffixes=(".toml",), legacy_key="base")
+VEHICLES = DataFiles(what="vehicle profile", kind="vehicle profile", package="adroc",
+                     folder="sim/profiles", exclude_prefixes=("water_",), suffixes=(".toml",))
+
+
+def test_bundled_names_of_each_family_are_found_and_kept_apart():
+    assert {"clear", "cloudy"} <= set(WATER.names())
+    assert {"loco", "bluerov2"} <= set(VEHICLES.names())
+    assert not any(n.startswith("water_") for n in VEHICLES.names())
+
+
+def test_a_file_inherits_from_a_bundled_file_with_preset_and_keeps_its_own_keys(tmp_path):
+    path = tmp_path / "harbour.toml"
+    path.write_text('preset = "clear"\nname = "harbour"\n[detector]\nrate_hz = 12.0\n')
+    data = WATER.load(path)
+    clear = WATER.load("clear")
+    assert "preset" not in data and data["name"] == "harbour"
+    assert data["detector"]["rate_hz"] == 12.0
+    # the rest of the [detector] table comes from the bundled profile, key by key
+    assert {k: v for k, v in data["detector"].items() if k != "rate_hz"} == {
+        k: v for k, v in clear["detector"].items() if k != "rate_hz"}
+
+
+def test_a_chain_of_paths_is_followed_relative_to_each_file(tmp_path):
+    (tmp_path / "sub").mkdir()
+    (tmp_path / "sub" / "a.toml").write_text('preset = "paper"\n[drp]\nbox_target_ratio = 0.25\n')
+    (tmp_path / "b.toml").write_text('preset = "sub/a.toml"\n[drp]\npose_target_ratio = 0.15\n')
+    c = load_config(tmp_path / "b.toml")
+    assert (c.drp.box_target_ratio, c.drp.pose_target_ratio) == (0.25, 0.15)
+    assert c.name == "paper" and c.controller == load_preset("paper").controller
+
+
+def test_an_inheritance_cycle_is_a_clear_error_that_shows_the_chain(tmp_path):
+    (tmp_path / "a.toml").write_text('preset = "b.toml"\n')
+    (tmp_path / "b.toml").write_text('preset = "a.toml"\n')
+    with pytest.raises(ConfigError, match=r"'preset =' makes a cycle: .*a\.toml -> .*b\.toml -> "
+                       r".*a\.toml"):
+        load_config(tmp_path / "a.toml")
+    (tmp_path / "self.yaml").write_text("preset: self.yaml\n")
+    with pytest.raises(ConfigError, match="makes a cycle"):
+        load_config(tmp_path / "self.yaml")
+
+
+def test_an_over_long_chain_is_refused(tmp_path):
+    for i in range(MAX_CHAIN + 1):
+        (tmp_path / f"f{i}.toml").write_text(f'preset = "f{i + 1}.toml"\n')
+    (tmp_path / f"f{MAX_CHAIN + 1}.toml").write_text("")
+    with pytest.raises(ConfigError, match=f"more than {MAX_CHAIN} files"):
+        load_config(tmp_path / "f0.toml")
+
+
+@pytest.mark.parametrize(
+    ("text", "match"),
+    [
+        ("preset = 3\n", r"preset must be a preset name or a path, got 3"),
+        ('preset = "nope"\n', r"unknown preset 'nope'; available: .*paper"),
+        ('preset = "missing.toml"\n', r"cannot read configuration file .*missing\.toml"),
+    ],
+)
+def test_a_bad_preset_reference_is_named(tmp_path, text, match):
+    path = tmp_path / "c.toml"
+    path.write_text(text)
+    with pytest.raises(ConfigError, match=match):
+        load_config(path)
+
+
+def test_the_legacy_base_key_still_works_with_a_deprecation_message(tmp_path):
+    path = tmp_path / "w.toml"
+    path.write_text('base = "cloudy"\nname = "old"\n')
+    with pytest.warns(DeprecationWarning, match="'base =' is deprecated, write 'preset ='"):
+        data = WATER.load(path)
+    assert data["name"] == "old" and "base" not in data
+    assert data["beam_attenuation_per_m"] == WATER.load("cloudy")["beam_attenuation_per_m"]
+    path.write_text('base = "cloudy"\npreset = "clear"\n')
+    with pytest.raises(ConfigError, match="both 'preset' and 'base'"):
+        WATER.load(path)
+
+
+def test_a_family_without_a_legacy_key_treats_base_as_an_ordinary_key(tmp_path):
+    path = tmp_path / "c.toml"
+    path.write_text('base = "paper"\n')
+    with pytest.raises(ConfigError, match="unknown configuration key 'base'"):
+        load_config(path)
+
+
+def test_a_file_without_preset_starts_from_the_defaults_which_are_the_paper(tmp_path):
+    path = tmp_path / "c.toml"
+    path.write_text('name = "paper"\ndescription = "%s"\n' % load_preset("paper").description)
+    assert load_config(path) == load_preset("paper")
+    assert AdrocConfig(name="paper", description=load_preset("paper").description) == load_config(
+        path)
