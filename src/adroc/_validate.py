@@ -3,9 +3,11 @@
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import numbers
 import reprlib
+import types
 import typing
 from typing import Any, Literal
 
@@ -116,3 +118,54 @@ def check_choices(section: object, path: str) -> None:
                 raise ConfigError(
                     f"{path}.{f.name} must be one of {list(allowed)}, got {short_repr(value)}"
                 )
+
+
+@functools.cache
+def _field_hints(cls: type) -> tuple[tuple[str, Any], ...]:
+    hints = typing.get_type_hints(cls)
+    return tuple((f.name, hints[f.name]) for f in dataclasses.fields(cls))
+
+
+def check_fields(section: object, path: str) -> None:
+    """Every field of the dataclass ``section`` holds a value of its declared type.
+
+    ``bool``, ``int`` (not a bool), ``float`` (an int or a float, not a bool), ``str``,
+    a nested section (an instance of its dataclass), ``X | None``, and ``Literal``
+    choices (as :func:`check_choices`).  Ranges are the section's own checks; a field
+    of any other type is left to them.  ``path`` names the section in messages
+    ('drp', 'state_machine.stability'; '' for the root).
+    """
+    for name, hint in _field_hints(type(section)):
+        _check_type(getattr(section, name), hint, f"{path}.{name}" if path else name)
+
+
+def _check_type(value: Any, hint: Any, where: str) -> None:
+    origin = typing.get_origin(hint)
+    if origin is Literal:
+        if value not in typing.get_args(hint):
+            raise ConfigError(f"{where} must be one of {list(typing.get_args(hint))}, "
+                              f"got {short_repr(value)}")  # fmt: skip
+        return
+    if origin in (typing.Union, types.UnionType):
+        args = typing.get_args(hint)
+        if value is None and type(None) in args:
+            return
+        rest = [a for a in args if a is not type(None)]
+        if len(rest) == 1:
+            _check_type(value, rest[0], where)
+        return
+    if hint is bool:
+        ok, want = isinstance(value, bool), "true or false"
+    elif hint is int:
+        ok, want = isinstance(value, int) and not isinstance(value, bool), "an integer"
+    elif hint is float:
+        ok = isinstance(value, int | float) and not isinstance(value, bool)
+        want = "a number"
+    elif hint is str:
+        ok, want = isinstance(value, str), "a string"
+    elif isinstance(hint, type) and dataclasses.is_dataclass(hint):
+        ok, want = isinstance(value, hint), f"a {hint.__name__}"
+    else:
+        return
+    if not ok:
+        raise ConfigError(f"{where} must be {want}, got {short_repr(value)}")

@@ -9,6 +9,7 @@ from adroc.types import Command
 
 
 def p_only(speed_cap: float = 0.6, gain: float = 1.0, **kw) -> ControllerConfig:
+    kw.setdefault("min_samples", 1)  # output from the first DRP (the default, paper's, waits for 3)
     return ControllerConfig(
         speed_cap=speed_cap,
         surge=PIDConfig(kp=0.5 * gain),

@@ -11,7 +11,7 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass
 
-from adroc._validate import check_in_range, check_positive
+from adroc._validate import check_fields, check_in_range, check_positive
 from adroc.errors import ConfigError
 
 
@@ -46,6 +46,8 @@ class DetectorConfig:
     max_detections: int = 20
 
     def __post_init__(self) -> None:
+        # 'backend' is checked against the perception registry when the backend is made.
+        check_fields(self, "perception.detector")
         _check_common(
             self.rate_hz, self.confidence_threshold, self.nms_iou_threshold, "perception.detector"
         )
@@ -85,6 +87,7 @@ class PoseConfig:
     threads: int = 0
 
     def __post_init__(self) -> None:
+        check_fields(self, "perception.pose")
         _check_common(
             self.rate_hz, self.confidence_threshold, self.nms_iou_threshold, "perception.pose"
         )
@@ -104,6 +107,9 @@ class PerceptionConfig:
 
     detector: DetectorConfig | None = None
     pose: PoseConfig | None = dataclasses.field(default_factory=PoseConfig)
+
+    def __post_init__(self) -> None:
+        check_fields(self, "perception")
 
 
 def _check_common(rate_hz: float, conf: float, iou: float, name: str) -> None:

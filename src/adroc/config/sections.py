@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 from typing import Any, Literal
 
 from adroc._validate import (
-    check_choices,
+    check_fields,
     check_finite,
     check_in_range,
     check_int_in_range,
@@ -79,7 +79,7 @@ class DRPConfig:
     """'truncate': the target point is cut to whole pixels (released code's int32 field)."""
 
     def __post_init__(self) -> None:
-        check_choices(self, "drp")
+        check_fields(self, "drp")  # types and Literal choices
         check_in_range(self.rate_hz, "drp.rate_hz", 0.0, MAX_RATE_HZ, low_open=True)
         check_positive(self.observation_timeout_s, "drp.observation_timeout_s")
         check_in_range(self.box_target_ratio, "drp.box_target_ratio", 0.0, 1.0, low_open=True)
@@ -109,6 +109,7 @@ class PIDConfig:
         self._check("PIDConfig")
 
     def _check(self, name: str) -> None:
+        check_fields(self, name)
         for gain in ("kp", "ki", "kd"):
             check_non_negative(getattr(self, gain), f"{name}.{gain}")
         check_non_negative(self.derivative_tau_s, f"{name}.derivative_tau_s")
@@ -158,7 +159,7 @@ class ControllerConfig:
     )
 
     def __post_init__(self) -> None:
-        check_choices(self, "controller")
+        check_fields(self, "controller")  # types and Literal choices
         check_in_range(self.rate_hz, "controller.rate_hz", 0.0, MAX_RATE_HZ, low_open=True)
         check_positive(self.drp_timeout_s, "controller.drp_timeout_s")
         check_in_range(self.speed_cap, "controller.speed_cap", 0.0, 1.0, low_open=True)
@@ -195,7 +196,7 @@ class StabilityConfig:
     observation is not a second sample (else one frame followed by a stall can pass)."""
 
     def __post_init__(self) -> None:
-        check_choices(self, "state_machine.stability")
+        check_fields(self, "state_machine.stability")  # types and Literal choices
         if isinstance(self.samples, bool) or not isinstance(self.samples, int) or self.samples < 1:
             raise ConfigError(
                 f"state_machine.stability.samples must be an integer >= 1, got {self.samples!r}"
@@ -236,6 +237,8 @@ class SearchConfig:
     counter runs on across entries, so a later SEARCH may begin in its still phase)."""
 
     def __post_init__(self) -> None:
+        # 'behaviour' is checked against the registry when the machine is built (ConfigError).
+        check_fields(self, "state_machine.search")
         for name in ("on_ticks", "off_ticks"):
             check_int_in_range(getattr(self, name), f"state_machine.search.{name}", 0, 10_000)
         if self.on_ticks + self.off_ticks == 0:
@@ -264,7 +267,7 @@ class StateMachineConfig:
     search: SearchConfig = field(default_factory=SearchConfig)
 
     def __post_init__(self) -> None:
-        check_choices(self, "state_machine")
+        check_fields(self, "state_machine")  # types and Literal choices
         check_in_range(self.rate_hz, "state_machine.rate_hz", 0.0, MAX_RATE_HZ, low_open=True)
         check_positive(self.visible_timeout_s, "state_machine.visible_timeout_s")
 
@@ -280,7 +283,7 @@ class PilotConfig:
     """The relay's rate [Hz] (LoCO's pilot: 10)."""
 
     def __post_init__(self) -> None:
-        check_choices(self, "pilot")
+        check_fields(self, "pilot")  # types and Literal choices
         check_in_range(self.rate_hz, "pilot.rate_hz", 0.0, MAX_RATE_HZ, low_open=True)
 
 
@@ -300,6 +303,7 @@ class WatchdogConfig:
     """Frames handed in but not yet due; beyond this the two oldest are merged into one."""
 
     def __post_init__(self) -> None:
+        check_fields(self, "watchdog")
         name = "watchdog.max_clock_jump_s"
         check_in_range(self.max_clock_jump_s, name, 0.0, 10.0, low_open=True)
         name = "watchdog.perception_timeout_s"
@@ -325,6 +329,9 @@ class AdrocConfig:
     """How the command is handed on: held, or relayed at a fixed rate."""
     vehicle_link: VehicleLinkConfig = field(default_factory=VehicleLinkConfig)
     """How ``adroc mavlink`` flies an ArduSub vehicle."""
+
+    def __post_init__(self) -> None:
+        check_fields(self, "")  # each section has checked its own fields
 
     def replace(self, **changes: Any) -> AdrocConfig:
         """Return a copy with dotted-path overrides, e.g. ``{'drp.box_target_ratio': 0.25}``."""

@@ -91,7 +91,7 @@ def _coerce(hint: Any, value: Any, where: str) -> Any:
         return _build(hint, value, where)  # type: ignore[arg-type]
     origin = typing.get_origin(hint)
     if origin is Literal:
-        return value  # each section checks its choices in __post_init__ (check_choices)
+        return value  # each section checks its choices in __post_init__ (check_fields)
     if hint is float:
         if isinstance(value, bool) or not isinstance(value, int | float):
             raise ConfigError(f"{where} must be a number, got {short_repr(value)}")

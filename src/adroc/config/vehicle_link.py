@@ -11,7 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Literal
 
-from adroc._validate import check_choices, check_in_range, check_positive
+from adroc._validate import check_fields, check_in_range, check_positive
 from adroc.errors import ConfigError
 
 FlightMode = Literal["stabilize", "manual", "acro", "alt_hold", "poshold"]
@@ -60,7 +60,7 @@ class VehicleLinkConfig:
     failsafe engages [s]."""
 
     def __post_init__(self) -> None:
-        check_choices(self, "vehicle_link")
+        check_fields(self, "vehicle_link")  # types and Literal choices
         if not isinstance(self.connection, str) or not self.connection.strip():
             raise ConfigError(
                 f"vehicle_link.connection must be a connection URL, got {self.connection!r}"
