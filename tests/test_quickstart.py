@@ -52,6 +52,7 @@ def test_ci_runs_the_quick_start_lines_as_written_in_order_and_the_tests_last():
 @pytest.mark.slow
 def test_the_quick_starts_main_job_runs_and_reproduces_the_published_trials(tmp_path,
                                                                             monkeypatch):
+    pytest.importorskip("matplotlib")  # the figures
     from adroc.cli import main
 
     job = next(ln for ln in _quick_start() if "adroc experiment" in ln)

@@ -1,5 +1,7 @@
 from __future__ import annotations
 
+import math
+
 import pytest
 
 from adroc.config import PIDConfig
@@ -67,3 +69,18 @@ def test_reset_clears_state_and_repr_shows_gains():
     pid.reset()
     assert pid.samples == 0 and pid.components.p == 0.0
     assert repr(pid) == "PID(kp=0.8, ki=0.0, kd=0.04, sign=+1, limit=0.6)"
+
+
+def test_a_zero_dt_is_a_sample_with_the_p_term_new_and_i_and_d_held():
+    # The docstring's rule (issue 10: it said a non-positive dt returns 0).
+    pid = PID(PIDConfig(kp=2.0, ki=0.5, kd=0.1, derivative_tau_s=0.0), output_limit=100.0)
+    pid.update(1.0, 0.0)
+    pid.update(2.0, 0.1)  # integral 0.2, derivative 10
+    held_i, held_d = pid.components.i, pid.components.d
+    out = pid.update(3.0, 0.0)
+    assert out == pytest.approx(2.0 * 3.0 + held_i + held_d) and out != 0.0
+    assert (pid.components.i, pid.components.d) == (held_i, held_d) and pid.samples == 3
+    assert pid.update(3.0, 0.1) == pytest.approx(2.0 * 3.0 + 0.5 * 0.5 + 0.1 * 0.0)
+    before = (pid.components, pid.samples)
+    assert pid.update(5.0, -0.1) == 0.0 and pid.update(5.0, math.inf) == 0.0
+    assert (pid.components, pid.samples) == before

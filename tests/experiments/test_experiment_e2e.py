@@ -16,6 +16,7 @@ from adroc.experiments.trials import TRIAL_COLUMNS
 
 @pytest.fixture(scope="module")
 def reduced(tmp_path_factory):
+    pytest.importorskip("matplotlib")  # the figures
     # One clear and one cloudy diver, every distance and angle, one repeat: 18 trials.
     specs = [s for s in pool_protocol(repeats=1) if s.diver_id in ("D1", "D2")]
     out = tmp_path_factory.mktemp("pool")

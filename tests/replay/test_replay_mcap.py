@@ -64,6 +64,7 @@ def test_simulate_mcap_holds_every_channel_as_ros2_cdr_read_by_mcaps_own_reader(
 
 
 def test_replay_with_the_recorded_config_is_bit_identical(sim_log, capsys):
+    pytest.importorskip("matplotlib")  # the figures
     run = read_run(sim_log / "run.mcap")
     replayed = rerun(run)
     assert len(run.steps) > 50 and replayed == run.steps  # exact floats, every step
@@ -77,6 +78,7 @@ def test_replay_with_the_recorded_config_is_bit_identical(sim_log, capsys):
 
 
 def test_replay_with_another_preset_reports_the_first_divergence(sim_log, capsys):
+    pytest.importorskip("matplotlib")  # the figures
     out = sim_log / "replay-released"
     code = main(["replay", str(sim_log / "run.mcap"), "--preset", "released-code", "--out",
                  str(out), "--check"])

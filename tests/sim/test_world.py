@@ -91,6 +91,7 @@ def test_commands_in_the_log_are_finite_and_within_the_cap():
 
 
 def test_simulate_writes_summary_log_and_figures(tmp_path):
+    pytest.importorskip("matplotlib")  # the figures
     out = tmp_path / "run"
     code = main(["simulate", "--distance", "6", "--angle", "45", "--pool", "clear",
                  "--shoulder-width", "0.40", "--preset", "paper", "--seed", "1",

@@ -86,9 +86,12 @@ class PID:
     def update(self, error: float, dt: float) -> float:
         """Advance by ``dt`` [s] with the new ``error``; return the limited output.
 
-        A non-finite error or a negative/non-finite ``dt`` leaves the state unchanged
-        and returns 0.  ``dt == 0`` (the first update after a reset, or a repeat at the
-        same time) updates the P term only: no integral and no derivative step.
+        A non-finite error, or a ``dt`` that is negative or not finite, leaves the state
+        unchanged and returns 0.  ``dt == 0`` (the first update after a reset, or a
+        repeat at the same time) is a sample: it returns ``sign * (kp*e + I + D)`` with
+        the I and D terms held at their last values (no integral and no derivative
+        step), counts towards ``samples``, and becomes the error the next derivative
+        is taken from.
         """
         if not (math.isfinite(error) and math.isfinite(dt)) or dt < 0.0:
             return 0.0

@@ -2,6 +2,15 @@
 
 A Fig. 4-style timeline, a top-down trajectory, and an animation of the camera
 view with the paper's DRP visualisation.
+
+What the figures read is written as two small Protocols, :class:`RunLogLike` and
+:class:`ViewFrameLike`, not as ``adroc.sim.log``'s classes.  The reason is the
+house's rule, not an import cycle: ``viz`` sits beside ``sim``, below the rooms
+that use both (``experiments``, ``replay``, ``commands``), and may import only
+``core`` and the base (tests/test_architecture.py).  Importing the simulator
+would make drawing a figure load the simulator's numba kernels.  The Protocols
+name the few members drawn; ``tests/sim/test_world.py`` draws real
+``adroc.sim.log`` runs through them, and mypy checks that those classes fit.
 """
 
 from __future__ import annotations
