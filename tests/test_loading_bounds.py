@@ -6,8 +6,8 @@ from importlib import resources
 
 import pytest
 
-from adroc.config.files import parse_table
 from adroc.config import load_config
+from adroc.config.files import parse_table
 from adroc.errors import ConfigError
 
 

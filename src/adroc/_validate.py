@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import dataclasses
-import functools
 import math
 import numbers
 import reprlib
@@ -120,10 +119,17 @@ def check_choices(section: object, path: str) -> None:
                 )
 
 
-@functools.cache
-def _field_hints(cls: type) -> tuple[tuple[str, Any], ...]:
-    hints = typing.get_type_hints(cls)
-    return tuple((f.name, hints[f.name]) for f in dataclasses.fields(cls))
+_FIELD_HINTS: dict[type[Any], tuple[tuple[str, Any], ...]] = {}
+
+
+def _field_hints(cls: type[Any]) -> tuple[tuple[str, Any], ...]:
+    """(name, resolved type) of each field of the dataclass ``cls``, resolved once."""
+    hints = _FIELD_HINTS.get(cls)
+    if hints is None:
+        resolved = typing.get_type_hints(cls)
+        hints = tuple((f.name, resolved[f.name]) for f in dataclasses.fields(cls))
+        _FIELD_HINTS[cls] = hints
+    return hints
 
 
 def check_fields(section: object, path: str) -> None:
@@ -135,7 +141,8 @@ def check_fields(section: object, path: str) -> None:
     of any other type is left to them.  ``path`` names the section in messages
     ('drp', 'state_machine.stability'; '' for the root).
     """
-    for name, hint in _field_hints(type(section)):
+    cls: type[Any] = type(section)
+    for name, hint in _field_hints(cls):
         _check_type(getattr(section, name), hint, f"{path}.{name}" if path else name)
 
 

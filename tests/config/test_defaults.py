@@ -7,7 +7,13 @@ from pathlib import Path
 
 import pytest
 
-from adroc.config import AdrocConfig, ControllerConfig, config_from_dict, config_to_dict, load_preset
+from adroc.config import (
+    AdrocConfig,
+    ControllerConfig,
+    config_from_dict,
+    config_to_dict,
+    load_preset,
+)
 
 DATA = Path(__file__).parent / "data"
 

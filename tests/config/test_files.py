@@ -97,7 +97,7 @@ def test_a_family_without_a_legacy_key_treats_base_as_an_ordinary_key(tmp_path):
 
 def test_a_file_without_preset_starts_from_the_defaults_which_are_the_paper(tmp_path):
     path = tmp_path / "c.toml"
-    path.write_text('name = "paper"\ndescription = "%s"\n' % load_preset("paper").description)
+    path.write_text(f'name = "paper"\ndescription = "{load_preset("paper").description}"\n')
     assert load_config(path) == load_preset("paper")
     assert AdrocConfig(name="paper", description=load_preset("paper").description) == load_config(
         path)

@@ -272,7 +272,8 @@ class DataFiles:
                                   f"'{self.legacy_key}': keep '{INHERIT_KEY}'")  # fmt: skip
             parent = data.pop(self.legacy_key)
             warnings.warn(f"{self.what} {where!r}: '{self.legacy_key} =' is deprecated, write "
-                          f"'{INHERIT_KEY} =' instead", DeprecationWarning, stacklevel=4)  # fmt: skip
+                          f"'{INHERIT_KEY} =' instead", DeprecationWarning,
+                          stacklevel=4)  # fmt: skip
         if parent is not None and not isinstance(parent, str):
             raise ConfigError(f"{self.what} {where!r}: {INHERIT_KEY} must be a {self.kind} "
                               f"name or a path, got {short_repr(parent)}")  # fmt: skip

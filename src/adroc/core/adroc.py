@@ -31,6 +31,7 @@ from adroc.core.controller import ApproachController
 from adroc.core.drp import DRPEstimator, as_time
 from adroc.core.filters import DRPFilter, PassThrough
 from adroc.core.pilot import PilotRelay
+from adroc.core.schedule import SLOT_TOLERANCE_S, RateSchedule
 from adroc.core.state_machine import StateMachine
 from adroc.types import DRP, Command, PerceptionFrame, RejectionCounter, State
 
@@ -57,20 +58,15 @@ class Adroc:
         self.controller = ApproachController(config.controller)
         self.drp_filter: DRPFilter = drp_filter if drp_filter is not None else PassThrough()
         self._cap = config.controller.speed_cap
-        periods = [
-            1.0 / config.drp.rate_hz,
-            1.0 / config.state_machine.rate_hz,
-            1.0 / config.controller.rate_hz,
-        ]
+        rates = [config.drp.rate_hz, config.state_machine.rate_hz, config.controller.rate_hz]
         self.pilot: PilotRelay | None = None
         """The relay of ``pilot.mode = "relay"`` (a fourth schedule), else None."""
         if config.pilot.mode == "relay":
             self.pilot = PilotRelay()
-            periods.append(1.0 / config.pilot.rate_hz)
-        self._periods = tuple(periods)
-        self._t0: float | None = None
-        self._k = [0] * len(periods)
-        self._due = [math.inf] * len(periods)
+            rates.append(config.pilot.rate_hz)
+        # DRP, state machine, controller[, pilot]: at equal times they run in this order.
+        self._schedules = tuple(RateSchedule(rate) for rate in rates)
+        self._started = False
         self._next_due = -math.inf
         self._now = -math.inf
         self.last_drp: DRP | None = None
@@ -99,7 +95,7 @@ class Adroc:
         Without it, a frame from the future is still harmless: it waits for its time.
         """
         if received_s is None:
-            arrival = self._now if self._t0 is not None else None
+            arrival = self._now if self._started else None
             return self.estimator.observe(frame, math.inf, arrival)
         received = as_time(received_s)
         if received is None:  # NaN, 10**400, not a number: as untrusted as the frame
@@ -134,12 +130,9 @@ class Adroc:
         :meth:`drp_ticks_before`); they update the DRP and the state machine's
         view of it, but not the command.
         """
-        if self._t0 is None:
+        if not self._started:
             return -math.inf
-        due = self._due
-        if self.pilot is not None:
-            return min(due[1], due[2], due[3])
-        return due[1] if due[1] < due[2] else due[2]
+        return min(s.due_s for s in self._schedules[1:])
 
     def drp_ticks_before(self, t: float) -> list[float]:
         """Due times [s] of the DRP ticks not yet run that come strictly before ``t``.
@@ -147,14 +140,15 @@ class Adroc:
         A caller that batches its input can use them to step to each of these
         ticks with the frames that had arrived by then (empty before the first step).
         """
-        if self._t0 is None:
+        if not self._started:
             return []
         out: list[float] = []
-        k, due, t0, period = self._k[0], self._due[0], self._t0, self._periods[0]
+        drp = self._schedules[0]
+        k, due = drp.k, drp.due_s
         while due < t:
             out.append(due)
             k += 1
-            due = t0 + k * period
+            due = drp.slot_s(k)
         return out
 
     def step(self, t: float) -> Command:
@@ -169,7 +163,7 @@ class Adroc:
         if now is None:
             self.faults.add("time_invalid")
             return Command.zero()
-        if self._t0 is None:
+        if not self._started:
             self._anchor(now, first_ticks_at_t0=True)
         elif now < self._now:
             if self._now - now <= self._max_jump_s:
@@ -179,34 +173,32 @@ class Adroc:
         elif now - self._now > self._max_jump_s:
             return self._clock_fault(now, "clock_jump_forwards")
         self._now = now
-        if now < self._next_due:
+        if now < self._next_due - SLOT_TOLERANCE_S:
             return self._command
-        due, k, periods = self._due, self._k, self._periods
-        t0 = self._t0 if self._t0 is not None else now  # always set by now (anchored above)
-        relay = self.pilot is not None
+        schedules = self._schedules
+        drp, sm, ctl = schedules[0], schedules[1], schedules[2]
+        pilot = schedules[3] if self.pilot is not None else None
         while True:
             # Lowest time first; at equal times DRP, state machine, controller, pilot.
-            i = 0
-            if due[1] < due[i]:
-                i = 1
-            if due[2] < due[i]:
-                i = 2
-            if relay and due[3] < due[i]:
-                i = 3
-            tick_t = due[i]
-            if tick_t > now:
+            s = drp
+            if sm.due_s < s.due_s:
+                s = sm
+            if ctl.due_s < s.due_s:
+                s = ctl
+            if pilot is not None and pilot.due_s < s.due_s:
+                s = pilot
+            if not s.reached(now):
                 break
-            k[i] += 1
-            due[i] = t0 + k[i] * periods[i]
-            if i == 0:
+            tick_t = s.advance()
+            if s is drp:
                 self._drp_tick(tick_t)
-            elif i == 1:
+            elif s is sm:
                 self._state_tick(tick_t)
-            elif i == 2:
+            elif s is ctl:
                 self._control_tick(tick_t)
             else:
                 self._pilot_tick()
-        self._next_due = min(due)
+        self._next_due = min(s.due_s for s in schedules)
         return self._command
 
     def _anchor(self, t0: float, *, first_ticks_at_t0: bool) -> None:
@@ -214,12 +206,11 @@ class Adroc:
 
         The first ticks are at ``t0`` itself, or one period later after a clock fault.
         """
-        self._t0 = t0
+        self._started = True
         self._now = t0
-        k0 = 0 if first_ticks_at_t0 else 1
-        self._k = [k0] * len(self._periods)
-        self._due = [t0 + k0 * period for period in self._periods]
-        self._next_due = min(self._due)
+        for schedule in self._schedules:
+            schedule.anchor(t0, first_at_t0=first_ticks_at_t0)
+        self._next_due = min(s.due_s for s in self._schedules)
 
     def _clock_fault(self, t: float, reason: str) -> Command:
         """The clock jumped: count it, forget what was seen, re-anchor, command zero."""

@@ -4,15 +4,16 @@ The detector and the pose estimator each run at their configured rate in the
 *video's* time (the paper's 15 Hz and 10 Hz modules): a module runs on a frame
 when that frame's timestamp has reached its next slot ``t0 + k / rate``, so a
 replay gives the same result on any machine, however fast.  Their outputs go
-into the core as :class:`~adroc.types.PerceptionFrame` s: into a
-:class:`~adroc.core.drp.DRPEstimator`, or in replay mode into
-:class:`~adroc.core.adroc.Adroc`, whose state machine and controller then say
-what ADROC would have commanded.
+into the core as :class:`~adroc.types.PerceptionFrame` s, into an
+:class:`~adroc.core.adroc.Adroc`: the DRP reported for a frame is that runner's
+own (``last_drp``, estimated on its schedule at ``drp.rate_hz`` and reported while
+it is fresh), never a second estimate.  In replay mode the runner's state and
+command are reported too: what ADROC would have commanded.  The modules' slots
+are :class:`~adroc.core.schedule.RateSchedule` s, the runner's own type.
 """
 
 from __future__ import annotations
 
-import math
 import time
 from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass
@@ -20,6 +21,7 @@ from dataclasses import dataclass
 from adroc.config import AdrocConfig
 from adroc.core.adroc import Adroc
 from adroc.core.drp import DRPEstimator, is_fresh, select_diver_box
+from adroc.core.schedule import RateSchedule
 from adroc.perception.base import Detector, Image, PoseEstimator
 from adroc.types import DRP, BoundingBox, Command, PerceptionFrame, Shoulders, State
 
@@ -45,25 +47,6 @@ class FrameResult:
     last_shoulders: Shoulders | None
 
 
-class _Schedule:
-    """Slots ``t0 + k / rate``: due when a frame's time reaches the next slot."""
-
-    def __init__(self, rate_hz: float) -> None:
-        self.period_s = 1.0 / rate_hz
-        self._t0: float | None = None
-        self._next_k = 0
-
-    def due(self, t: float) -> bool:
-        if self._t0 is None:
-            self._t0 = t
-        # A small tolerance so frames at exactly k / rate are not missed to rounding.
-        slot = self._t0 + self._next_k * self.period_s - 1e-9
-        if t < slot:
-            return False
-        self._next_k = math.floor((t - self._t0) / self.period_s + 1e-9) + 1
-        return True
-
-
 class Pipeline:
     """Detector and pose at their rates -> the core.
 
@@ -76,7 +59,7 @@ class Pipeline:
     detector_rate_hz, pose_rate_hz
         How often each runs, in video time.
     replay
-        Run the whole algorithm (state machine and controller) on the DRPs.
+        Report the runner's state and command for each frame, not only its DRP.
     parallel
         When both modules are due on one frame, run the detector in a worker thread
         while the pose estimator runs (both release the GIL, so two cores are used).
@@ -100,12 +83,12 @@ class Pipeline:
         self.config = config
         self.detector = detector
         self.pose = pose
-        self._det_schedule = _Schedule(detector_rate_hz)
-        self._pose_schedule = _Schedule(pose_rate_hz)
-        self.adroc: Adroc | None = Adroc(config) if replay else None
-        self.estimator: DRPEstimator = (
-            self.adroc.estimator if self.adroc is not None else DRPEstimator(config.drp)
-        )
+        self._det_schedule = RateSchedule(detector_rate_hz)
+        self._pose_schedule = RateSchedule(pose_rate_hz)
+        self.adroc = Adroc(config)
+        """The runner the frames go into; its DRP is the one reported."""
+        self.replay = replay
+        self.estimator: DRPEstimator = self.adroc.estimator
         self._last_box: tuple[float, BoundingBox] | None = None
         self._last_shoulders: tuple[float, Shoulders] | None = None
         self.detector_runs = 0
@@ -148,8 +131,8 @@ class Pipeline:
         boxes: tuple[BoundingBox, ...] | None = None
         shoulders: tuple[Shoulders, ...] | None = None
         det_ms = pose_ms = 0.0
-        det_due = self.detector is not None and self._det_schedule.due(t)
-        pose_due = self.pose is not None and self._pose_schedule.due(t)
+        det_due = self.detector is not None and self._det_schedule.take(t)
+        pose_due = self.pose is not None and self._pose_schedule.take(t)
         pending: Future[tuple[tuple[BoundingBox, ...], float]] | None = None
         if det_due and pose_due and self.parallel:
             if self._executor is None:
@@ -171,19 +154,14 @@ class Pipeline:
             boxes, elapsed = pending.result()
             det_ms = self._took_detector(boxes, elapsed, t, w, h)
         frame = PerceptionFrame(t, w, h, boxes, shoulders)
-        state: State | None = None
-        command: Command | None = None
-        if self.adroc is not None:
-            self.adroc.observe(frame)
-            command = self.adroc.step(t)
-            state = self.adroc.state
-            drp = self.adroc.last_drp  # Adroc's own DRP, made on its schedule, while in use
-            if drp is not None and not is_fresh(drp.observed_at_s, t,
-                                                self.config.drp.observation_timeout_s):
-                drp = None
-        else:
-            self.estimator.observe(frame)
-            drp = self.estimator.estimate(t)
+        self.adroc.observe(frame)
+        step_command = self.adroc.step(t)
+        state = self.adroc.state if self.replay else None
+        command = step_command if self.replay else None
+        drp = self.adroc.last_drp  # Adroc's own DRP, made on its schedule, while in use
+        if drp is not None and not is_fresh(drp.observed_at_s, t,
+                                            self.config.drp.observation_timeout_s):
+            drp = None
         last_box = self._last_box[1] if self._fresh(self._last_box, t) and self._last_box else None
         last_sh = (
             self._last_shoulders[1]

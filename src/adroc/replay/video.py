@@ -140,7 +140,7 @@ def run_video(
             None if pd_min is None else [round(pd_min, 4), round(pd_max or 0.0, 4)]
         ),
         "estimator_rejections": dict(pipeline.estimator.rejections.counts),
-        "final_state": adroc.state.value if adroc is not None else None,
+        "final_state": adroc.state.value if pipeline.replay else None,
         "video": str(out / "annotated.mp4") if writer is not None else None,
         "csv": str(out / "drp.csv"),
     }

@@ -19,6 +19,7 @@ from dataclasses import dataclass
 
 from adroc.config import AdrocConfig
 from adroc.core.adroc import Adroc
+from adroc.core.schedule import RateSchedule
 from adroc.types import DRP, Command, PerceptionFrame, State
 
 
@@ -67,8 +68,8 @@ class CoreDriver:
         self._pending: AdrocConfig | None = None
         self.running = False
         self.adroc = core_factory(config)
-        self._t0: float | None = None
-        self._k = 0
+        self._ticks = RateSchedule(config.controller.rate_hz)
+        """The core's controller slots (anchored at the run's first frame, as the core's)."""
         self._newest_s = -math.inf
         self._last_image_s: float | None = None
         self.watchdog_trips = 0
@@ -82,8 +83,7 @@ class CoreDriver:
         if self._pending is not None:
             self.config, self._pending = self._pending, None
         self.adroc = self._factory(self.config)
-        self._t0 = None
-        self._k = 0
+        self._ticks = RateSchedule(self.config.controller.rate_hz)
         self._newest_s = -math.inf
         self.core_runs += 1
 
@@ -122,7 +122,7 @@ class CoreDriver:
                 return "applies at the next ~/reset or ~/start"
             self.config, self._pending = config, None
             self.adroc = self._factory(config)
-            self._t0, self._k, self._newest_s = None, 0, -math.inf
+            self._ticks, self._newest_s = RateSchedule(config.controller.rate_hz), -math.inf
             return "applied"
 
     # -- input ----------------------------------------------------------------------------
@@ -146,8 +146,8 @@ class CoreDriver:
             ok = self.adroc.observe(frame)
             if ok:
                 self._last_image_s = arrived_s
-                if self._t0 is None:
-                    self._t0 = frame.timestamp_s  # the core's slots start at the first frame
+                if self._ticks.t0_s is None:
+                    self._ticks.anchor(frame.timestamp_s)  # the core's slots start there too
                 self._newest_s = max(self._newest_s, frame.timestamp_s)
             return ok
 
@@ -168,17 +168,15 @@ class CoreDriver:
             if not self.running:
                 return []
             horizon = min(now_s, self._newest_s)
-            if self._t0 is None or horizon < self._t0:
+            t0 = self._ticks.t0_s
+            if t0 is None or horizon < t0:
                 return []
             adroc = self.adroc
-            period = 1.0 / self.config.controller.rate_hz
             ticks: list[Tick] = []
-            while True:
-                tick_s = self._t0 + self._k * period  # the core's own formula for its slots
-                if tick_s > horizon:
-                    break
+            while self._ticks.reached(horizon):  # the core's own schedule type and slots
+                tick_s = self._ticks.advance()
                 ticks.append(Tick(tick_s, adroc.step(tick_s)))
-                self._k += 1
+                horizon = max(horizon, tick_s)  # a slot reached within the tolerance
             adroc.step(horizon)
             return ticks
 

@@ -27,7 +27,7 @@ from adroc.core.adroc import Adroc
 from adroc.errors import AdrocError, ConfigError
 from adroc.perception.base import Image
 from adroc.replay.pipeline import FrameResult, Pipeline
-from adroc.types import Command, PerceptionFrame
+from adroc.types import DRP, Command, PerceptionFrame
 
 require("rclpy", "ros2", "ROS 2 (rclpy)")
 
@@ -242,16 +242,17 @@ class AdrocNode(Node):
             if self._frame_hook is not None:
                 self._frame_hook(stamp_s, image, result, frame, ticks, state)
             command = self.driver.adroc.command if self.driver.running else Command.zero()
+            drp = self.driver.adroc.last_drp  # the DRP the node's core uses, as published
         if self.debug_pub.get_subscription_count() > 0:
-            self._publish_debug(stamp_s, image, result, command)
+            self._publish_debug(stamp_s, image, result, command, drp)
 
     def _publish_debug(self, stamp_s: float, image: Image, result: FrameResult,
-                       command: Command) -> None:  # fmt: skip
+                       command: Command, drp: DRP | None) -> None:  # fmt: skip
         from adroc.perception.images import rgb_to_bgr
         from adroc.viz.video import draw_overlay
 
         core = self.driver.adroc
-        out = draw_overlay(rgb_to_bgr(image), drp=result.drp, box=result.last_box,
+        out = draw_overlay(rgb_to_bgr(image), drp=drp, box=result.last_box,
                            shoulders=result.last_shoulders, state=core.state, command=command,
                            timestamp_s=stamp_s)  # fmt: skip
         msg = ImageMsg()
