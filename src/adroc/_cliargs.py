@@ -62,3 +62,25 @@ def out_path(text: str) -> Path:
     if "\0" in text:
         raise argparse.ArgumentTypeError("must not contain a NUL character")
     return Path(text)
+
+
+def backend_name(kind: str) -> Callable[[str], str]:
+    """An argparse type: a backend registered in :mod:`adroc.perception.registry`, or 'none'.
+
+    ``kind`` is 'detector' or 'pose'.  The registry is read when the flag is parsed
+    (the registry is the one list of names), not when the parser is built, so
+    ``adroc --help`` imports no perception code.
+    """
+
+    def parse(text: str) -> str:
+        from adroc.perception.registry import DETECTORS, POSE_ESTIMATORS
+
+        names = [*(DETECTORS if kind == "detector" else POSE_ESTIMATORS).names(), "none"]
+        if text not in names:
+            raise argparse.ArgumentTypeError(
+                f"unknown {kind} backend {short_repr(text)}; registered: {', '.join(names)}"
+            )
+        return text
+
+    parse.__name__ = f"{kind} backend"
+    return parse

@@ -31,6 +31,7 @@ from typing import Any
 
 from adroc.bridges.mavlink_link import (
     ARDUSUB_MODES,
+    GCS_FAILSAFE_ACTIONS,
     MAV_CMD_COMPONENT_ARM_DISARM,
     MAV_CMD_DO_SET_MODE,
     MAV_MODE_FLAG_CUSTOM_MODE_ENABLED,
@@ -76,7 +77,7 @@ class SimVehicleOptions:
             raise InputError(f"--stream-rate must be in 10..50 Hz, got {self.stream_rate_hz!r}")
         if self.actuation not in ("ideal", "ardusub"):
             raise InputError(f"--actuation must be ideal or ardusub, got {self.actuation!r}")
-        if self.gcs_failsafe not in ("disabled", "warn", "disarm"):
+        if self.gcs_failsafe not in GCS_FAILSAFE_ACTIONS:
             raise InputError(f"--gcs-failsafe must be disabled, warn or disarm, got "
                              f"{self.gcs_failsafe!r}")  # fmt: skip
         for ch in self.rc_reversed:

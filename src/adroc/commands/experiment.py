@@ -6,10 +6,14 @@ import argparse
 import json
 import sys
 from pathlib import Path
-from typing import Any
+from typing import Any, get_args
 
 from adroc._cli_help import DefaultsHelpFormatter
 from adroc._cliargs import int_in_range, out_path
+from adroc.config import DEFAULT_PRESET
+from adroc.experiments.protocol import POOL_REPEATS
+from adroc.sim.actuation import ActuationModel
+from adroc.sim.scenario import Scenario
 
 
 def register(sub: Any) -> None:
@@ -26,17 +30,19 @@ def register(sub: Any) -> None:
         formatter_class=DefaultsHelpFormatter,
     )
     p.add_argument("name", choices=["pool", "limits"], help="which experiment")
-    p.add_argument("--preset", default="paper", help="ADROC preset (paper, released-code, ...)")
+    p.add_argument("--preset", default=DEFAULT_PRESET,
+                   help="ADROC preset (paper, released-code, ...)")
     p.add_argument("--config", type=Path, default=None, help="ADROC configuration file")
     p.add_argument("--out", type=out_path, required=True, help="output folder")
     p.add_argument("--seed", type=int_in_range(0, 2**63 - 1), default=0,
                    help="experiment seed (default 0)")
     p.add_argument("--workers", type=int_in_range(1, 1024), default=None,
                    help="worker processes (default: cores)")
-    p.add_argument("--repeats", type=int_in_range(1, 1000), default=2,
+    p.add_argument("--repeats", type=int_in_range(1, 1000), default=POOL_REPEATS,
                    help="trials per condition (paper: 2)")
-    p.add_argument("--vehicle", default="loco", help="vehicle profile (loco, bluerov2, path)")
-    p.add_argument("--actuation", choices=["ideal", "ardusub"], default=None,
+    p.add_argument("--vehicle", default=Scenario().vehicle,
+                   help="vehicle profile (loco, bluerov2, path)")
+    p.add_argument("--actuation", choices=get_args(ActuationModel), default=None,
                    help="command to thrust: the linear map, or ArduSub's chain "
                    "(default: the profile's actuation.model, ideal)")
     p.add_argument("--scheduler", default=None,

@@ -5,7 +5,17 @@ from __future__ import annotations
 import argparse
 import json
 import logging
-from typing import Any
+from typing import Any, get_args
+
+from adroc._cliargs import backend_name
+from adroc.config.vehicle_link import (
+    ChannelMapName,
+    FlightMode,
+    PilotOutput,
+    PitchAxis,
+    VehicleLinkConfig,
+)
+from adroc.sim.scenario import Scenario
 
 _LINK_FLAGS = (("connection", "connection"), ("mode", "mode"), ("rate", "rate_hz"),
                ("output", "output"), ("channel_map", "channel_map"),
@@ -28,33 +38,40 @@ def register(sub: Any) -> None:
     )
     p.add_argument("--connection", help="udpin:HOST:PORT, udpout:HOST:PORT, tcp:HOST:PORT or "
                    "a serial device /dev/ttyACM0[,BAUD] (default: vehicle_link.connection)")
-    p.add_argument("--mode", choices=["stabilize", "manual", "acro", "alt_hold", "poshold"],
-                   help="ArduSub flight mode (default stabilize)")
+    link = VehicleLinkConfig()  # what the flags default to (unless a configuration says)
+    p.add_argument("--mode", choices=get_args(FlightMode),
+                   help=f"ArduSub flight mode (default vehicle_link.mode, {link.mode})")
     p.add_argument("--arm", action="store_true", help="arm at start, disarm before exiting")
-    p.add_argument("--rate", type=float, help="command rate [Hz], at least 10 (default 10)")
-    p.add_argument("--output", choices=["manual-control", "rc-override"],
-                   help="pilot input message (default manual-control)")
-    p.add_argument("--channel-map", choices=["ardusub", "loco"],
-                   help="RC channels for --output rc-override (default ardusub)")
-    p.add_argument("--pitch-axis", choices=["pitch", "heave"],
-                   help="vehicle axis ADROC's pitch drives (default heave)")
+    p.add_argument("--rate", type=float, help="command rate [Hz], at least 10 (default "
+                   f"vehicle_link.rate_hz, {link.rate_hz:g})")
+    p.add_argument("--output", choices=get_args(PilotOutput),
+                   help=f"pilot input message (default vehicle_link.output, {link.output})")
+    p.add_argument("--channel-map", choices=get_args(ChannelMapName),
+                   help="RC channels for --output rc-override (default "
+                   f"vehicle_link.channel_map, {link.channel_map})")
+    p.add_argument("--pitch-axis", choices=get_args(PitchAxis),
+                   help="vehicle axis ADROC's pitch drives (default vehicle_link.pitch_axis, "
+                   f"{link.pitch_axis})")
     src = p.add_argument_group("input (one of)")
     src.add_argument("--video", metavar="FILE|DIR|INDEX",
                      help="video file, image folder or camera index through real perception")
     src.add_argument("--perception", choices=["sim"],
                      help="'sim': a camera simulated from the vehicle's reported pose")
-    for flag, kind in (("--detector", ["darknet", "onnx", "none"]),
-                       ("--pose", ["mediapipe", "onnx", "none"])):
-        p.add_argument(flag, choices=kind, default=None, help="as in adroc video")
+    for flag, kind in (("--detector", "detector"), ("--pose", "pose")):
+        p.add_argument(flag, type=backend_name(kind), default=None, metavar="NAME",
+                       help="as in adroc video")
     for flag in ("--cfg", "--weights", "--names", "--model", "--detector-model", "--pose-model"):
         p.add_argument(flag, default=None, help="as in adroc video")
     p.add_argument("--fps", type=float, default=None, help="frame rate of an image folder")
     sim = p.add_argument_group("--perception sim scenario (as adroc simulate)")
-    sim.add_argument("--distance", type=float, default=6.0, help="initial distance [m]")
-    sim.add_argument("--angle", type=float, default=0.0, help="initial heading offset [deg]")
-    sim.add_argument("--pool", default="clear", help="water profile (clear, cloudy, or a path)")
-    sim.add_argument("--shoulder-width", type=float, default=0.40, help="diver shoulders [m]")
-    sim.add_argument("--vehicle", default="loco", help="vehicle profile (its camera mount)")
+    s = Scenario()
+    sim.add_argument("--distance", type=float, default=s.distance_m, help="initial distance [m]")
+    sim.add_argument("--angle", type=float, default=s.angle_deg,
+                     help="initial heading offset [deg]")
+    sim.add_argument("--pool", default=s.pool, help="water profile (clear, cloudy, or a path)")
+    sim.add_argument("--shoulder-width", type=float, default=s.shoulder_width_m,
+                     help="diver shoulders [m]")
+    sim.add_argument("--vehicle", default=s.vehicle, help="vehicle profile (its camera mount)")
     sim.add_argument("--seed", type=int, default=0, help="random seed")
     p.add_argument("--speed", type=float, default=1.0,
                    help="the vehicle's clock runs this many times real time (a simulated "

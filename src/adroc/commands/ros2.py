@@ -10,7 +10,9 @@ With ``--mavlink URL`` the node's command is also flown on an ArduSub vehicle
 from __future__ import annotations
 
 import argparse
-from typing import Any
+from typing import Any, get_args
+
+from adroc.config.vehicle_link import FlightMode, PilotOutput, VehicleLinkConfig
 
 
 def register(sub: Any) -> None:
@@ -42,14 +44,18 @@ def register(sub: Any) -> None:
                       help="fly cmd_vel's command on an ArduSub vehicle over MAVLink, with the "
                       "failsafes of adroc mavlink: udpin:HOST:PORT, udpout:HOST:PORT, "
                       "tcp:HOST:PORT or /dev/ttyACM0[,BAUD] (needs the robot extra)")
-    link.add_argument("--mode", choices=["stabilize", "manual", "acro", "alt_hold", "poshold"],
-                      help="with --mavlink: ArduSub flight mode (default stabilize)")
+    defaults = VehicleLinkConfig()  # what the flags default to (unless a configuration says)
+    link.add_argument("--mode", choices=get_args(FlightMode),
+                      help="with --mavlink: ArduSub flight mode (default vehicle_link.mode, "
+                      f"{defaults.mode})")
     link.add_argument("--arm", action="store_true",
                       help="with --mavlink: arm at start, disarm before exiting")
-    link.add_argument("--output", choices=["manual-control", "rc-override"],
-                      help="with --mavlink: pilot input message (default manual-control)")
+    link.add_argument("--output", choices=get_args(PilotOutput),
+                      help="with --mavlink: pilot input message (default vehicle_link.output, "
+                      f"{defaults.output})")
     link.add_argument("--rate", type=float, default=None,
-                      help="with --mavlink: pilot input rate [Hz], at least 10 (default 10)")
+                      help="with --mavlink: pilot input rate [Hz], at least 10 (default "
+                      f"vehicle_link.rate_hz, {defaults.rate_hz:g})")
     p.add_argument("--print-params", action="store_true",
                    help="print the configuration as a ROS 2 params YAML and exit (no ROS needed)")
     p.add_argument("--ros-args", dest="ros_args", nargs=argparse.REMAINDER, default=[],

@@ -7,7 +7,10 @@ import json
 import logging
 import signal
 from types import FrameType
-from typing import Any
+from typing import Any, get_args
+
+from adroc.bridges.mavlink_link import GCS_FAILSAFE_ACTIONS
+from adroc.sim.actuation import ActuationModel
 
 
 def register(sub: Any) -> None:
@@ -26,14 +29,14 @@ def register(sub: Any) -> None:
     )
     p.add_argument("--connection", required=True, help="udpout:HOST:PORT, udpin:, tcp:, serial")
     p.add_argument("--vehicle", default="loco", help="vehicle profile (loco, bluerov2, path)")
-    p.add_argument("--actuation", choices=["ideal", "ardusub"], default="ideal",
+    p.add_argument("--actuation", choices=get_args(ActuationModel), default="ideal",
                    help="pilot input to thrust: the simulator's linear map, or ArduSub's chain")
     p.add_argument("--speed", type=float, default=1.0, help="run N times faster than real time")
     p.add_argument("--stream-rate", type=float, default=20.0,
                    help="ATTITUDE and LOCAL_POSITION_NED rate [Hz], 10..50")
     p.add_argument("--pilot-timeout", type=float, default=3.0,
                    help="pilot input older than this becomes neutral [s] (FS_PILOT_TIMEOUT)")
-    p.add_argument("--gcs-failsafe", choices=["disabled", "warn", "disarm"], default="warn",
+    p.add_argument("--gcs-failsafe", choices=GCS_FAILSAFE_ACTIONS, default="warn",
                    help="action on ground-station heartbeat loss (FS_GCS_ENABLE)")
     p.add_argument("--rc-reversed", type=int, nargs="*", default=[], metavar="CH",
                    help="RC channels read reversed (RCn_REVERSED), e.g. 5 for LoCO's pilot")

@@ -5,11 +5,14 @@ from __future__ import annotations
 import argparse
 import json
 from pathlib import Path
-from typing import Any
+from typing import Any, get_args
 
 from adroc._cli_help import DefaultsHelpFormatter
 from adroc._cliargs import int_in_range, out_path
 from adroc._paths import prepare_out_dir
+from adroc.config import DEFAULT_PRESET
+from adroc.sim.actuation import ActuationModel
+from adroc.sim.scenario import DIVER_MOTIONS, Scenario
 
 
 def register(sub: Any) -> None:
@@ -27,28 +30,32 @@ def register(sub: Any) -> None:
         ),
         formatter_class=DefaultsHelpFormatter,
     )
-    p.add_argument("--distance", type=float, default=6.0,
+    s = Scenario()  # the defaults are the scenario's own
+    p.add_argument("--distance", type=float, default=s.distance_m,
                    help="start separation [m], vehicle centre to diver centre (the protocol's "
                         "3/6/9 m)")
-    p.add_argument("--angle", type=float, default=0.0, help="initial heading offset [deg]")
-    p.add_argument("--pool", default="clear", help="water profile (clear, cloudy, or a path)")
-    p.add_argument("--shoulder-width", type=float, default=0.40, help="diver shoulders [m]")
+    p.add_argument("--angle", type=float, default=s.angle_deg,
+                   help="initial heading offset [deg]")
+    p.add_argument("--pool", default=s.pool, help="water profile (clear, cloudy, or a path)")
+    p.add_argument("--shoulder-width", type=float, default=s.shoulder_width_m,
+                   help="diver shoulders [m]")
     p.add_argument("--scuba", action="store_true", help="diver in scuba gear")
-    p.add_argument("--motion", default="hover", choices=["hover", "static", "swim"],
+    p.add_argument("--motion", default=s.diver_motion, choices=DIVER_MOTIONS,
                    help="diver motion")
-    p.add_argument("--push", type=float, default=0.0,
+    p.add_argument("--push", type=float, default=s.push_deg,
                    help="yaw push during APPROACH [deg, positive to port]")
-    p.add_argument("--current", type=float, nargs=3, default=(0.0, 0.0, 0.0),
+    p.add_argument("--current", type=float, nargs=3, default=s.current_ned_m_s,
                    metavar=("N", "E", "D"), help="ocean current, NED [m/s]")
     p.add_argument("--fail-thruster", type=int, default=None, metavar="INDEX",
                    help="a thruster that fails at --fail-time")
-    p.add_argument("--fail-time", type=float, default=0.0, help="failure time [s]")
-    p.add_argument("--vehicle", default="loco", help="vehicle profile (loco, bluerov2, path)")
-    p.add_argument("--actuation", choices=["ideal", "ardusub"], default=None,
+    p.add_argument("--fail-time", type=float, default=s.thruster_failure_time_s,
+                   help="failure time [s]")
+    p.add_argument("--vehicle", default=s.vehicle, help="vehicle profile (loco, bluerov2, path)")
+    p.add_argument("--actuation", choices=get_args(ActuationModel), default=None,
                    help="command to thrust: the linear map, or ArduSub's chain (default: the "
                    "profile's actuation.model, ideal)")
-    p.add_argument("--time-limit", type=float, default=120.0, help="time limit [s]")
-    p.add_argument("--preset", default="paper", help="ADROC preset")
+    p.add_argument("--time-limit", type=float, default=s.time_limit_s, help="time limit [s]")
+    p.add_argument("--preset", default=DEFAULT_PRESET, help="ADROC preset")
     p.add_argument("--config", type=Path, default=None, help="ADROC configuration file")
     p.add_argument("--seed", type=int_in_range(0, 2**63 - 1), default=0, help="random seed")
     p.add_argument("--out", type=out_path, required=True, help="output folder")

@@ -13,8 +13,9 @@ import dataclasses
 import json
 from typing import Any
 
-from adroc._cliargs import finite_float, int_in_range, out_path
+from adroc._cliargs import backend_name, finite_float, int_in_range, out_path
 from adroc._paths import prepare_out_dir
+from adroc.config.perception import DetectorConfig, PoseConfig
 
 MAX_FPS = 1000.0
 """Largest --fps accepted: :data:`adroc.perception.sources.MAX_FPS` (not imported here, to keep
@@ -33,23 +34,29 @@ def register(sub: Any) -> None:
     )
     p.add_argument("input", help="video file, folder of images, or camera index (e.g. 0)")
     p.add_argument("--out", required=True, type=out_path, help="output directory")
-    p.add_argument("--detector", choices=["darknet", "onnx", "none"], default=None,
-                   help="detector backend (default: the configuration's perception.detector, "
+    p.add_argument("--detector", type=backend_name("detector"), default=None, metavar="NAME",
+                   help="a registered detector backend, or none (default: the configuration's "
+                   "perception.detector, "
                    "none in the presets)")
     p.add_argument("--cfg", help="Darknet .cfg (with --detector darknet)")
     p.add_argument("--weights", help="Darknet .weights (with --detector darknet)")
     p.add_argument("--names", help="class names file, one per line (Darknet .names)")
     p.add_argument("--model", help="ONNX model of the one backend that is 'onnx'")
     p.add_argument("--detector-model", help="ONNX detector model (unambiguous form)")
-    p.add_argument("--pose", choices=["mediapipe", "onnx", "none"], default=None,
-                   help="pose backend (default: mediapipe)")
+    p.add_argument("--pose", type=backend_name("pose"), default=None, metavar="NAME",
+                   help="a registered pose backend, or none (default: the configuration's "
+                   f"perception.pose, {PoseConfig().backend} in the presets)")
     p.add_argument("--pose-model", help="ONNX pose model (unambiguous form)")
     p.add_argument("--class-filter", default=None,
-                   help="keep detector classes whose name contains this "
-                   "(default 'diver'; '' keeps all)")
+                   help="keep detector classes whose name contains this (default "
+                   f"perception.detector.class_filter, {DetectorConfig().class_filter!r}; "
+                   "'' keeps all)")
     p.add_argument("--confidence", type=float, default=None, help="detector score threshold")
-    p.add_argument("--detector-rate-hz", type=float, default=None, help="default 15 (paper)")
-    p.add_argument("--pose-rate-hz", type=float, default=None, help="default 10 (paper)")
+    p.add_argument("--detector-rate-hz", type=float, default=None,
+                   help="default perception.detector.rate_hz "
+                   f"({DetectorConfig().rate_hz:g}, paper)")
+    p.add_argument("--pose-rate-hz", type=float, default=None,
+                   help=f"default perception.pose.rate_hz ({PoseConfig().rate_hz:g}, paper)")
     p.add_argument("--crop-to-box", action="store_true", help="run pose on the detector's box")
     p.add_argument("--threads", type=int, default=None, help="CPU threads per backend")
     p.add_argument("--parallel", action="store_true",

@@ -26,6 +26,7 @@ from adroc.config.sections import SearchConfig as SearchConfig
 from adroc.config.sections import StabilityConfig as StabilityConfig
 from adroc.config.sections import StateMachineConfig as StateMachineConfig
 from adroc.config.sections import WatchdogConfig as WatchdogConfig
+from adroc.config.tree import DEFAULT_PRESET as DEFAULT_PRESET
 from adroc.config.tree import config_from_dict as config_from_dict
 from adroc.config.tree import config_to_dict as config_to_dict
 from adroc.config.tree import load_config as load_config

@@ -23,6 +23,8 @@ from adroc.config.files import DataFiles, deep_merge
 from adroc.config.sections import AdrocConfig
 from adroc.errors import ConfigError
 
+DEFAULT_PRESET = "paper"
+"""The preset a command line uses when it names none (the tree's defaults are this preset)."""
 PRESETS = DataFiles(what="configuration file", kind="preset", package="adroc", folder="presets")
 """The configuration files: bundled presets by name, the user's by path."""
 
@@ -168,4 +170,4 @@ def resolve_config(preset: str | None = None, config_path: str | Path | None = N
     """The configuration a command line asks for: a file, else a preset, else ``paper``."""
     if config_path is not None:
         return load_config(config_path)
-    return load_preset(preset or "paper")
+    return load_preset(preset or DEFAULT_PRESET)

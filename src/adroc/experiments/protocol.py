@@ -17,8 +17,6 @@ from __future__ import annotations
 import zlib
 from dataclasses import dataclass
 
-import numpy as np
-
 
 @dataclass(frozen=True, slots=True)
 class Diver:
@@ -35,6 +33,8 @@ def pool_divers() -> tuple[Diver, ...]:
     The paper gives only the range.  Interleaving puts narrow, middle and wide
     divers in both pools, so pool and width are not confounded.
     """
+    import numpy as np  # here, not at import: `adroc --help` reads POOL_REPEATS without numpy
+
     widths = np.linspace(0.33, 0.48, 9)
     return tuple(
         Diver(f"D{i + 1}", round(float(w), 4), "cloudy" if i % 3 == 1 else "clear")
@@ -71,12 +71,18 @@ class TrialSpec:
 
     def seed(self, experiment_seed: int) -> int:
         """The trial's seed: from the experiment seed and the trial key only."""
+        import numpy as np
+
         crc = zlib.crc32(self.key.encode())
         ss = np.random.SeedSequence(entropy=experiment_seed, spawn_key=(crc,))
         return int(ss.generate_state(1, dtype=np.uint32)[0])
 
 
-def pool_protocol(repeats: int = 2) -> list[TrialSpec]:
+POOL_REPEATS = 2
+"""Trials per condition in the paper's pool protocol (§V-B: two per condition)."""
+
+
+def pool_protocol(repeats: int = POOL_REPEATS) -> list[TrialSpec]:
     """The 162-trial pool protocol (with ``repeats`` trials per condition, 2 in the paper)."""
     if repeats < 1:
         raise ValueError(f"repeats must be >= 1, got {repeats!r}")
