@@ -101,3 +101,19 @@ def test_a_file_without_preset_starts_from_the_defaults_which_are_the_paper(tmp_
     assert load_config(path) == load_preset("paper")
     assert AdrocConfig(name="paper", description=load_preset("paper").description) == load_config(
         path)
+
+
+def test_the_simulators_profiles_inherit_through_the_same_key(tmp_path):
+    from adroc.sim.vehicle import load_vehicle_profile
+    from adroc.sim.water import load_water_profile
+
+    heavy = tmp_path / "heavy.toml"
+    heavy.write_text('preset = "loco"\nname = "heavy-loco"\nmass_kg = 15.0\n')
+    loco, p = load_vehicle_profile("loco"), load_vehicle_profile(heavy)
+    assert (p.name, p.mass_kg) == ("heavy-loco", 15.0)
+    assert p.quadratic_damping == loco.quadratic_damping and p.thrusters == loco.thrusters
+    murky = tmp_path / "murky.toml"
+    murky.write_text('preset = "clear"\nname = "murky"\nbeam_attenuation_per_m = 0.9\n')
+    w = load_water_profile(murky)
+    assert (w.name, w.beam_attenuation_per_m) == ("murky", 0.9)
+    assert w.detector == load_water_profile("clear").detector

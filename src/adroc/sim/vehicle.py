@@ -22,8 +22,9 @@ from typing import Any
 
 import numpy as np
 
-from adroc._loading import parse_table, read_table
+from adroc._loading import parse_table
 from adroc._validate import check_finite, check_in_range, check_non_negative, check_positive
+from adroc.config.files import DataFiles
 from adroc.errors import ConfigError, DependencyNotInstalled, InputError
 from adroc.sim import dynamics
 from adroc.sim import vehicle_kernel as VK
@@ -181,6 +182,10 @@ def vehicle_profile_from_dict(data: Mapping[str, Any]) -> VehicleProfile:
     return VehicleProfile(thrusters=tuple(thrusters), **fields)
 
 
+_FILES = DataFiles(what="vehicle profile", kind="vehicle profile", package="adroc.sim",
+                   folder="profiles", exclude_prefixes=("water_",), suffixes=(".toml",))
+
+
 def profile_names() -> list[str]:
     """Names of the packaged vehicle profiles (the folder also holds ``water_*`` profiles)."""
     return list(_packaged_names())
@@ -200,9 +205,7 @@ def load_vehicle_profile(name_or_path: str | Path) -> VehicleProfile:
     """Load a packaged profile by name (``"loco"``, ``"bluerov2"``) or a TOML file by path."""
     text = str(name_or_path)
     if isinstance(name_or_path, Path) or text.endswith(".toml") or "/" in text or "\\" in text:
-        return vehicle_profile_from_dict(
-            read_table(name_or_path, what="vehicle profile", suffixes=(".toml",))
-        )
+        return vehicle_profile_from_dict(_FILES.load(Path(name_or_path)))  # `preset =` too
     if text not in _packaged_names():
         raise ConfigError(
             f"unknown vehicle profile {text!r}; available: {', '.join(profile_names())}"

@@ -7,8 +7,9 @@ simulated detector and pose estimator lives in the same profile, so a pool is
 one data file.  The bundled profiles are ``adroc/sim/profiles/water_<name>.toml``
 and each value there states its source or says that it is an assumption.
 
-A user profile is a TOML file with the same keys.  ``base = "clear"`` at its
-top level starts from a bundled profile and overrides only the keys it names.
+A user profile is a TOML file with the same keys.  ``preset = "clear"`` at its
+top level starts from a bundled profile (or another file) and overrides only the keys
+it names (:class:`adroc.config.files.DataFiles`; the older ``base =`` still works).
 Pixel figures are for an image ``reference_image_width_px`` wide and scale
 with the camera's width (the networks resize their input to a fixed size).
 """
@@ -24,8 +25,9 @@ from importlib import resources
 from pathlib import Path
 from typing import Any, TypeVar
 
-from adroc._loading import deep_merge, parse_table, read_table
+from adroc._loading import parse_table
 from adroc._validate import check_finite, check_in_range, check_non_negative, check_positive
+from adroc.config.files import DataFiles
 from adroc.errors import ConfigError
 
 
@@ -273,6 +275,10 @@ def _build(cls: type[_T], data: Mapping[str, Any], where: str) -> _T:
     return cls(**kwargs)
 
 
+_FILES = DataFiles(what="water profile", kind="water profile", package="adroc",
+                   folder="sim/profiles", prefix="water_", suffixes=(".toml",), legacy_key="base")
+
+
 def water_profile_from_dict(data: Mapping[str, Any]) -> WaterProfile:
     """Build and validate a :class:`WaterProfile` from plain data (no ``base`` key)."""
     return _build(WaterProfile, data, "")
@@ -325,12 +331,7 @@ def load_water_profile(name_or_path: str | Path) -> WaterProfile:
             f"water profile {str(name_or_path)!r} is neither a bundled name "
             f"({', '.join(water_profile_names())}) nor a .toml file"
         )
-    data = read_table(path, what="water profile", suffixes=(".toml",))
-    base = data.pop("base", None)
-    if base is not None:
-        if not isinstance(base, str):
-            raise ConfigError(f"base must be a bundled profile name, got {base!r}")
-        data = deep_merge(_bundled(base), data)
+    data = _FILES.load(path)  # the one builder: `preset =` (and the old `base =`)
     try:
         return water_profile_from_dict(data)
     except ConfigError as exc:
