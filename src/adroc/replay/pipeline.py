@@ -18,7 +18,7 @@ import time
 from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass
 
-from adroc.config import AdrocConfig
+from adroc.config import AdrocConfig, DetectorConfig, PoseConfig
 from adroc.core.adroc import Adroc
 from adroc.core.drp import DRPEstimator, is_fresh, select_diver_box
 from adroc.core.schedule import RateSchedule
@@ -57,7 +57,8 @@ class Pipeline:
     detector, pose
         Backends after ``setup()``; either may be None, not both.
     detector_rate_hz, pose_rate_hz
-        How often each runs, in video time.
+        How often each runs, in video time [Hz] (default: ``config.perception``'s
+        ``detector.rate_hz`` and ``pose.rate_hz``, or those sections' defaults).
     replay
         Report the runner's state and command for each frame, not only its DRP.
     parallel
@@ -73,8 +74,8 @@ class Pipeline:
         detector: Detector | None,
         pose: PoseEstimator | None,
         *,
-        detector_rate_hz: float = 15.0,
-        pose_rate_hz: float = 10.0,
+        detector_rate_hz: float | None = None,
+        pose_rate_hz: float | None = None,
         replay: bool = False,
         parallel: bool = False,
     ) -> None:
@@ -83,6 +84,11 @@ class Pipeline:
         self.config = config
         self.detector = detector
         self.pose = pose
+        sections = config.perception
+        if detector_rate_hz is None:
+            detector_rate_hz = (sections.detector or DetectorConfig()).rate_hz
+        if pose_rate_hz is None:
+            pose_rate_hz = (sections.pose or PoseConfig()).rate_hz
         self._det_schedule = RateSchedule(detector_rate_hz)
         self._pose_schedule = RateSchedule(pose_rate_hz)
         self.adroc = Adroc(config)
