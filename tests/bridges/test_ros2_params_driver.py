@@ -15,7 +15,6 @@ from adroc.bridges.ros2.params import (
 )
 from adroc.config import config_to_dict, load_preset, preset_names
 from adroc.core.adroc import Adroc
-from adroc.core.schedule import SLOT_TOLERANCE_S
 from adroc.errors import ConfigError
 from adroc.types import Command, Keypoint, PerceptionFrame, Shoulders
 
@@ -83,7 +82,7 @@ def test_driver_runs_ticks_only_up_to_the_newest_frame_and_matches_the_core_alon
         driver.observe(_frame(t), t)
         reference.observe(_frame(t))
         ticks += driver.advance(now_s=t + 5.0)  # the clock ahead: the frames gate the core
-        assert all(tick.time_s <= t + SLOT_TOLERANCE_S for tick in ticks)  # the one slot rule
+        assert all(tick.time_s <= t for tick in ticks)
     period = 1.0 / config.controller.rate_hz
     assert [k.time_s for k in ticks] == [k * period for k in range(len(ticks))]
     for tick in ticks:

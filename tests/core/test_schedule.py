@@ -25,16 +25,20 @@ def test_after_a_clock_fault_the_first_slot_is_one_period_after_the_anchor():
     assert s.due_s == 7.0 + 0.05 and not s.reached(7.04) and s.reached(7.05)
 
 
-def test_a_sample_just_short_of_a_slot_by_rounding_reaches_it():
-    s = RateSchedule(15.0)
+def test_a_stamp_just_short_of_a_slot_reaches_it_only_with_the_stamp_tolerance():
+    s = RateSchedule(15.0, tolerance_s=SLOT_TOLERANCE_S)
     s.anchor(0.0)
     s.advance()
     slot = s.due_s  # 1/15
     assert s.reached(slot - SLOT_TOLERANCE_S / 2) and not s.reached(slot - 2 * SLOT_TOLERANCE_S)
+    exact = RateSchedule(15.0)  # the runner's: due exactly at the slot's time
+    exact.anchor(0.0)
+    exact.advance()
+    assert exact.reached(slot) and not exact.reached(slot - 1e-15)
 
 
 def test_take_runs_at_most_once_per_sample_and_skips_the_missed_slots():
-    s = RateSchedule(10.0)
+    s = RateSchedule(10.0, tolerance_s=SLOT_TOLERANCE_S)
     frames = [k / 30.0 for k in range(31)]  # a 30 fps video, one second
     taken = [t for t in frames if s.take(t)]
     assert taken == pytest.approx([k / 10.0 for k in range(11)])  # every third frame
@@ -52,4 +56,4 @@ def test_no_module_keeps_a_rate_schedule_of_its_own():
         assert not [c for c in classes if "schedule" in c.lower()], rel
         names = {n.id for n in ast.walk(tree) if isinstance(n, ast.Name)}
         assert "RateSchedule" in names, rel
-        assert "1e-9" not in (SRC / rel).read_text(encoding="utf-8"), rel
+        assert "1e-9" not in (SRC / rel).read_text(encoding="utf-8"), rel  # one tolerance

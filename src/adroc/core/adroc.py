@@ -31,7 +31,7 @@ from adroc.core.controller import ApproachController
 from adroc.core.drp import DRPEstimator, as_time
 from adroc.core.filters import DRPFilter, PassThrough
 from adroc.core.pilot import PilotRelay
-from adroc.core.schedule import SLOT_TOLERANCE_S, RateSchedule
+from adroc.core.schedule import RateSchedule
 from adroc.core.state_machine import StateMachine
 from adroc.types import DRP, Command, PerceptionFrame, RejectionCounter, State
 
@@ -65,6 +65,7 @@ class Adroc:
             self.pilot = PilotRelay()
             rates.append(config.pilot.rate_hz)
         # DRP, state machine, controller[, pilot]: at equal times they run in this order.
+        # Exact slots (tolerance 0): callers step to slot times made by the same formula.
         self._schedules = tuple(RateSchedule(rate) for rate in rates)
         self._started = False
         self._next_due = -math.inf
@@ -173,7 +174,7 @@ class Adroc:
         elif now - self._now > self._max_jump_s:
             return self._clock_fault(now, "clock_jump_forwards")
         self._now = now
-        if now < self._next_due - SLOT_TOLERANCE_S:
+        if now < self._next_due:
             return self._command
         schedules = self._schedules
         drp, sm, ctl = schedules[0], schedules[1], schedules[2]

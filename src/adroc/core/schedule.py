@@ -6,9 +6,15 @@ the runner's DRP estimator, state machine, controller and pilot relay
 estimator (:mod:`adroc.replay.pipeline`) and the ROS 2 node's controller ticks.
 A slot's time is always computed as ``t0 + k * period`` (never by adding
 periods up), so two schedules with one ``t0`` and one rate agree exactly on
-every slot, and a time reaches a slot when it is at least the slot's time less
-:data:`SLOT_TOLERANCE_S` (so that a frame stamped at exactly ``k / rate``, in
-decimal, is not missed to rounding).
+every slot.  A time reaches a slot when it is at least the slot's time less the
+schedule's ``tolerance_s``:
+
+* 0 (the default) where the caller steps to times computed by that same formula
+  (the runner, driven by the simulator or the ROS 2 node at slot times): a slot is
+  due exactly at its time, the rule the published results were made with;
+* :data:`SLOT_TOLERANCE_S` where the times are sample stamps from outside (a
+  video's frames, stamped ``i / fps`` in decimal), so that a frame at exactly
+  ``k / rate`` is not missed to rounding.
 """
 
 from __future__ import annotations
@@ -16,7 +22,8 @@ from __future__ import annotations
 import math
 
 SLOT_TOLERANCE_S = 1e-9
-"""A time this much before a slot has reached it [s] (far below any rate's period)."""
+"""For schedules driven by sample stamps: a stamp this much before a slot has reached it [s]
+(far below any rate's period; the simulated perception's slots use the same figure)."""
 
 
 class RateSchedule:
@@ -30,11 +37,13 @@ class RateSchedule:
       whether the sample reached a slot and then skips every slot up to the sample.
     """
 
-    __slots__ = ("period_s", "t0_s", "k", "due_s")
+    __slots__ = ("period_s", "tolerance_s", "t0_s", "k", "due_s")
 
-    def __init__(self, rate_hz: float) -> None:
+    def __init__(self, rate_hz: float, *, tolerance_s: float = 0.0) -> None:
         self.period_s = 1.0 / rate_hz
         """Time between slots [s]."""
+        self.tolerance_s = tolerance_s
+        """A time this much before a slot has reached it [s] (see the module docstring)."""
         self.t0_s: float | None = None
         """Slot 0's time [s] (None until anchored)."""
         self.k = 0
@@ -50,7 +59,7 @@ class RateSchedule:
 
     def reached(self, t: float) -> bool:
         """Whether time ``t`` [s] has reached the next slot (never before anchoring)."""
-        return t >= self.due_s - SLOT_TOLERANCE_S
+        return t >= self.due_s - self.tolerance_s
 
     def advance(self) -> float:
         """Consume the next slot; return its time [s] (call only when anchored)."""
@@ -75,7 +84,7 @@ class RateSchedule:
             return False
         t0 = self.t0_s
         assert t0 is not None
-        self.k = math.floor((t + SLOT_TOLERANCE_S - t0) / self.period_s) + 1
+        self.k = math.floor((t + self.tolerance_s - t0) / self.period_s) + 1
         self.due_s = self.slot_s(self.k)
         return True
 

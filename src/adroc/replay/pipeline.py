@@ -21,7 +21,7 @@ from dataclasses import dataclass
 from adroc.config import AdrocConfig, DetectorConfig, PoseConfig
 from adroc.core.adroc import Adroc
 from adroc.core.drp import DRPEstimator, is_fresh, select_diver_box
-from adroc.core.schedule import RateSchedule
+from adroc.core.schedule import SLOT_TOLERANCE_S, RateSchedule
 from adroc.perception.base import Detector, Image, PoseEstimator
 from adroc.types import DRP, BoundingBox, Command, PerceptionFrame, Shoulders, State
 
@@ -89,8 +89,9 @@ class Pipeline:
             detector_rate_hz = (sections.detector or DetectorConfig()).rate_hz
         if pose_rate_hz is None:
             pose_rate_hz = (sections.pose or PoseConfig()).rate_hz
-        self._det_schedule = RateSchedule(detector_rate_hz)
-        self._pose_schedule = RateSchedule(pose_rate_hz)
+        # Frames carry decimal stamps (i / fps): a slot is reached to within the tolerance.
+        self._det_schedule = RateSchedule(detector_rate_hz, tolerance_s=SLOT_TOLERANCE_S)
+        self._pose_schedule = RateSchedule(pose_rate_hz, tolerance_s=SLOT_TOLERANCE_S)
         self.adroc = Adroc(config)
         """The runner the frames go into; its DRP is the one reported."""
         self.replay = replay

@@ -176,7 +176,6 @@ class CoreDriver:
             while self._ticks.reached(horizon):  # the core's own schedule type and slots
                 tick_s = self._ticks.advance()
                 ticks.append(Tick(tick_s, adroc.step(tick_s)))
-                horizon = max(horizon, tick_s)  # a slot reached within the tolerance
             adroc.step(horizon)
             return ticks
 
