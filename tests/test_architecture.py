@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 
 SRC = Path(__file__).resolve().parents[1] / "src" / "adroc"
-BASE = {"adroc.types", "adroc.config", "adroc.errors", "adroc._validate", "adroc._loading",
+BASE = {"adroc.types", "adroc.config", "adroc.errors", "adroc._validate",
         "adroc._optional", "adroc._paths"}
 
 # room -> adroc modules (prefixes) it may import, beyond itself

@@ -22,9 +22,8 @@ from typing import Any
 
 import numpy as np
 
-from adroc._loading import parse_table
 from adroc._validate import check_finite, check_in_range, check_non_negative, check_positive
-from adroc.config.files import DataFiles
+from adroc.config.files import DataFiles, parse_table
 from adroc.errors import ConfigError, DependencyNotInstalled, InputError
 from adroc.sim import dynamics
 from adroc.sim import vehicle_kernel as VK

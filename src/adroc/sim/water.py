@@ -25,9 +25,8 @@ from importlib import resources
 from pathlib import Path
 from typing import Any, TypeVar
 
-from adroc._loading import parse_table
 from adroc._validate import check_finite, check_in_range, check_non_negative, check_positive
-from adroc.config.files import DataFiles
+from adroc.config.files import DataFiles, parse_table
 from adroc.errors import ConfigError
 
 
