@@ -23,8 +23,8 @@ from adroc.bridges.pilot import ManualControl
 from adroc.errors import AdrocError, InputError
 
 GCS_FAILSAFE_ACTIONS = ("disabled", "warn", "disarm")
-"""ArduSub's actions on a lost ground-station heartbeat (FS_GCS_ENABLE) that the simulated
-vehicle applies."""
+"""ArduSub's actions on a lost ground-station heartbeat (``FS_GCS_ENABLE`` 0, 1, 2) that the
+simulated vehicle applies (docs/sources.md#vehicle-link)."""
 ARDUSUB_MODES = {"stabilize": 0, "acro": 1, "alt_hold": 2, "poshold": 16, "manual": 19}
 """ArduSub's custom mode numbers (``ArduSub/defines.h``, control_mode_t)."""
 MAV_CMD_DO_SET_MODE = 176

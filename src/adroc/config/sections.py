@@ -3,8 +3,9 @@
 Every section checks all its fields in ``__post_init__``, however it is built
 (from a file through :mod:`adroc.config.tree`, or in Python), so an invalid
 section cannot exist.  The defaults are the ``paper`` preset's values:
-``AdrocConfig()`` is that preset (``adroc/presets/paper.toml`` states and
-annotates them; a test keeps the two equal).
+``AdrocConfig()`` is that preset but for its ``name`` and ``description``
+(``adroc/presets/paper.toml`` states and annotates the values; a test keeps the
+two equal field by field).
 """
 
 from __future__ import annotations
