@@ -100,3 +100,16 @@ def test_the_loader_still_names_the_key_path():
         config_from_dict({"controller": {"pitch": {"sign": 2}}})
     with pytest.raises(ConfigError, match=r"^drp\.timeout_inclusive must be true or false"):
         config_from_dict({"drp": {"timeout_inclusive": "no"}})
+
+
+def test_a_detector_filter_that_drops_the_diver_label_is_refused():
+    # class_filter and drp.diver_label are two settings of one fact: they may not disagree.
+    with pytest.raises(ConfigError, match=r"class_filter 'person' drops the boxes the DRP looks "
+                                          r"for \(drp\.diver_label 'diver'\)"):
+        config_from_dict({"perception": {"detector": {"class_filter": "person"}}})
+    ok = config_from_dict({"drp": {"diver_label": "scuba diver"},
+                           "perception": {"detector": {"class_filter": "diver"}}})
+    assert ok.perception.detector is not None
+    config_from_dict({"drp": {"label_match": "any"},
+                      "perception": {"detector": {"class_filter": "person"}}})
+    config_from_dict({"perception": {"detector": {"class_filter": ""}}})

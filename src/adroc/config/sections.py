@@ -333,6 +333,14 @@ class AdrocConfig:
 
     def __post_init__(self) -> None:
         check_fields(self, "")  # each section has checked its own fields
+        det = self.perception.detector
+        if det is not None and self.drp.label_match != "any" and (
+                det.class_filter not in self.drp.diver_label):  # fmt: skip
+            raise ConfigError(
+                f"perception.detector.class_filter {det.class_filter!r} drops the boxes the DRP "
+                f"looks for (drp.diver_label {self.drp.diver_label!r}): the detector keeps only "
+                "classes whose name contains it; make the two agree, or set class_filter = ''"
+            )
 
     def replace(self, **changes: Any) -> AdrocConfig:
         """Return a copy with dotted-path overrides, e.g. ``{'drp.box_target_ratio': 0.25}``."""
