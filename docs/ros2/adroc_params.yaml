@@ -17,6 +17,8 @@ adroc:
       age_from: capture
       timeout_inclusive: true
       target_rounding: none
+      edge_box_pd: use
+      edge_margin_fraction: 0.01
     controller:
       rate_hz: 10.0
       drp_timeout_s: 1.0

@@ -9,7 +9,7 @@ from conftest import drp_at
 from model_plant import Plant, run_closed_loop
 
 from adroc.config import ControllerConfig, PIDConfig, load_preset
-from adroc.config_control import GainScheduleConfig, SurgeProfileConfig, YawFirstConfig
+from adroc.config.control import GainScheduleConfig, SurgeProfileConfig, YawFirstConfig
 from adroc.core.adroc import Adroc
 from adroc.core.controller import ApproachController, yaw_first_scale
 from adroc.core.pid import PID
@@ -116,7 +116,8 @@ def test_yaw_first_scales_surge_from_one_to_zero_between_start_and_stop():
 
 
 def test_yaw_first_holds_surge_while_the_diver_is_at_the_edge_of_the_view():
-    cfg = ControllerConfig(yaw_first=YawFirstConfig(enabled=True, start=0.1, stop=0.25))
+    cfg = ControllerConfig(min_samples=1,
+                           yaw_first=YawFirstConfig(enabled=True, start=0.1, stop=0.25))
     c = ApproachController(cfg)
     c.enable(True)
     edge = c.update(drp_at(0.0, ex=0.4, pd=0.3), 0.0)
@@ -144,14 +145,15 @@ def test_yaw_first_turns_to_the_diver_before_driving_on_the_model_plant():
 # -- gain schedule --------------------------------------------------------------------------------
 def test_the_gain_schedule_interpolates_each_axis_over_pd_and_holds_beyond_the_ends():
     sch = GainScheduleConfig(enabled=True, pd_low=0.2, pd_high=0.6, yaw_at_low=0.5)
-    cfg = ControllerConfig(schedule=sch, yaw=PIDConfig(kp=0.8))
+    cfg = ControllerConfig(min_samples=1, schedule=sch, yaw=PIDConfig(kp=0.8))
     for pd, scale in ((0.1, 0.5), (0.2, 0.5), (0.4, 0.75), (0.6, 1.0), (3.0, 1.0)):
         c = ApproachController(cfg)
         c.enable(True)
         cmd = c.update(drp_at(0.0, ex=0.2, pd=pd), 0.0)
         assert cmd.yaw == pytest.approx(0.8 * 0.2 * scale), pd
         assert cmd.surge == pytest.approx(max(-0.6, min(0.6, 0.5 * (1 - pd))))  # unscheduled
-    off = ApproachController(ControllerConfig(schedule=GainScheduleConfig(yaw_at_low=0.5),
+    off = ApproachController(ControllerConfig(min_samples=1,
+                                              schedule=GainScheduleConfig(yaw_at_low=0.5),
                                               yaw=PIDConfig(kp=0.8)))
     off.enable(True)
     assert off.update(drp_at(0.0, ex=0.2, pd=0.1), 0.0).yaw == pytest.approx(0.16)
@@ -213,7 +215,7 @@ def test_conditional_integration_does_not_wind_up_while_saturated():
 
 
 def test_the_integral_is_reset_when_the_controller_is_enabled_and_on_a_stale_drp():
-    cfg = ControllerConfig(yaw=PIDConfig(kp=0.0, ki=1.0))
+    cfg = ControllerConfig(min_samples=1, yaw=PIDConfig(kp=0.0, ki=1.0))
     c = ApproachController(cfg)
     c.enable(True)
     for k in range(5):

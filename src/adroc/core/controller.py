@@ -26,7 +26,7 @@ class ApproachController:
     states.  Every axis is capped to ±``speed_cap`` in both
     directions.
 
-    The ADROC+ behaviours (each off by default, :mod:`adroc.config_control`): a gain
+    The ADROC+ behaviours (each off by default, :mod:`adroc.config.control`): a gain
     schedule over PD (``schedule``), a constant-deceleration surge profile on
     ``1/PD - 1`` (``surge_profile``) and surge scaled down at large bearing errors
     (``yaw_first``).

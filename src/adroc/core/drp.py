@@ -22,7 +22,7 @@ from dataclasses import dataclass
 
 from adroc._validate import as_real
 from adroc.config import CalibrationConfig, DRPConfig
-from adroc.config_targeting import TargetingConfig
+from adroc.config.targeting import TargetingConfig
 from adroc.core.calibration import OnlineBoxCalibration
 from adroc.core.drp_input import MAX_ABS_TIME_S as MAX_ABS_TIME_S
 from adroc.core.drp_input import as_time as as_time

@@ -20,7 +20,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 from adroc.config import DRPConfig
-from adroc.config_targeting import TargetingConfig
+from adroc.config.targeting import TargetingConfig
 from adroc.core.tracking import DiverTracker, Track
 from adroc.types import BoundingBox
 

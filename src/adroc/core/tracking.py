@@ -28,7 +28,7 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-from adroc.config_targeting import TargetingConfig
+from adroc.config.targeting import TargetingConfig
 from adroc.core.assignment import linear_sum_assignment
 from adroc.types import BoundingBox
 

@@ -4,22 +4,24 @@ The detector and the pose estimator each run at their configured rate in the
 *video's* time (the paper's 15 Hz and 10 Hz modules): a module runs on a frame
 when that frame's timestamp has reached its next slot ``t0 + k / rate``, so a
 replay gives the same result on any machine, however fast.  Their outputs go
-into the core as :class:`~adroc.types.PerceptionFrame` s: into a
-:class:`~adroc.core.drp.DRPEstimator`, or in replay mode into
-:class:`~adroc.core.adroc.Adroc`, whose state machine and controller then say
-what ADROC would have commanded.
+into the core as :class:`~adroc.types.PerceptionFrame` s, into an
+:class:`~adroc.core.adroc.Adroc`: the DRP reported for a frame is that runner's
+own (``last_drp``, estimated on its schedule at ``drp.rate_hz`` and reported while
+it is fresh), never a second estimate.  In replay mode the runner's state and
+command are reported too: what ADROC would have commanded.  The modules' slots
+are :class:`~adroc.core.schedule.RateSchedule` s, the runner's own type.
 """
 
 from __future__ import annotations
 
-import math
 import time
 from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass
 
-from adroc.config import AdrocConfig
+from adroc.config import AdrocConfig, DetectorConfig, PoseConfig
 from adroc.core.adroc import Adroc
 from adroc.core.drp import DRPEstimator, is_fresh, select_diver_box
+from adroc.core.schedule import SLOT_TOLERANCE_S, RateSchedule
 from adroc.core.targeting import TrackView
 from adroc.perception.base import Detector, Image, PoseEstimator
 from adroc.types import DRP, BoundingBox, Command, PerceptionFrame, Shoulders, State
@@ -48,25 +50,6 @@ class FrameResult:
     """With a ``targeting`` policy: every confirmed diver track (predicted box, id, target)."""
 
 
-class _Schedule:
-    """Slots ``t0 + k / rate``: due when a frame's time reaches the next slot."""
-
-    def __init__(self, rate_hz: float) -> None:
-        self.period_s = 1.0 / rate_hz
-        self._t0: float | None = None
-        self._next_k = 0
-
-    def due(self, t: float) -> bool:
-        if self._t0 is None:
-            self._t0 = t
-        # A small tolerance so frames at exactly k / rate are not missed to rounding.
-        slot = self._t0 + self._next_k * self.period_s - 1e-9
-        if t < slot:
-            return False
-        self._next_k = math.floor((t - self._t0) / self.period_s + 1e-9) + 1
-        return True
-
-
 class Pipeline:
     """Detector and pose at their rates -> the core.
 
@@ -77,9 +60,10 @@ class Pipeline:
     detector, pose
         Backends after ``setup()``; either may be None, not both.
     detector_rate_hz, pose_rate_hz
-        How often each runs, in video time.
+        How often each runs, in video time [Hz] (default: ``config.perception``'s
+        ``detector.rate_hz`` and ``pose.rate_hz``, or those sections' defaults).
     replay
-        Run the whole algorithm (state machine and controller) on the DRPs.
+        Report the runner's state and command for each frame, not only its DRP.
     parallel
         When both modules are due on one frame, run the detector in a worker thread
         while the pose estimator runs (both release the GIL, so two cores are used).
@@ -93,8 +77,8 @@ class Pipeline:
         detector: Detector | None,
         pose: PoseEstimator | None,
         *,
-        detector_rate_hz: float = 15.0,
-        pose_rate_hz: float = 10.0,
+        detector_rate_hz: float | None = None,
+        pose_rate_hz: float | None = None,
         replay: bool = False,
         parallel: bool = False,
     ) -> None:
@@ -103,14 +87,18 @@ class Pipeline:
         self.config = config
         self.detector = detector
         self.pose = pose
-        self._det_schedule = _Schedule(detector_rate_hz)
-        self._pose_schedule = _Schedule(pose_rate_hz)
-        self.adroc: Adroc | None = Adroc(config) if replay else None
-        self.estimator: DRPEstimator = (
-            self.adroc.estimator
-            if self.adroc is not None
-            else DRPEstimator(config.drp, targeting=config.targeting)
-        )
+        sections = config.perception
+        if detector_rate_hz is None:
+            detector_rate_hz = (sections.detector or DetectorConfig()).rate_hz
+        if pose_rate_hz is None:
+            pose_rate_hz = (sections.pose or PoseConfig()).rate_hz
+        # Frames carry decimal stamps (i / fps): a slot is reached to within the tolerance.
+        self._det_schedule = RateSchedule(detector_rate_hz, tolerance_s=SLOT_TOLERANCE_S)
+        self._pose_schedule = RateSchedule(pose_rate_hz, tolerance_s=SLOT_TOLERANCE_S)
+        self.adroc = Adroc(config)
+        """The runner the frames go into; its DRP is the one reported."""
+        self.replay = replay
+        self.estimator: DRPEstimator = self.adroc.estimator
         self._last_box: tuple[float, BoundingBox] | None = None
         self._last_shoulders: tuple[float, Shoulders] | None = None
         self.detector_runs = 0
@@ -155,8 +143,8 @@ class Pipeline:
         boxes: tuple[BoundingBox, ...] | None = None
         shoulders: tuple[Shoulders, ...] | None = None
         det_ms = pose_ms = 0.0
-        det_due = self.detector is not None and self._det_schedule.due(t)
-        pose_due = self.pose is not None and self._pose_schedule.due(t)
+        det_due = self.detector is not None and self._det_schedule.take(t)
+        pose_due = self.pose is not None and self._pose_schedule.take(t)
         pending: Future[tuple[tuple[BoundingBox, ...], float]] | None = None
         if det_due and pose_due and self.parallel:
             if self._executor is None:
@@ -178,19 +166,14 @@ class Pipeline:
             boxes, elapsed = pending.result()
             det_ms = self._took_detector(boxes, elapsed, t, w, h)
         frame = PerceptionFrame(t, w, h, boxes, shoulders)
-        state: State | None = None
-        command: Command | None = None
-        if self.adroc is not None:
-            self.adroc.observe(frame)
-            command = self.adroc.step(t)
-            state = self.adroc.state
-            drp = self.adroc.last_drp  # Adroc's own DRP, made on its schedule, while in use
-            if drp is not None and not is_fresh(drp.observed_at_s, t,
-                                                self.config.drp.observation_timeout_s):
-                drp = None
-        else:
-            self.estimator.observe(frame)
-            drp = self.estimator.estimate(t)
+        self.adroc.observe(frame)
+        step_command = self.adroc.step(t)
+        state = self.adroc.state if self.replay else None
+        command = step_command if self.replay else None
+        drp = self.adroc.last_drp  # Adroc's own DRP, made on its schedule, while in use
+        if drp is not None and not is_fresh(drp.observed_at_s, t,
+                                            self.config.drp.observation_timeout_s):
+            drp = None
         tracks: tuple[TrackView, ...] = ()
         if self.estimator.targeting is not None:  # the target's own box, drawn and cropped on
             target_box = self.estimator.box_in_use(t)

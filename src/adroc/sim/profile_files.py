@@ -11,7 +11,8 @@ Three kinds of profile ship with the package, one folder each under
 
 A profile is named either by a bundled name (``"loco"``, ``"clear"``) or by the
 path of a TOML file.  A file may start from a bundled profile of its kind with
-``base = "NAME"`` at its top level and override only the keys it names.  The
+``preset = "NAME"`` (or a path; the older ``base =`` still works) at its top level and
+override only the keys it names.  The
 kinds' builders (:func:`adroc.sim.vehicle.profile.load_vehicle_profile`,
 :func:`adroc.sim.water.load_water_profile`,
 :func:`adroc.sim.perception.profile.load_perception_profile`) turn the data into
@@ -21,74 +22,61 @@ validated dataclasses.
 from __future__ import annotations
 
 import dataclasses
-import functools
 from collections.abc import Mapping
-from importlib import resources
 from pathlib import Path
 from typing import Any, TypeVar
 
-from adroc._loading import deep_merge, parse_table, read_table
 from adroc._validate import check_finite
+from adroc.config.files import DataFiles
 from adroc.errors import ConfigError
 
 KINDS = {"vehicle": "vehicles", "water": "water", "perception": "perception"}
 """Profile kind -> its folder under ``adroc/sim/profiles``."""
 
+_FILES = {
+    kind: DataFiles(what=f"{kind} profile", kind=f"{kind} profile", package="adroc",
+                    folder=f"sim/profiles/{folder}", suffixes=(".toml",), legacy_key="base")
+    for kind, folder in KINDS.items()
+}  # fmt: skip
+"""The one builder for data files (:class:`adroc.config.files.DataFiles`), one family a kind."""
 
-def _check_kind(kind: str) -> str:
-    if kind not in KINDS:
+
+def _files(kind: str) -> DataFiles:
+    if kind not in _FILES:
         raise ValueError(f"unknown profile kind {kind!r}; known: {', '.join(KINDS)}")
-    return KINDS[kind]
+    return _FILES[kind]
 
 
-@functools.cache
 def bundled_names(kind: str) -> tuple[str, ...]:
     """Names of the bundled profiles of ``kind`` (``"vehicle"``, ``"water"``, ``"perception"``)."""
-    folder = resources.files("adroc.sim").joinpath("profiles", _check_kind(kind))
-    return tuple(sorted(p.name[: -len(".toml")] for p in folder.iterdir()
-                        if p.name.endswith(".toml")))  # fmt: skip
+    return _files(kind).names()
 
 
 def is_path(name_or_path: str | Path) -> bool:
-    """Whether ``name_or_path`` names a file (a Path, a ``.toml`` name or one with a separator)."""
-    text = str(name_or_path)
-    return (isinstance(name_or_path, Path) or text.lower().endswith(".toml") or "/" in text
-            or "\\" in text)  # fmt: skip
+    """Whether ``name_or_path`` names a file (a Path, a name with a suffix or a separator)."""
+    return _FILES["vehicle"].is_path(name_or_path)
 
 
 def bundled_data(kind: str, name: str) -> dict[str, Any]:
     """The data of the bundled profile ``name`` of ``kind`` (a fresh dict each call)."""
-    names = bundled_names(kind)
-    if name not in names:
-        raise ConfigError(f"unknown {kind} profile {name!r}; available: {', '.join(names)}")
-    text = resources.files("adroc.sim").joinpath("profiles", KINDS[kind], f"{name}.toml")
-    return parse_table(text.read_text(encoding="utf-8"), suffix=".toml",
-                       what=f"{kind} profile", where=name)  # fmt: skip
+    return _files(kind).load(name)
 
 
 def profile_data(kind: str, name_or_path: str | Path) -> tuple[dict[str, Any], Path | None]:
     """The data of a profile named by bundled name or path, and the file's path (None if bundled).
 
-    A file's ``base = "NAME"`` is resolved here: the bundled profile ``NAME`` of the same
-    kind with the file's keys laid over it (tables merged key by key).
+    A file's ``preset = "NAME or path"`` (the older ``base =`` still works, with a
+    DeprecationWarning) is resolved here: the profile it names, of the same kind, with the
+    file's keys laid over it (tables merged key by key).
 
     Raises
     ------
     ConfigError
-        For an unknown name, an unreadable or malformed file, or a bad ``base``.
+        For an unknown name, an unreadable or malformed file, a bad ``preset`` or a cycle.
     """
-    _check_kind(kind)
-    if not is_path(name_or_path):
-        return bundled_data(kind, str(name_or_path)), None
-    path = Path(name_or_path)
-    data = read_table(path, what=f"{kind} profile", suffixes=(".toml",))
-    base = data.pop("base", None)
-    if base is not None:
-        if not isinstance(base, str):
-            raise ConfigError(f"{kind} profile {str(path)!r}: base must be a bundled "
-                              f"profile name, got {base!r}")  # fmt: skip
-        data = deep_merge(bundled_data(kind, base), data)
-    return data, path
+    files = _files(kind)
+    data = files.load(name_or_path)
+    return data, (Path(name_or_path) if files.is_path(name_or_path) else None)
 
 
 _T = TypeVar("_T")

@@ -10,8 +10,9 @@ A water profile names the perception profile that goes with it
 (``perception = "clear"``: the detector's and pose estimator's figures, see
 :mod:`adroc.sim.perception.profile`), so a scenario's ``pool = "cloudy"``
 chooses both.  A user profile is a TOML file with the same keys;
-``base = "clear"`` at its top level starts from a bundled profile and overrides
-only the keys it names (see :mod:`adroc.sim.profile_files`).  A ``perception``
+``preset = "clear"`` at its top level starts from a bundled profile (or another file) and
+overrides only the keys it names (see :mod:`adroc.sim.profile_files`; the older ``base =``
+still works).  A ``perception``
 path in a user file is relative to that file.
 """
 

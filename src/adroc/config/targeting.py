@@ -12,7 +12,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Literal
 
-from adroc._validate import check_choices, check_in_range, check_int_in_range
+from adroc._validate import check_fields, check_in_range, check_int_in_range
 from adroc.errors import ConfigError
 
 TargetPolicy = Literal["single", "closest", "largest", "most_confident", "first_seen", "id"]
@@ -51,7 +51,7 @@ class TargetingConfig:
     prediction, the track waits where it was last seen)."""
 
     def __post_init__(self) -> None:
-        check_choices(self, "targeting")
+        check_fields(self, "targeting")
         if self.target_id is not None:
             check_int_in_range(self.target_id, "targeting.target_id", 1, 2**31 - 1)
         if self.policy == "id" and self.target_id is None:

@@ -13,14 +13,14 @@ that is OFF by default, so the ``paper`` and ``released-code`` presets are uncha
   overshoot of the initial rotation, §V-B).
 
 It lives beside :mod:`adroc.config`, at the bottom of the house, like
-:mod:`adroc.config_perception`.
+:mod:`adroc.config.perception`.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
-from adroc._validate import check_in_range, check_non_negative, check_positive
+from adroc._validate import check_fields, check_in_range, check_non_negative, check_positive
 from adroc.errors import ConfigError
 
 __all__ = ["GainScheduleConfig", "SurgeProfileConfig", "YawFirstConfig"]
@@ -58,6 +58,7 @@ class GainScheduleConfig:
 
     def __post_init__(self) -> None:
         path = "controller.schedule"
+        check_fields(self, path)
         if not isinstance(self.enabled, bool):
             raise ConfigError(f"{path}.enabled must be true or false, got {self.enabled!r}")
         check_in_range(self.pd_low, f"{path}.pd_low", 0.0, 100.0, low_open=True)
@@ -124,6 +125,7 @@ class SurgeProfileConfig:
 
     def __post_init__(self) -> None:
         path = "controller.surge_profile"
+        check_fields(self, path)
         if not isinstance(self.enabled, bool):
             raise ConfigError(f"{path}.enabled must be true or false, got {self.enabled!r}")
         check_positive(self.deceleration_m_s2, f"{path}.deceleration_m_s2")
@@ -155,6 +157,7 @@ class YawFirstConfig:
 
     def __post_init__(self) -> None:
         path = "controller.yaw_first"
+        check_fields(self, path)
         if not isinstance(self.enabled, bool):
             raise ConfigError(f"{path}.enabled must be true or false, got {self.enabled!r}")
         check_in_range(self.start, f"{path}.start", 0.0, 1.0)

@@ -1,47 +1,31 @@
-"""One typed, validated configuration tree, its presets and its loaders.
+"""The sections of the configuration tree: frozen dataclasses that validate themselves.
 
-The tree is frozen dataclasses.  :func:`config_from_dict` builds it from plain
-data (as read from TOML or YAML), rejecting unknown keys and out-of-range
-values with a :class:`~adroc.errors.ConfigError` that names the key path and
-the value.  Presets are data files in ``adroc/presets``.
+Every section checks all its fields in ``__post_init__``, however it is built
+(from a file through :mod:`adroc.config.tree`, or in Python), so an invalid
+section cannot exist.  The defaults are the ``paper`` preset's values:
+``AdrocConfig()`` is that preset but for its ``name`` and ``description``
+(``adroc/presets/paper.toml`` states and annotates the values; a test keeps the
+two equal field by field).
 """
 
 from __future__ import annotations
 
-import dataclasses
-import tomllib
-import types
-import typing
-from collections.abc import Mapping
 from dataclasses import dataclass, field
-from importlib import resources
-from pathlib import Path
-from typing import Any, Literal, TypeVar
+from typing import Any, Literal
 
-from adroc._loading import deep_merge, read_table
 from adroc._validate import (
-    check_choices,
+    check_fields,
     check_finite,
     check_in_range,
     check_int_in_range,
     check_non_negative,
     check_positive,
-    short_repr,
 )
-from adroc.config_control import GainScheduleConfig, SurgeProfileConfig, YawFirstConfig
-from adroc.config_perception import DetectorConfig, PerceptionConfig, PoseConfig
-from adroc.config_targeting import TargetingConfig  # plus-multi
-from adroc.config_vehicle_link import VehicleLinkConfig
+from adroc.config.control import GainScheduleConfig, SurgeProfileConfig, YawFirstConfig
+from adroc.config.perception import PerceptionConfig
+from adroc.config.targeting import TargetingConfig
+from adroc.config.vehicle_link import VehicleLinkConfig
 from adroc.errors import ConfigError
-
-__all__ = [
-    "AdrocConfig", "ControllerConfig", "DRPConfig", "DetectorConfig", "PIDConfig",
-    "PerceptionConfig", "PoseConfig", "SearchConfig", "StabilityConfig", "StateMachineConfig",
-    "PilotConfig", "WatchdogConfig", "FilterConfig", "CalibrationConfig",
-    "config_from_dict", "config_to_dict", "load_config", "load_preset", "preset_names",
-    "resolve_config", "VehicleLinkConfig", "TargetingConfig",
-    "GainScheduleConfig", "SurgeProfileConfig", "YawFirstConfig",  # plus-control
-]  # fmt: skip
 
 TargetPointMode = Literal["mean", "pose_only"]
 StabilityPolicyName = Literal["mean_error", "window", "filtered"]
@@ -108,7 +92,7 @@ class DRPConfig:
     """How near a border a box edge counts as cut [fraction of the image width or height]."""
 
     def __post_init__(self) -> None:
-        check_choices(self, "drp")
+        check_fields(self, "drp")  # types and Literal choices
         check_in_range(self.rate_hz, "drp.rate_hz", 0.0, MAX_RATE_HZ, low_open=True)
         check_positive(self.observation_timeout_s, "drp.observation_timeout_s")
         check_in_range(self.box_target_ratio, "drp.box_target_ratio", 0.0, 1.0, low_open=True)
@@ -146,6 +130,7 @@ class PIDConfig:
         self._check("PIDConfig")
 
     def _check(self, name: str) -> None:
+        check_fields(self, name)
         for gain in ("kp", "ki", "kd"):
             check_non_negative(getattr(self, gain), f"{name}.{gain}")
         check_non_negative(self.derivative_tau_s, f"{name}.derivative_tau_s")
@@ -170,8 +155,8 @@ class ControllerConfig:
     """A DRP older than this gives a zero command [s]."""
     speed_cap: float = 0.6
     """Every axis is clamped to [-speed_cap, speed_cap] (paper: 60 %)."""
-    min_samples: int = 1
-    """No output until this many DRPs have been seen since the last reset."""
+    min_samples: int = 3
+    """No output until this many DRPs have been seen since the last reset (released code: 3)."""
     reset_on_enable: bool = True
     """Reset the PID states when APPROACH is entered, so no stale derivative kicks."""
     reset_on_timeout: bool = True
@@ -191,10 +176,14 @@ class ControllerConfig:
     estimated (released code, which adds the DRP node's timeout to this one)."""
     drp_timeout_inclusive: bool = True
     """A DRP exactly ``drp_timeout_s`` old is still used (released: not)."""
-    surge: PIDConfig = field(default_factory=lambda: PIDConfig(kp=0.5))
-    yaw: PIDConfig = field(default_factory=lambda: PIDConfig(kp=0.8, kd=0.04))
-    pitch: PIDConfig = field(default_factory=lambda: PIDConfig(kp=0.7, kd=0.21, sign=-1.0))
-    # -- plus-control (issue 15): each off by default (adroc.config_control) --
+    # The gains: the released code's (the paper: "tuned separately"); presets state only
+    # what differs.  The pitch sign: diver below centre (image y down) -> bow down.
+    surge: PIDConfig = field(default_factory=lambda: PIDConfig(kp=0.5, deadzone=1e-5))
+    yaw: PIDConfig = field(default_factory=lambda: PIDConfig(kp=0.8, kd=0.04, deadzone=1e-3))
+    pitch: PIDConfig = field(
+        default_factory=lambda: PIDConfig(kp=0.7, kd=0.21, deadzone=1e-4, sign=-1.0)
+    )
+    # -- plus-control (issue 15): each off by default (adroc.config.control) --
     schedule: GainScheduleConfig = field(default_factory=GainScheduleConfig)
     """PD-scheduled gains: each axis' gains times a scale interpolated over PD."""
     surge_profile: SurgeProfileConfig = field(default_factory=SurgeProfileConfig)
@@ -203,7 +192,7 @@ class ControllerConfig:
     """Surge scaled down to zero at large bearing errors: turn to the diver first."""
 
     def __post_init__(self) -> None:
-        check_choices(self, "controller")
+        check_fields(self, "controller")  # types and Literal choices
         check_in_range(self.rate_hz, "controller.rate_hz", 0.0, MAX_RATE_HZ, low_open=True)
         check_positive(self.drp_timeout_s, "controller.drp_timeout_s")
         check_in_range(self.speed_cap, "controller.speed_cap", 0.0, 1.0, low_open=True)
@@ -219,7 +208,7 @@ class ControllerConfig:
 class StabilityConfig:
     """When is the DRP "stable at the ideal position"? (paper §III-B)."""
 
-    policy: StabilityPolicyName = "window"
+    policy: StabilityPolicyName = "mean_error"
     """'mean_error': |mean of signed errors| over the last ``samples`` DRPs under tolerance
     (released code; lets an oscillation pass).  'window': every |error| over the last
     ``window_s`` seconds under tolerance."""
@@ -257,7 +246,7 @@ class StabilityConfig:
     # --- /plus-filter ---
 
     def __post_init__(self) -> None:
-        check_choices(self, "state_machine.stability")
+        check_fields(self, "state_machine.stability")  # types and Literal choices
         if isinstance(self.samples, bool) or not isinstance(self.samples, int) or self.samples < 1:
             raise ConfigError(
                 f"state_machine.stability.samples must be an integer >= 1, got {self.samples!r}"
@@ -289,7 +278,7 @@ class SearchConfig:
     """Yaw command while turning (sign chooses the direction)."""
     on_s: float = 1.0
     """'pulsed_yaw': turn for this long [s] ..."""
-    off_s: float = 1.0
+    off_s: float = 1.1
     """... then hold still for this long [s]."""
     on_ticks: int = 10
     """'pulsed_yaw_ticks': turn for this many state-machine ticks ..."""
@@ -324,6 +313,8 @@ class SearchConfig:
     controller's ``min_samples`` in ``paper`` is 3 likewise)."""
 
     def __post_init__(self) -> None:
+        # 'behaviour' is checked against the registry when the machine is built (ConfigError).
+        check_fields(self, "state_machine.search")
         check_in_range(self.hfov_deg, "state_machine.search.hfov_deg", 0.0, 180.0,
                        low_open=True)
         check_in_range(self.detector_rate_hz, "state_machine.search.detector_rate_hz", 0.0,
@@ -371,7 +362,7 @@ class StateMachineConfig:
     perception-stale watchdog still zeroes every command."""
 
     def __post_init__(self) -> None:
-        check_choices(self, "state_machine")
+        check_fields(self, "state_machine")  # types and Literal choices
         check_in_range(self.rate_hz, "state_machine.rate_hz", 0.0, MAX_RATE_HZ, low_open=True)
         check_positive(self.visible_timeout_s, "state_machine.visible_timeout_s")
 
@@ -387,7 +378,7 @@ class PilotConfig:
     """The relay's rate [Hz] (LoCO's pilot: 10)."""
 
     def __post_init__(self) -> None:
-        check_choices(self, "pilot")
+        check_fields(self, "pilot")  # types and Literal choices
         check_in_range(self.rate_hz, "pilot.rate_hz", 0.0, MAX_RATE_HZ, low_open=True)
 
 
@@ -407,6 +398,7 @@ class WatchdogConfig:
     """Frames handed in but not yet due; beyond this the two oldest are merged into one."""
 
     def __post_init__(self) -> None:
+        check_fields(self, "watchdog")
         name = "watchdog.max_clock_jump_s"
         check_in_range(self.max_clock_jump_s, name, 0.0, 10.0, low_open=True)
         name = "watchdog.perception_timeout_s"
@@ -463,7 +455,7 @@ class FilterConfig:
     from it [s]: after a long gap the old rates and covariance say nothing."""
 
     def __post_init__(self) -> None:
-        check_choices(self, "filter")
+        check_fields(self, "filter")
         for name in ("target_noise", "box_pd_noise", "pose_pd_noise", "target_accel_noise",
                      "pd_accel_noise", "initial_rate_std"):
             check_positive(getattr(self, name), f"filter.{name}")
@@ -499,6 +491,7 @@ class CalibrationConfig:
     found may be another one.  A clock fault always forgets it."""
 
     def __post_init__(self) -> None:
+        check_fields(self, "calibration")
         check_int_in_range(self.min_pairs, "calibration.min_pairs", 1, 100_000)
         check_int_in_range(self.window, "calibration.window", 1, 100_000)
         if self.window < self.min_pairs:
@@ -541,136 +534,23 @@ class AdrocConfig:
     """Online box calibration (off by default)."""
 
     def __post_init__(self) -> None:
+        check_fields(self, "")  # each section has checked its own fields
         if self.state_machine.stability.policy == "filtered" and self.filter.kind == "none":
             raise ConfigError(
                 'state_machine.stability.policy = "filtered" needs a filter '
                 '(filter.kind = "kalman"), got filter.kind = "none"'
             )
+        det = self.perception.detector
+        if det is not None and self.drp.label_match != "any" and (
+                det.class_filter not in self.drp.diver_label):  # fmt: skip
+            raise ConfigError(
+                f"perception.detector.class_filter {det.class_filter!r} drops the boxes the DRP "
+                f"looks for (drp.diver_label {self.drp.diver_label!r}): the detector keeps only "
+                "classes whose name contains it; make the two agree, or set class_filter = ''"
+            )
 
     def replace(self, **changes: Any) -> AdrocConfig:
         """Return a copy with dotted-path overrides, e.g. ``{'drp.box_target_ratio': 0.25}``."""
-        data = config_to_dict(self)
-        for dotted, value in changes.items():
-            _set_dotted(data, dotted.replace("__", "."), value)
-        return config_from_dict(data)
+        from adroc.config.tree import replace_dotted  # the builder sits above the sections
 
-
-T = TypeVar("T")
-
-
-def _set_dotted(data: dict[str, Any], dotted: str, value: Any) -> None:
-    keys = dotted.split(".")
-    node = data
-    for key in keys[:-1]:
-        child = node.get(key)
-        if not isinstance(child, dict):
-            raise ConfigError(f"unknown configuration key {dotted!r}")
-        node = child
-    if keys[-1] not in node:
-        raise ConfigError(f"unknown configuration key {dotted!r}")
-    node[keys[-1]] = value
-
-
-def _build(cls: type[T], data: Mapping[str, Any], path: str) -> T:
-    if not isinstance(data, Mapping):
-        raise ConfigError(f"{path or 'configuration'} must be a table, got {short_repr(data)}")
-    hints = typing.get_type_hints(cls)
-    known = {f.name: f for f in dataclasses.fields(cls)}  # type: ignore[arg-type]
-    kwargs: dict[str, Any] = {}
-    for key, value in data.items():
-        where = f"{path}.{key}" if path else str(key)
-        if key not in known:
-            raise ConfigError(
-                f"unknown configuration key {where!r} (value {short_repr(value)}); "
-                f"known keys here: {', '.join(sorted(known))}"
-            )
-        kwargs[key] = _coerce(hints[key], value, where)
-    try:
-        return cls(**kwargs)
-    except TypeError as exc:  # pragma: no cover - guarded by the key check above
-        raise ConfigError(f"{path}: {exc}") from exc
-    except ConfigError as exc:  # a section that names itself by class: name the key path
-        own = f"{cls.__name__}."
-        if path and str(exc).startswith(own):
-            raise ConfigError(f"{path}.{str(exc)[len(own):]}") from None
-        raise
-
-
-def _coerce(hint: Any, value: Any, where: str) -> Any:
-    if dataclasses.is_dataclass(hint):
-        return _build(hint, value, where)  # type: ignore[arg-type]
-    origin = typing.get_origin(hint)
-    if origin is Literal:
-        return value  # each section checks its choices in __post_init__ (check_choices)
-    if hint is float:
-        if isinstance(value, bool) or not isinstance(value, int | float):
-            raise ConfigError(f"{where} must be a number, got {short_repr(value)}")
-        return float(value)
-    if hint is int:
-        if isinstance(value, bool) or not isinstance(value, int):
-            raise ConfigError(f"{where} must be an integer, got {short_repr(value)}")
-        return value
-    if hint is bool:
-        if not isinstance(value, bool):
-            raise ConfigError(f"{where} must be true or false, got {short_repr(value)}")
-        return value
-    if hint is str:
-        if not isinstance(value, str):
-            raise ConfigError(f"{where} must be a string, got {short_repr(value)}")
-        return value
-    if origin in (typing.Union, types.UnionType):
-        args = [a for a in typing.get_args(hint) if a is not type(None)]
-        if type(None) in typing.get_args(hint) and (value is None or value == "none"):
-            return None  # an optional section or value switched off
-        if len(args) == 1:
-            return _coerce(args[0], value, where)
-        return value  # pragma: no cover - no wider unions in the tree
-    return value  # pragma: no cover
-
-
-def config_from_dict(data: Mapping[str, Any]) -> AdrocConfig:
-    """Build and validate an :class:`AdrocConfig` from plain data."""
-    return _build(AdrocConfig, data, "")
-
-
-def config_to_dict(config: AdrocConfig) -> dict[str, Any]:
-    """Plain-data form of a configuration (round-trips through :func:`config_from_dict`)."""
-    return dataclasses.asdict(config)
-
-
-def load_config(path: str | Path) -> AdrocConfig:
-    """Load and validate a configuration file (TOML or YAML).
-
-    A top-level ``preset = "paper"`` key starts from that preset and applies
-    the file's other keys on top of it.
-    """
-    data = read_table(path, what="configuration file")
-    base = data.pop("preset", None)
-    if base is None:
-        return config_from_dict(data)
-    if not isinstance(base, str):
-        raise ConfigError(f"preset must be a preset name, got {short_repr(base)}")
-    merged = deep_merge(config_to_dict(load_preset(base)), data)
-    return config_from_dict(merged)
-
-
-def preset_names() -> list[str]:
-    """Names of the bundled presets."""
-    root = resources.files("adroc") / "presets"
-    return sorted(p.name[: -len(".toml")] for p in root.iterdir() if p.name.endswith(".toml"))
-
-
-def load_preset(name: str) -> AdrocConfig:
-    """Load a bundled preset by name (``paper``, ``released-code``)."""
-    names = preset_names()
-    if name not in names:
-        raise ConfigError(f"unknown preset {name!r}; available: {', '.join(names)}")
-    resource = resources.files("adroc") / "presets" / f"{name}.toml"
-    return config_from_dict(tomllib.loads(resource.read_text(encoding="utf-8")))
-
-
-def resolve_config(preset: str | None = None, config_path: str | Path | None = None) -> AdrocConfig:
-    """The configuration a command line asks for: a file, else a preset, else ``paper``."""
-    if config_path is not None:
-        return load_config(config_path)
-    return load_preset(preset or "paper")
+        return replace_dotted(self, changes)
