@@ -10,13 +10,16 @@ from typing import Any
 
 from adroc._cli_help import DefaultsHelpFormatter
 from adroc._cliargs import int_in_range, out_path
+from adroc.errors import InputError
 
 
 def register(sub: Any) -> None:
     """Add the ``experiment`` parser."""
+    from adroc.experiments.registry import EXPERIMENTS
+
     p: argparse.ArgumentParser = sub.add_parser(
         "experiment",
-        help="run the paper's pool protocol (162 trials) or its limitation experiments",
+        help="run the paper's pool protocol (162 trials), its limitation experiments, or ours",
         description=(
             "Run a protocol of simulated trials in parallel, resumably: re-running with the "
             "same arguments skips finished trials. Writes trials.csv, summary.json, table.md "
@@ -25,7 +28,8 @@ def register(sub: Any) -> None:
         ),
         formatter_class=DefaultsHelpFormatter,
     )
-    p.add_argument("name", choices=["pool", "limits"], help="which experiment")
+    p.add_argument("name", choices=list(EXPERIMENTS), help="which experiment: " + "; ".join(
+        f"{e.name}: {e.help}" for e in EXPERIMENTS.values()))
     p.add_argument("--preset", default="paper", help="ADROC preset (paper, released-code, ...)")
     p.add_argument("--config", type=Path, default=None, help="ADROC configuration file")
     p.add_argument("--out", type=out_path, required=True, help="output folder")
@@ -41,6 +45,9 @@ def register(sub: Any) -> None:
                    "(default: the profile's actuation.model, ideal)")
     p.add_argument("--scheduler", default=None,
                    help="dask.distributed scheduler address (needs adroc[dask])")
+    p.add_argument("--additions", type=Path, default=None,
+                   help="ablation only: a TOML [additions] table of name = [keys] (default: "
+                   "one addition per section in which the configuration differs from paper)")
     p.add_argument("--no-figures", action="store_true", help="skip the figures")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=run)
@@ -60,6 +67,10 @@ def run(args: argparse.Namespace) -> int:
     from adroc.experiments.experiment import run_experiment
 
     config = resolve_config(args.preset, args.config)
+    if args.additions is not None and args.name != "ablation":
+        raise InputError("--additions is for the ablation experiment only")
+    if args.name == "ablation":
+        return _run_ablation(args, config)
     outcome = run_experiment(
         args.name, config, args.out, seed=args.seed, workers=args.workers,
         repeats=args.repeats, scheduler=args.scheduler, progress=not args.quiet,
@@ -79,4 +90,26 @@ def run(args: argparse.Namespace) -> int:
             print(f"  {part}: {_rate_line(p['overall'])}")
     print(f"outputs in {args.out}: trials.csv summary.json table.md"
           + ("" if args.no_figures else " *.png"))
+    return 0
+
+
+def _run_ablation(args: argparse.Namespace, config: Any) -> int:
+    from adroc.experiments.ablation import run_ablation
+
+    outcome = run_ablation(
+        config, args.out, additions=args.additions, seed=args.seed, repeats=args.repeats,
+        workers=args.workers, scheduler=args.scheduler, progress=not args.quiet,
+        figures=not args.no_figures, vehicle=args.vehicle, actuation=args.actuation,
+    )  # fmt: skip
+    if outcome.summary is None:
+        print(f"incomplete: a run in {args.out}/runs is unfinished; re-run to resume",
+              file=sys.stderr)
+        return 1
+    for name, r in outcome.summary["runs"].items():
+        v = r.get("vs_full")
+        effect = "" if v is None else (f", effect {100 * v['difference']:+.1f} pp "
+                                       f"(McNemar p = {v['mcnemar_p']:.3g})")
+        print(f"  {name}: {r['successes']}/{r['n']} = {100 * r['success_rate']:.1f} %{effect}")
+    print(f"ablation: wall {outcome.wall_s:.1f} s; outputs in {args.out}: table.md "
+          "summary.json runs/" + ("" if args.no_figures else " ablation.png"))
     return 0

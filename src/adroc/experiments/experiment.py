@@ -3,6 +3,9 @@
 ``pool``: the paper's 162-trial protocol (§V-B) → trials.csv, summary.json,
 table.md, success.png, times.png, timeline_success.png, timeline_failure.png.
 ``limits``: the §V-D limitation experiments → the same files for each part.
+``moving``, ``faults``: the pool protocol once per part (:mod:`adroc.experiments.variants`)
+→ trials.csv, summary.json, table.md, success_by_part.png, times.png.
+The experiments are named in :mod:`adroc.experiments.registry`.
 """
 
 from __future__ import annotations
@@ -10,7 +13,7 @@ from __future__ import annotations
 import hashlib
 import json
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import partial
 from pathlib import Path
@@ -18,9 +21,11 @@ from typing import Any
 
 from adroc._validate import check_int_in_range
 from adroc.config import AdrocConfig, config_to_dict
+from adroc._paths import prepare_out_dir
 from adroc.errors import ConfigError
 from adroc.experiments.manifest import fingerprint, write_atomic
-from adroc.experiments.protocol import TrialSpec, limits_protocol, pool_protocol
+from adroc.experiments.protocol import TrialSpec
+from adroc.experiments.registry import ExperimentEntry, get_experiment
 from adroc.experiments.rules import DEFAULT_TOLERANCE_M, MAX_SEARCH_ENTRIES
 from adroc.experiments.runner import run_trials
 from adroc.experiments.summary import (
@@ -34,17 +39,14 @@ from adroc.experiments.trials import (
     NUMERIC_COLUMNS,
     TIME_LIMIT_S,
     TRIAL_COLUMNS,
+    ScenarioChanges,
     run_trial,
     scenario_for,
 )
+from adroc.experiments.variants import scenario_changes, write_derived_profiles
 from adroc.sim.kernels import prepare_kernels
 from adroc.sim.vehicle import load_vehicle_profile
 from adroc.sim.water import load_water_profile
-
-PROTOCOLS: dict[str, Callable[[int], list[TrialSpec]]] = {
-    "pool": pool_protocol,
-    "limits": limits_protocol,
-}
 
 LIMITS_PAPER = {
     "scuba": "no reduction in accuracy compared to non-scuba trials",
@@ -85,18 +87,21 @@ def run_experiment(
     actuation: str | None = None,
 ) -> ExperimentOutcome:
     """Run (or resume) experiment ``name`` into ``out_dir`` and write its outputs."""
-    if name not in PROTOCOLS:
-        raise ConfigError(f"unknown experiment {name!r}; available: {', '.join(PROTOCOLS)}")
+    entry = get_experiment(name)
+    if entry.protocol is None:
+        raise ConfigError(f"experiment {name!r} is made of other runs; use its own runner "
+                          "(adroc experiment ablation)")  # fmt: skip
     check_run_arguments(seed=seed, repeats=repeats, workers=workers)
-    protocol = list(specs) if specs is not None else PROTOCOLS[name](repeats)
+    protocol = list(specs) if specs is not None else entry.protocol(repeats)
     manifest = run_manifest(name, config, protocol, seed=seed, repeats=repeats, vehicle=vehicle)
     if actuation is not None:  # only when asked, so earlier runs still resume
         manifest["actuation"] = actuation
+    changes = _part_changes(entry, protocol, out_dir, manifest)
     start = time.perf_counter()
     # Compile once, here, announced and with its own progress bar, before the workers start
     # (they inherit the machine code): the trial bar that follows then times trials only.
     prepare_kernels(progress=progress)
-    fn = partial(run_trial, config=config, vehicle=vehicle, actuation=actuation)
+    fn = partial(run_trial, config=config, vehicle=vehicle, actuation=actuation, changes=changes)
     rows = run_trials(
         protocol, fn, out_dir, columns=TRIAL_COLUMNS, experiment_seed=seed, manifest=manifest,
         workers=workers, scheduler=scheduler, progress=progress,
@@ -105,11 +110,22 @@ def run_experiment(
     wall = time.perf_counter() - start
     summary = None
     if len(rows) == len(protocol):
-        summary = _write_outputs(name, config, out_dir, rows, protocol, seed, figures, vehicle,
-                                 actuation)
+        summary = _write_outputs(entry, config, out_dir, rows, protocol, seed, figures, vehicle,
+                                 actuation, changes)
         summary["wall_s"] = wall
         _write_json(out_dir / "summary.json", summary)
     return ExperimentOutcome(out_dir, rows, summary, wall)
+
+
+def _part_changes(entry: ExperimentEntry, protocol: Sequence[TrialSpec], out_dir: Path,
+                  manifest: dict[str, Any]) -> ScenarioChanges | None:  # fmt: skip
+    """The parts' scenario changes (writing their derived profiles); recorded in ``manifest``."""
+    if not entry.parts:
+        return None
+    manifest["parts"] = {p.name: p.record() for p in entry.parts}
+    prepare_out_dir(out_dir, "output folder")
+    pools = sorted({s.pool for s in protocol})
+    return scenario_changes(entry.parts, write_derived_profiles(entry.parts, pools, out_dir))
 
 
 MAX_SEED = 2**63 - 1
@@ -170,38 +186,70 @@ def _seeds_text(seed: int, rows: Sequence[dict[str, str]]) -> str:
     return f"experiment seed {seed}; per-trial seeds in trials.csv ({len(rows)} trials)"
 
 
-def _write_outputs(name: str, config: AdrocConfig, out_dir: Path, rows: list[dict[str, str]],
-                   protocol: Sequence[TrialSpec], seed: int, figures: bool, vehicle: str,
-                   actuation: str | None = None) -> dict[str, Any]:
+def _write_outputs(entry: ExperimentEntry, config: AdrocConfig, out_dir: Path,
+                   rows: list[dict[str, str]], protocol: Sequence[TrialSpec], seed: int,
+                   figures: bool, vehicle: str, actuation: str | None = None,
+                   changes: ScenarioChanges | None = None) -> dict[str, Any]:  # fmt: skip
+    name = entry.name
     meta: dict[str, Any] = {"experiment": name, "preset": config.name, "seed": seed,
                             "vehicle": vehicle, "tolerance_m": DEFAULT_TOLERANCE_M,
                             "time_limit_s": TIME_LIMIT_S}
     if actuation is not None:
         meta["actuation"] = actuation
-    if name == "pool":
+    if entry.report == "pool":
         summary = {"meta": meta, **summarize(rows)}
         title = f"Pool experiment (simulated, preset '{config.name}') beside the paper's Table II"
         (out_dir / "table.md").write_text(
             table_markdown(summary, title=title, seeds=_seeds_text(seed, rows)), encoding="utf-8"
         )
-    else:
+    elif entry.report == "limits":
         parts = {}
         for part in sorted({r["experiment"] for r in rows}):
             sub = [r for r in rows if r["experiment"] == part]
             parts[part] = {**summarize(sub), "paper": LIMITS_PAPER.get(part, "")}
         summary = {"meta": meta, "overall": aggregate(rows), "parts": parts}
         (out_dir / "table.md").write_text(_limits_table(summary, seed, rows), encoding="utf-8")
-    if figures:
-        from adroc.experiments.figures import success_figure, time_figure
+    else:
+        from adroc.experiments.variants_report import parts_summary, parts_table
 
-        if name == "pool":
-            success_figure(summary, out_dir / "success.png",
-                           label=f"simulation, preset '{config.name}'")
-        what = "Pool experiment" if name == "pool" else "Limitation experiments (§V-D)"
-        time_figure(rows, out_dir / "times.png",
-                    title=f"{what}, simulated, preset '{config.name}': trial times")
-        _example_timelines(config, out_dir, rows, protocol, vehicle, actuation)
+        summary = {"meta": meta, "overall": aggregate(rows),
+                   "parts": parts_summary(rows, entry.parts)}  # fmt: skip
+        (out_dir / "table.md").write_text(
+            parts_table(summary, title=_parts_title(entry, config, vehicle),
+                        seeds=_seeds_text(seed, rows)), encoding="utf-8")  # fmt: skip
+    if figures:
+        _write_figures(entry, config, out_dir, rows, protocol, summary, vehicle, actuation,
+                       changes)
     return summary
+
+
+def _parts_title(entry: ExperimentEntry, config: AdrocConfig, vehicle: str) -> str:
+    return (f"{entry.name.capitalize()} experiment (simulated, preset '{config.name}', "
+            f"vehicle '{vehicle}'): the pool protocol once per part")  # fmt: skip
+
+
+def _write_figures(entry: ExperimentEntry, config: AdrocConfig, out_dir: Path,
+                   rows: list[dict[str, str]], protocol: Sequence[TrialSpec],
+                   summary: dict[str, Any], vehicle: str, actuation: str | None,
+                   changes: ScenarioChanges | None) -> None:  # fmt: skip
+    from adroc.experiments.figures import success_figure, time_figure
+
+    name = entry.name
+    if entry.report == "pool":
+        success_figure(summary, out_dir / "success.png",
+                       label=f"simulation, preset '{config.name}'")
+    if entry.report == "parts":
+        from adroc.experiments.variants_report import parts_figure
+
+        parts_figure(summary, out_dir / "success_by_part.png",
+                     title=f"{name.capitalize()} experiment, preset '{config.name}', "
+                     f"vehicle '{vehicle}'")  # fmt: skip
+    what = {"pool": "Pool experiment", "limits": "Limitation experiments (§V-D)"}.get(
+        entry.report, f"{name.capitalize()} experiment")
+    time_figure(rows, out_dir / "times.png",
+                title=f"{what}, simulated, preset '{config.name}': trial times")
+    if entry.report != "parts":
+        _example_timelines(config, out_dir, rows, protocol, vehicle, actuation)
 
 
 def _limits_table(summary: dict[str, Any], seed: int, rows: Sequence[dict[str, str]]) -> str:

@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
+from collections.abc import Mapping
 from functools import lru_cache
 from typing import Any
 
@@ -47,9 +49,26 @@ def _capped_rates(vehicle: str, cap: float) -> tuple[float, float]:
     return steady_surge_speed_m_s(profile, cap), steady_yaw_rate_rad_s(profile, cap)
 
 
-def scenario_for(spec: TrialSpec, vehicle: str = "loco", actuation: str | None = None
-                 ) -> Scenario:  # fmt: skip
-    """The simulated setting of a protocol trial."""
+ScenarioChanges = Mapping[str, Mapping[str, Any]]
+"""Per part (a trial's ``experiment``), scenario fields to set; a ``pool`` value may be a
+mapping from the trial's pool to the profile to use instead (:mod:`adroc.experiments.variants`)."""
+
+
+def scenario_for(spec: TrialSpec, vehicle: str = "loco", actuation: str | None = None,
+                 changes: ScenarioChanges | None = None) -> Scenario:  # fmt: skip
+    """The simulated setting of a protocol trial, with its part's ``changes`` if any."""
+    scenario = _base_scenario(spec, vehicle, actuation)
+    fields = (changes or {}).get(spec.experiment)
+    if not fields:
+        return scenario
+    values = {k: (v[spec.pool] if k == "pool" and isinstance(v, Mapping) else v)
+              for k, v in fields.items()}  # fmt: skip
+    if "current_ned_m_s" in values:
+        values["current_ned_m_s"] = tuple(values["current_ned_m_s"])
+    return dataclasses.replace(scenario, **values)
+
+
+def _base_scenario(spec: TrialSpec, vehicle: str, actuation: str | None) -> Scenario:
     return Scenario(
         distance_m=spec.distance_m,
         angle_deg=spec.angle_deg,
@@ -112,7 +131,9 @@ def result_row(spec: TrialSpec, seed: int, result: SimResult, cap: float) -> dic
 
 
 def run_trial(spec: TrialSpec, seed: int, *, config: AdrocConfig, vehicle: str = "loco",
-              actuation: str | None = None) -> dict[str, Any]:
+              actuation: str | None = None, changes: ScenarioChanges | None = None
+              ) -> dict[str, Any]:  # fmt: skip
     """Run one protocol trial in the simulator and return its row."""
-    result = run_adroc(scenario_for(spec, vehicle, actuation), config, seed=seed, log=False)
+    scenario = scenario_for(spec, vehicle, actuation, changes)
+    result = run_adroc(scenario, config, seed=seed, log=False)
     return result_row(spec, seed, result, config.controller.speed_cap)

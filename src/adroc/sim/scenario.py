@@ -9,7 +9,7 @@ from adroc._validate import check_in_range, check_non_negative
 from adroc.errors import ConfigError
 from adroc.sim.trial_rule import MAX_SEARCH_ENTRIES, TIME_LIMIT_S
 
-DIVER_MOTIONS = ("hover", "static", "swim")
+DIVER_MOTIONS = ("hover", "static", "swim", "turn", "drift")
 
 MAX_DISTANCE_M = 100.0
 """Farthest start [m]: the paper's longest range is 15 m (§V-D), and no camera sees a diver
@@ -44,7 +44,9 @@ class Scenario:
     scuba: bool = False
     diver_motion: str = "hover"
     """'hover' (slow drift and posture changes), 'static' (no drift, arms at the sides),
-    'swim' (swims across the vehicle's view at ``diver_speed_m_s``)."""
+    'swim' (swims across the vehicle's view at ``diver_speed_m_s``), 'turn' (hovers, turning in
+    place 60° either way and back), 'drift' (drifts sideways across the view at
+    ``diver_speed_m_s``, still facing the vehicle)."""
     diver_speed_m_s: float = 0.3
     posture_changes: bool = True
     """While hovering, the diver now and then opens the arms or fins (:mod:`adroc.sim.world`)."""

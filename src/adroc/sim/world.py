@@ -32,6 +32,7 @@ from adroc.sim.diver import (
     Hover,
     Posture,
     SwimTo,
+    TurnTo,
 )
 from adroc.sim.diver_motion import DiverArrays
 from adroc.sim.log import RunLog, ViewFrame
@@ -44,6 +45,8 @@ from adroc.types import DRP, Command, PerceptionFrame, State, Transition
 
 _run_ticks = WK.run_ticks_jit if WK.run_ticks_jit is not None else WK.run_ticks
 
+TURN_RAD = math.radians(60.0)
+"""How far the 'turn' diver turns from facing the vehicle (assumption: a diver looking about)."""
 POSTURE_HOLD_S = (6.0, 14.0)
 """While hovering, the diver holds "arms at the sides" for a uniform 6-14 s ... (assumption)"""
 POSTURE_OTHER_S = (1.5, 4.0)
@@ -77,6 +80,13 @@ def _diver_script(s: Scenario, rng: np.random.Generator) -> tuple[Any, ...] | It
         # Cross the vehicle's line of sight from west to east, 4 m each way.
         return (SwimTo(((0.0, 4.0, s.depth_m),), speed_m_s=max(s.diver_speed_m_s, 0.05)),
                 Hover(posture="arms_side"))
+    if s.diver_motion == "drift":  # sideways across the view, 4 m, still facing the vehicle
+        return (SwimTo(((0.0, 4.0, s.depth_m),), speed_m_s=max(s.diver_speed_m_s, 0.05),
+                       face_travel=False, posture=None), Hover())
+    if s.diver_motion == "turn":  # 60° either way and back, 4 s pauses, to the time limit
+        turn = (Hover(4.0), TurnTo(math.pi + TURN_RAD), Hover(4.0), TurnTo(math.pi), Hover(4.0),
+                TurnTo(math.pi - TURN_RAD), Hover(4.0), TurnTo(math.pi))
+        return turn * math.ceil((s.time_limit_s + 10.0) / 24.0) + (Hover(),)
     if s.diver_motion == "static" or not s.posture_changes:
         return (Hover(posture="arms_side"),)
     if not isinstance(rng.bit_generator, np.random.PCG64):  # pragma: no cover - not default_rng
