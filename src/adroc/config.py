@@ -457,7 +457,14 @@ def load_preset(name: str) -> AdrocConfig:
     if name not in names:
         raise ConfigError(f"unknown preset {name!r}; available: {', '.join(names)}")
     resource = resources.files("adroc") / "presets" / f"{name}.toml"
-    return config_from_dict(tomllib.loads(resource.read_text(encoding="utf-8")))
+    data = tomllib.loads(resource.read_text(encoding="utf-8"))
+    base = data.pop("preset", None)  # a preset may start from another (a tuned one does)
+    if base is None:
+        return config_from_dict(data)
+    if not isinstance(base, str) or base == name:
+        raise ConfigError(f"preset {name!r}: preset must name another preset, got "
+                          f"{short_repr(base)}")  # fmt: skip
+    return config_from_dict(deep_merge(config_to_dict(load_preset(base)), data))
 
 
 def resolve_config(preset: str | None = None, config_path: str | Path | None = None) -> AdrocConfig:

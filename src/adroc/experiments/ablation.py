@@ -31,6 +31,7 @@ from adroc.config import AdrocConfig, config_from_dict, config_to_dict, load_pre
 from adroc.errors import ConfigError
 from adroc.experiments.manifest import check_run_manifest, write_atomic
 from adroc.experiments.paired import paired_comparison
+from adroc.experiments.protocol import TrialSpec
 from adroc.experiments.summary import rounded_for_json, wilson_interval
 
 IGNORED_SECTIONS = ("name", "description", "perception", "vehicle_link")
@@ -133,8 +134,12 @@ def _variants(config: AdrocConfig, reference: AdrocConfig, groups: Mapping[str, 
 def run_ablation(config: AdrocConfig, out_dir: Path, *, additions: Path | None = None,
                  seed: int = 0, repeats: int = 2, workers: int | None = None,
                  scheduler: str | None = None, progress: bool = True, figures: bool = True,
-                 vehicle: str = "loco", actuation: str | None = None) -> AblationOutcome:
-    """Run (or resume) the ablation of ``config`` against ``paper`` into ``out_dir``."""
+                 vehicle: str = "loco", actuation: str | None = None,
+                 specs: Sequence[TrialSpec] | None = None) -> AblationOutcome:
+    """Run (or resume) the ablation of ``config`` against ``paper`` into ``out_dir``.
+
+    ``specs``: run these trials instead of the pool protocol (for tests and smoke runs).
+    """
     from adroc.experiments.experiment import check_run_arguments, run_experiment
 
     check_run_arguments(seed=seed, repeats=repeats, workers=workers)
@@ -147,7 +152,8 @@ def run_ablation(config: AdrocConfig, out_dir: Path, *, additions: Path | None =
     runs, skipped = _variants(config, reference, groups)
     prepare_out_dir(out_dir, "output folder")
     manifest = {"experiment": "ablation", "seed": seed, "repeats": repeats, "vehicle": vehicle,
-                "actuation": actuation, "additions": groups, "config": config_to_dict(config)}
+                "actuation": actuation, "additions": groups, "config": config_to_dict(config),
+                "trials": None if specs is None else [s.key for s in specs]}
     check_run_manifest(out_dir, json.loads(json.dumps(manifest)),
                        has_trials=(out_dir / "runs").exists())  # fmt: skip
     start = time.perf_counter()
@@ -156,7 +162,7 @@ def run_ablation(config: AdrocConfig, out_dir: Path, *, additions: Path | None =
         outcome = run_experiment("pool", cfg, out_dir / "runs" / _folder(name), seed=seed,
                                  workers=workers, repeats=repeats, scheduler=scheduler,
                                  progress=progress, figures=False, vehicle=vehicle,
-                                 actuation=actuation)  # fmt: skip
+                                 actuation=actuation, specs=specs)  # fmt: skip
         if outcome.summary is None:
             return AblationOutcome(out_dir, None, time.perf_counter() - start)
         results[name] = outcome.rows

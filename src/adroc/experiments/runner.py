@@ -36,7 +36,7 @@ from adroc.experiments.manifest import RunMismatch, check_run_manifest, write_at
 from adroc.experiments.protocol import TrialSpec
 from adroc.experiments.workers import bounded_pool_results
 
-__all__ = ["RunMismatch", "read_rows", "run_trials", "write_atomic"]
+__all__ = ["RunMismatch", "connect", "map_trials", "read_rows", "run_trials", "write_atomic"]
 
 TrialFn = Callable[[TrialSpec, int], dict[str, Any]]
 """Runs one trial: (spec, seed) -> a row (column -> value)."""
@@ -194,18 +194,42 @@ def _probe_tcp(address: str) -> None:
 def _dask_results(
     fn: TrialFn, todo: Sequence[tuple[TrialSpec, int]], client: Any
 ) -> Iterator[dict[str, Any]]:
+    with client:
+        yield from _dask_stream(fn, todo, client)
+
+
+def _dask_stream(
+    fn: TrialFn, todo: Sequence[tuple[TrialSpec, int]], client: Any
+) -> Iterator[dict[str, Any]]:
     from distributed import as_completed
 
-    with client:
-        # Bounded batches, as on the local pool: a few tasks per worker thread in flight.
-        limit = max(4, 2 * sum(client.nthreads().values()))
-        queue = iter(todo)
-        first = [client.submit(fn, s, seed, pure=False) for s, seed in _take(queue, limit)]
-        running = as_completed(first)  # type: ignore[no-untyped-call]
-        for fut in running:
-            yield fut.result()
-            for s, seed in _take(queue, 1):
-                running.add(client.submit(fn, s, seed, pure=False))  # type: ignore[no-untyped-call]
+    # Bounded batches, as on the local pool: a few tasks per worker thread in flight.
+    limit = max(4, 2 * sum(client.nthreads().values()))
+    queue = iter(todo)
+    first = [client.submit(fn, s, seed, pure=False) for s, seed in _take(queue, limit)]
+    running = as_completed(first)  # type: ignore[no-untyped-call]
+    for fut in running:
+        yield fut.result()
+        for s, seed in _take(queue, 1):
+            running.add(client.submit(fn, s, seed, pure=False))  # type: ignore[no-untyped-call]
+
+
+def connect(scheduler: str) -> Any:
+    """A ``distributed.Client`` of the scheduler at ``scheduler``, for :func:`map_trials`."""
+    return _dask_client(scheduler)
+
+
+def map_trials(fn: TrialFn, todo: Sequence[tuple[TrialSpec, int]], *, workers: int | None = None,
+               client: Any = None) -> list[dict[str, Any]]:  # fmt: skip
+    """``fn(spec, seed)`` for every item of ``todo``, in memory, in ``todo``'s order.
+
+    On ``workers`` local processes (default: all cores), or on a connected
+    dask ``client`` (:func:`connect`; left open, so one client serves many calls).
+    """
+    n = workers if workers is not None else (os.cpu_count() or 1)
+    stream = _dask_stream(fn, todo, client) if client is not None else _local_results(fn, todo, n)
+    by_key = {row["key"]: row for row in stream}
+    return [by_key[spec.key] for spec, _ in todo]
 
 
 def _take(queue: Iterator[tuple[TrialSpec, int]], n: int) -> list[tuple[TrialSpec, int]]:

@@ -48,7 +48,7 @@ class Part:
 DRIFT_SPEED_M_S = 0.1
 """A slow sideways drift [m/s] (assumption: a diver letting the water carry them)."""
 SWIM_SPEED_M_S = 0.2
-"""A slow swim [m/s], the low end of a diver's 0.2-0.5 m/s cruise (docs/sources.md#plus-exp)."""
+"""A slow swim [m/s] (assumption: the low end of :class:`~adroc.sim.diver.SwimTo`'s 0.2-0.5 m/s)."""
 
 MOVING_PARTS: tuple[Part, ...] = (
     Part("hover", "the pool protocol's diver: holds station, drifting slowly (baseline)"),
