@@ -19,9 +19,9 @@ from functools import partial
 from pathlib import Path
 from typing import Any
 
+from adroc._paths import prepare_out_dir
 from adroc._validate import check_int_in_range
 from adroc.config import AdrocConfig, config_to_dict
-from adroc._paths import prepare_out_dir
 from adroc.errors import ConfigError
 from adroc.experiments.manifest import fingerprint, write_atomic
 from adroc.experiments.protocol import TrialSpec
@@ -111,7 +111,7 @@ def run_experiment(
     summary = None
     if len(rows) == len(protocol):
         summary = _write_outputs(entry, config, out_dir, rows, protocol, seed, figures, vehicle,
-                                 actuation, changes)
+                                 actuation)
         summary["wall_s"] = wall
         _write_json(out_dir / "summary.json", summary)
     return ExperimentOutcome(out_dir, rows, summary, wall)
@@ -188,8 +188,8 @@ def _seeds_text(seed: int, rows: Sequence[dict[str, str]]) -> str:
 
 def _write_outputs(entry: ExperimentEntry, config: AdrocConfig, out_dir: Path,
                    rows: list[dict[str, str]], protocol: Sequence[TrialSpec], seed: int,
-                   figures: bool, vehicle: str, actuation: str | None = None,
-                   changes: ScenarioChanges | None = None) -> dict[str, Any]:  # fmt: skip
+                   figures: bool, vehicle: str, actuation: str | None = None
+                   ) -> dict[str, Any]:  # fmt: skip
     name = entry.name
     meta: dict[str, Any] = {"experiment": name, "preset": config.name, "seed": seed,
                             "vehicle": vehicle, "tolerance_m": DEFAULT_TOLERANCE_M,
@@ -218,8 +218,7 @@ def _write_outputs(entry: ExperimentEntry, config: AdrocConfig, out_dir: Path,
             parts_table(summary, title=_parts_title(entry, config, vehicle),
                         seeds=_seeds_text(seed, rows)), encoding="utf-8")  # fmt: skip
     if figures:
-        _write_figures(entry, config, out_dir, rows, protocol, summary, vehicle, actuation,
-                       changes)
+        _write_figures(entry, config, out_dir, rows, protocol, summary, vehicle, actuation)
     return summary
 
 
@@ -230,8 +229,8 @@ def _parts_title(entry: ExperimentEntry, config: AdrocConfig, vehicle: str) -> s
 
 def _write_figures(entry: ExperimentEntry, config: AdrocConfig, out_dir: Path,
                    rows: list[dict[str, str]], protocol: Sequence[TrialSpec],
-                   summary: dict[str, Any], vehicle: str, actuation: str | None,
-                   changes: ScenarioChanges | None) -> None:  # fmt: skip
+                   summary: dict[str, Any], vehicle: str, actuation: str | None
+                   ) -> None:  # fmt: skip
     from adroc.experiments.figures import success_figure, time_figure
 
     name = entry.name

@@ -1,5 +1,8 @@
-"""Paired comparison of two configurations on the same trials: McNemar's exact test and a
-bootstrap interval of the difference in success rate."""
+"""Paired comparison of two configurations on the same trials.
+
+McNemar's exact test on the discordant pairs, and a bootstrap interval of the
+difference in success rate (the trials resampled in pairs).
+"""
 
 from __future__ import annotations
 
@@ -26,7 +29,7 @@ def mcnemar_exact_p(b: int, c: int) -> float:
         return 1.0
     k = min(b, c)
     tail = sum(math.comb(n, i) for i in range(k + 1)) / 2**n
-    return min(1.0, 2.0 * tail)
+    return float(min(1.0, 2.0 * tail))
 
 
 @dataclass(frozen=True)

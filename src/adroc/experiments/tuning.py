@@ -175,16 +175,19 @@ class TuneResult:
     attrs: dict[str, Any]
     n_complete: int
     study_name: str
-    storage: str
+    storage: str | None
 
 
 def tune(base: AdrocConfig, space: Sequence[Dimension], objective: Objective, *,
-         storage: str, study_name: str, n_trials: int, timeout_s: float | None = None,
+         storage: str | None, study_name: str, n_trials: int, timeout_s: float | None = None,
          sampler_seed: int = 0, arguments: Mapping[str, Any] | None = None,
          progress: bool = True) -> TuneResult:  # fmt: skip
-    """Run (or resume) the study until it holds ``n_trials`` complete candidates."""
+    """Run (or resume) the study until it holds ``n_trials`` complete candidates.
+
+    ``storage``: an optuna storage URL (``sqlite:///file.db``), or None for one in memory.
+    """
     optuna = require("optuna", "tune", "adroc tune needs optuna")
-    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    optuna.logging.set_verbosity(optuna.logging.ERROR)  # no per-trial chatter
     check_space(space, base)
     record = {"base": config_to_dict(base), "space": [vars(d) for d in space],
               "sampler_seed": sampler_seed, **(arguments or {})}  # fmt: skip
@@ -222,7 +225,8 @@ def _complete(optuna: Any, study: Any) -> int:
     return len(study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.COMPLETE,)))
 
 
-def _open_study(optuna: Any, storage: str, study_name: str, record: Mapping[str, Any]) -> Any:
+def _open_study(optuna: Any, storage: str | None, study_name: str,
+                record: Mapping[str, Any]) -> Any:  # fmt: skip
     """Create the study, or load it and check it was made with the same arguments."""
     import json
 
