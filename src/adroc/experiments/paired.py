@@ -1,7 +1,7 @@
 """Paired comparison of two configurations on the same trials.
 
 McNemar's exact test on the discordant pairs, and a bootstrap interval of the
-difference in success rate (the trials resampled in pairs).
+difference in success rate (the trials resampled in pairs); docs/sources.md#plus-exp-statistics.
 """
 
 from __future__ import annotations

@@ -1,5 +1,7 @@
 """Automatic tuning in simulation (``adroc tune``): optuna's TPE over configuration keys.
 
+TPE and optuna: docs/sources.md#plus-exp-statistics.
+
 The objective is the success rate on a *training* set of pool-protocol trials
 whose per-trial seeds are disjoint from the evaluation's (``adroc experiment
 pool --seed 0``, up to ``--repeats`` :data:`EVALUATION_REPEATS`); an overlap is
