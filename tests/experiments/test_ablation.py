@@ -92,3 +92,14 @@ def test_the_ablation_runs_every_variant_on_the_same_trials_and_refuses_a_mixed_
 def test_a_preset_equal_to_paper_has_nothing_to_ablate(tmp_path):
     with pytest.raises(ConfigError, match="nothing to ablate"):
         run_ablation(PAPER, tmp_path / "x", progress=False)
+
+
+def test_the_cli_refuses_additions_outside_the_ablation(tmp_path, capsys):
+    from adroc.cli import main
+
+    f = tmp_path / "a.toml"
+    f.write_text('[additions]\ng = ["controller"]\n')
+    assert main(["experiment", "pool", "--out", str(tmp_path / "o"), "--additions", str(f)]) == 1
+    assert "--additions is for the ablation experiment only" in capsys.readouterr().err
+    assert main(["experiment", "ablation", "--out", str(tmp_path / "o")]) == 1
+    assert "nothing to ablate" in capsys.readouterr().err

@@ -133,3 +133,22 @@ def test_the_cli_tunes_on_the_simulator_and_writes_a_loadable_preset(tmp_path, c
     assert config.name == "t"
     assert "2 complete candidates" in out.read_text()
     assert "wrote" in capsys.readouterr().out
+
+
+def test_a_candidates_trials_run_alike_on_local_workers_and_on_dask():
+    from adroc.experiments.runner import connect, map_trials
+
+    from fake_trials import fake_trial
+
+    distributed = pytest.importorskip("distributed")
+    todo = [(s, s.seed(1)) for s in pool_protocol(1)[:6]]
+    local = map_trials(fake_trial, todo, workers=1)
+    assert [r["key"] for r in local] == [s.key for s, _ in todo]  # the order of todo
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=2, processes=False,
+                                  dashboard_address=":0") as cluster:
+        client = connect(cluster.scheduler_address)
+        try:
+            assert map_trials(fake_trial, todo, client=client) == local
+            assert map_trials(fake_trial, todo, client=client) == local  # the client serves on
+        finally:
+            client.close()
