@@ -56,15 +56,16 @@ class Dimension:
 
 
 DEFAULT_SPACE: tuple[Dimension, ...] = (
-    Dimension("controller.yaw.kp", 0.05, 3.0, log=True),
+    Dimension("controller.yaw.kp", 0.005, 5.0, log=True),
     Dimension("controller.yaw.kd", 0.0, 1.0),
-    Dimension("controller.surge.kp", 0.05, 3.0, log=True),
+    Dimension("controller.surge.kp", 0.02, 5.0, log=True),
     Dimension("controller.surge.kd", 0.0, 1.0),
-    Dimension("controller.pitch.kp", 0.05, 3.0, log=True),
+    Dimension("controller.pitch.kp", 0.02, 5.0, log=True),
     Dimension("controller.pitch.kd", 0.0, 1.0),
-    Dimension("state_machine.search.yaw", 0.05, 1.0),
+    Dimension("state_machine.search.yaw", 0.01, 1.0, log=True),
 )
-"""The controller's gains and the search yaw (commands are fractions of full scale)."""
+"""The controller's gains and the search yaw (commands are fractions of full scale).  The ranges
+span three decades: vehicles differ tenfold in how fast one unit of command turns them."""
 
 
 def _leaf(config: AdrocConfig, key: str) -> Any:
