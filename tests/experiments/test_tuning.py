@@ -152,3 +152,16 @@ def test_a_candidates_trials_run_alike_on_local_workers_and_on_dask():
             assert map_trials(fake_trial, todo, client=client) == local  # the client serves on
         finally:
             client.close()
+
+
+def test_the_bundled_tuned_bluerov2_preset_loads_by_name_and_starts_from_paper():
+    from adroc.config import config_to_dict, preset_names
+
+    assert "bluerov2-tuned" in preset_names()
+    tuned = load_preset("bluerov2-tuned")
+    assert tuned.name == "bluerov2-tuned"
+    assert tuned.controller.yaw.kp != PAPER.controller.yaw.kp
+    # Every key outside the searched space is paper's.
+    a, b = config_to_dict(tuned), config_to_dict(PAPER)
+    assert a["pilot"] == b["pilot"] and a["watchdog"] == b["watchdog"]
+    assert a["drp"] | {"box_target_ratio": 0} == b["drp"] | {"box_target_ratio": 0}
