@@ -65,7 +65,7 @@ def ablation_figure(summary: dict[str, Any], path: Path) -> dict[str, Any]:
     ax1.errorbar(diffs, yc, xerr=derr, fmt="o", color="black", capsize=3)
     ax1.axvline(0.0, color="grey", lw=0.8, ls=":")
     ax1.set_yticks(yc, [f"{n} (p = {v['mcnemar_p']:.2g})" for n, v in compared])
-    ax1.set_xlabel("full minus this run [percentage points] (paired bootstrap 95 %)")
+    ax1.set_xlabel("effect [pp]: full minus this run\n(paired bootstrap 95 %)")
     for ax in (ax0, ax1):
         ax.grid(axis="x", alpha=0.3)
     fig.suptitle(f"Ablation of preset '{summary.get('meta', {}).get('preset', '?')}', "
