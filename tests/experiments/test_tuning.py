@@ -136,9 +136,9 @@ def test_the_cli_tunes_on_the_simulator_and_writes_a_loadable_preset(tmp_path, c
 
 
 def test_a_candidates_trials_run_alike_on_local_workers_and_on_dask():
-    from adroc.experiments.runner import connect, map_trials
-
     from fake_trials import fake_trial
+
+    from adroc.experiments.runner import connect, map_trials
 
     distributed = pytest.importorskip("distributed")
     todo = [(s, s.seed(1)) for s in pool_protocol(1)[:6]]
