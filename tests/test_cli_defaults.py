@@ -67,13 +67,13 @@ def test_a_backend_name_is_checked_against_the_registry(flag, capsys):
 
 
 def test_no_command_lists_choices_of_its_own():
-    # Literal lists of choices belong to the types and registries.  Left: the experiment's
-    # name (an experiments registry is issue 15's), and mavlink's --perception, whose one
-    # choice is the command's own input mode.
+    # Literal lists of choices belong to the types and registries (the experiment's name comes
+    # from experiments.registry).  Left: mavlink's --perception, whose one choice is the
+    # command's own input mode.
     found = []
     for path in sorted(COMMANDS.glob("*.py")):
         for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
             if isinstance(node, ast.keyword) and node.arg == "choices" and isinstance(
                     node.value, ast.List | ast.Tuple):
                 found.append((path.name, [ast.literal_eval(e) for e in node.value.elts]))
-    assert found == [("experiment.py", ["pool", "limits"]), ("mavlink.py", ["sim"])]
+    assert found == [("mavlink.py", ["sim"])]

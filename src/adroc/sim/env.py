@@ -21,7 +21,7 @@ import numpy as np
 from adroc.sim import env_kernel as WK
 from adroc.sim.camera import Camera
 from adroc.sim.diver.body import LEFT_SHOULDER, RIGHT_SHOULDER
-from adroc.sim.diver.model import Diver, DriftParams, Hover, Posture, SwimTo
+from adroc.sim.diver.model import Diver, DriftParams, Hover, Posture, SwimTo, TurnTo
 from adroc.sim.diver.motion import DiverArrays
 from adroc.sim.perception.model import SimPerception
 from adroc.sim.perception.profile import load_perception_profile
@@ -32,6 +32,8 @@ from adroc.sim.vehicle.profile import load_vehicle_profile
 from adroc.sim.water import load_water_profile
 from adroc.types import Command, PerceptionFrame
 
+TURN_RAD = math.radians(60.0)
+"""How far the 'turn' diver turns from facing the vehicle (assumption: a diver looking about)."""
 POSTURE_HOLD_S = (6.0, 14.0)
 """While hovering, the diver holds "arms at the sides" for a uniform 6-14 s ... (assumption)"""
 POSTURE_OTHER_S = (1.5, 4.0)
@@ -65,6 +67,13 @@ def _diver_script(s: Scenario, rng: np.random.Generator) -> tuple[Any, ...] | It
         # Cross the vehicle's line of sight from west to east, 4 m each way.
         return (SwimTo(((0.0, 4.0, s.depth_m),), speed_m_s=max(s.diver_speed_m_s, 0.05)),
                 Hover(posture="arms_side"))
+    if s.diver_motion == "drift":  # sideways across the view, 4 m, still facing the vehicle
+        return (SwimTo(((0.0, 4.0, s.depth_m),), speed_m_s=max(s.diver_speed_m_s, 0.05),
+                       face_travel=False, posture=None), Hover())
+    if s.diver_motion == "turn":  # 60° either way and back, 4 s pauses, to the time limit
+        turn = (Hover(4.0), TurnTo(math.pi + TURN_RAD), Hover(4.0), TurnTo(math.pi), Hover(4.0),
+                TurnTo(math.pi - TURN_RAD), Hover(4.0), TurnTo(math.pi))
+        return turn * math.ceil((s.time_limit_s + 10.0) / 24.0) + (Hover(),)
     if s.diver_motion == "static" or not s.posture_changes:
         return (Hover(posture="arms_side"),)
     if not isinstance(rng.bit_generator, np.random.PCG64):  # pragma: no cover - not default_rng
