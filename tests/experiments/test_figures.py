@@ -115,3 +115,14 @@ def test_the_camera_view_has_a_colour_key_a_latency_note_and_the_cameras_size(tm
         drawn["latency_note"]
     assert Image.open(tmp_path / "v.gif").size == (w, h) == (640, 480)
     assert drawn["fps"] == 10
+
+
+def test_a_cell_at_100_percent_draws_without_error(tmp_path):
+    # At 100 % the Wilson upper bound is 1 - 1e-16; matplotlib refused the tiny negative bar
+    # (found running the adroc-plus preset: a traceback instead of success.png).
+    rows = [dict(r, success="1", failure="") for r in _rows("pool-paper")]
+    summary = summarize(rows)
+    assert summary["overall"]["success_rate"] == 1.0
+    drawn = success_figure(summary, tmp_path / "s.png", label="all successes")
+    assert all(b["ours"][0] == 1.0 for bars in drawn["groups"].values() for b in bars)
+    assert (tmp_path / "s.png").stat().st_size > 0
