@@ -1,4 +1,4 @@
-"""The README's ADROC+ configuration block (plus-filter) is a configuration that loads."""
+"""docs/adroc-plus.md's configuration block (plus-filter) is a configuration that loads."""
 
 from __future__ import annotations
 
@@ -13,7 +13,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def test_the_readmes_plus_filter_toml_block_loads_and_turns_every_feature_on(tmp_path):
-    readme = (ROOT / "README.md").read_text(encoding="utf-8")
+    readme = (ROOT / "docs" / "adroc-plus.md").read_text(encoding="utf-8")
     section = readme.split("<!-- plus-filter -->", 1)[1].split("<!-- /plus-filter -->", 1)[0]
     (block,) = re.findall(r"```toml\n(.*?)```", section, re.S)
     path = tmp_path / "plus.toml"

@@ -1,7 +1,7 @@
 """The published results in docs/results are reproduced byte for byte by today's code.
 
-Runs ``adroc experiment pool`` (presets paper and released-code, and paper with the ArduSub
-chain) and ``limits`` in-process,
+Runs ``adroc experiment pool`` (presets paper, released-code and adroc-plus, and paper with the
+ArduSub chain) and ``limits`` (paper, adroc-plus) in-process,
 with the evaluation seed 0 the published runs used, and compares trials.csv byte for byte and
 summary.json (all but the wall-clock time) value for value.
 """
@@ -20,7 +20,9 @@ RESULTS = Path(__file__).resolve().parents[2] / "docs" / "results"
 RUNS = [("pool", "paper", None, "pool-paper"),
         ("pool", "released-code", None, "pool-released-code"),
         ("limits", "paper", None, "limits-paper"),
-        ("pool", "paper", "ardusub", "pool-ardusub")]  # fmt: skip
+        ("pool", "paper", "ardusub", "pool-ardusub"),
+        ("pool", "adroc-plus", None, "pool-adroc-plus"),
+        ("limits", "adroc-plus", None, "limits-adroc-plus")]  # fmt: skip
 
 
 @pytest.mark.slow
