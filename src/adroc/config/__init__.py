@@ -1,7 +1,9 @@
 """One typed, validated configuration tree, and the one builder for every data file.
 
-* :mod:`adroc.config.sections`: the tree's sections, frozen dataclasses that
-  validate themselves; their defaults are the ``paper`` preset;
+* :mod:`adroc.config.sections` (with :mod:`adroc.config.state_machine`,
+  :mod:`adroc.config.filtering` and the Literal choices in :mod:`adroc.config.common`):
+  the tree's sections, frozen dataclasses that validate themselves; their defaults are the
+  ``paper`` preset;
 * :mod:`adroc.config.perception`, :mod:`adroc.config.vehicle_link`,
   :mod:`adroc.config.targeting`, :mod:`adroc.config.control`: the ``perception``,
   ``vehicle_link`` and ``targeting`` sections and the ADROC+ controller sub-sections;
@@ -13,25 +15,25 @@
 
 from __future__ import annotations
 
+from adroc.config.common import MAX_RATE_HZ as MAX_RATE_HZ
 from adroc.config.control import GainScheduleConfig as GainScheduleConfig
 from adroc.config.control import SurgeProfileConfig as SurgeProfileConfig
 from adroc.config.control import YawFirstConfig as YawFirstConfig
 from adroc.config.files import DataFiles as DataFiles
+from adroc.config.filtering import CalibrationConfig as CalibrationConfig
+from adroc.config.filtering import FilterConfig as FilterConfig
 from adroc.config.perception import DetectorConfig as DetectorConfig
 from adroc.config.perception import PerceptionConfig as PerceptionConfig
 from adroc.config.perception import PoseConfig as PoseConfig
-from adroc.config.sections import MAX_RATE_HZ as MAX_RATE_HZ
 from adroc.config.sections import AdrocConfig as AdrocConfig
-from adroc.config.sections import CalibrationConfig as CalibrationConfig
 from adroc.config.sections import ControllerConfig as ControllerConfig
 from adroc.config.sections import DRPConfig as DRPConfig
-from adroc.config.sections import FilterConfig as FilterConfig
 from adroc.config.sections import PIDConfig as PIDConfig
 from adroc.config.sections import PilotConfig as PilotConfig
-from adroc.config.sections import SearchConfig as SearchConfig
-from adroc.config.sections import StabilityConfig as StabilityConfig
-from adroc.config.sections import StateMachineConfig as StateMachineConfig
 from adroc.config.sections import WatchdogConfig as WatchdogConfig
+from adroc.config.state_machine import SearchConfig as SearchConfig
+from adroc.config.state_machine import StabilityConfig as StabilityConfig
+from adroc.config.state_machine import StateMachineConfig as StateMachineConfig
 from adroc.config.targeting import TargetingConfig as TargetingConfig
 from adroc.config.tree import DEFAULT_PRESET as DEFAULT_PRESET
 from adroc.config.tree import config_from_dict as config_from_dict

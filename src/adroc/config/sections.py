@@ -11,7 +11,7 @@ two equal field by field).
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any, Literal
+from typing import Any
 
 from adroc._validate import (
     check_fields,
@@ -21,31 +21,27 @@ from adroc._validate import (
     check_non_negative,
     check_positive,
 )
+from adroc.config.common import (
+    MAX_RATE_HZ,
+    AgeFrom,
+    ControllerUpdate,
+    DeadzoneOn,
+    DerivativeForm,
+    DRPAgeFrom,
+    EdgeBoxPD,
+    LabelMatch,
+    MissPolicy,
+    PilotMode,
+    TargetPointMode,
+    TargetRounding,
+)
 from adroc.config.control import GainScheduleConfig, SurgeProfileConfig, YawFirstConfig
+from adroc.config.filtering import CalibrationConfig, FilterConfig
 from adroc.config.perception import PerceptionConfig
+from adroc.config.state_machine import StateMachineConfig
 from adroc.config.targeting import TargetingConfig
 from adroc.config.vehicle_link import VehicleLinkConfig
 from adroc.errors import ConfigError
-
-TargetPointMode = Literal["mean", "pose_only"]
-StabilityPolicyName = Literal["mean_error", "window", "filtered"]
-FilterKind = Literal["none", "kalman"]
-LabelMatch = Literal["contains", "exact", "any"]
-MissPolicy = Literal["clear", "hold"]
-AgeFrom = Literal["capture", "arrival"]
-DRPAgeFrom = Literal["observation", "estimate"]
-TargetRounding = Literal["none", "truncate"]
-EdgeBoxPD = Literal["use", "ignore"]
-ControllerUpdate = Literal["on_drp", "every_tick"]
-DerivativeForm = Literal["filtered", "released"]
-DeadzoneOn = Literal["error", "output"]
-ApproachChecks = Literal["visible_first", "stable_first"]
-PilotMode = Literal["hold", "relay"]
-ConcludeBehaviour = Literal["stop", "hold"]
-
-MAX_RATE_HZ = 1000.0
-"""Upper bound of every component rate [Hz]: with ``watchdog.max_clock_jump_s`` it bounds
-the ticks one :meth:`Adroc.step <adroc.core.adroc.Adroc.step>` can run."""
 
 
 @dataclass(frozen=True)
@@ -205,169 +201,6 @@ class ControllerConfig:
 
 
 @dataclass(frozen=True)
-class StabilityConfig:
-    """When is the DRP "stable at the ideal position"? (paper §III-B)."""
-
-    policy: StabilityPolicyName = "mean_error"
-    """'mean_error': |mean of signed errors| over the last ``samples`` DRPs under tolerance
-    (released code; lets an oscillation pass).  'window': every |error| over the last
-    ``window_s`` seconds under tolerance."""
-    samples: int = 5
-    """DRPs averaged by 'mean_error'; minimum DRPs in the window for 'window'."""
-    min_samples: int | None = None
-    """'mean_error' judges once it has this many DRPs (at most ``samples``; unset: all
-    ``samples``), averaging what it has (released code: 1)."""
-    window_s: float = 1.0
-    """Length of the 'window' policy's window [s]."""
-    tolerance_x: float = 0.1
-    tolerance_y: float = 0.1
-    tolerance_pd: float = 0.1
-    clear_on_transition: bool = True
-    """Clear the error history on every state change (the released code did not)."""
-    distinct_observations: bool = True
-    """Judge only DRPs made from a new perception input: a DRP re-estimated from the same
-    observation is not a second sample (else one frame followed by a stall can pass)."""
-    # --- plus-filter: the 'filtered' policy (needs filter.kind = "kalman") ---
-    exit_scale: float = 1.5
-    """'filtered': hysteresis; the band is entered inside the tolerances and left only
-    outside ``exit_scale`` times them (>= 1)."""
-    max_std_x: float = 0.04
-    """'filtered': the filter's std of the target x, as a fraction of the image width,
-    must be under this to conclude."""
-    max_std_y: float = 0.04
-    """'filtered': likewise for the target y (fraction of the image height)."""
-    max_std_pd: float = 0.05
-    """'filtered': likewise for the PD.  The defaults sit above the steady-state stds of
-    the default filter on 10 Hz pose frames (x 0.017-0.032, PD 0.034-0.046 after and
-    before an update), so they hold back a filter that has not converged or predicts."""
-    require_calibrated_box: bool = False
-    """Every policy: a DRP whose PD came from an uncalibrated box (see ``calibration``)
-    clears the history (restarts the window), so no conclusion rests on it."""
-    # --- /plus-filter ---
-
-    def __post_init__(self) -> None:
-        check_fields(self, "state_machine.stability")  # types and Literal choices
-        if isinstance(self.samples, bool) or not isinstance(self.samples, int) or self.samples < 1:
-            raise ConfigError(
-                f"state_machine.stability.samples must be an integer >= 1, got {self.samples!r}"
-            )
-        n = self.min_samples
-        if n is not None and (isinstance(n, bool) or not isinstance(n, int)
-                              or not 1 <= n <= self.samples):
-            raise ConfigError(
-                "state_machine.stability.min_samples must be an integer in "
-                f"[1, samples = {self.samples}], got {n!r}"
-            )
-        check_positive(self.window_s, "state_machine.stability.window_s")
-        check_positive(self.tolerance_x, "state_machine.stability.tolerance_x")
-        check_positive(self.tolerance_y, "state_machine.stability.tolerance_y")
-        check_positive(self.tolerance_pd, "state_machine.stability.tolerance_pd")
-        check_in_range(self.exit_scale, "state_machine.stability.exit_scale", 1.0, 100.0)
-        for name in ("max_std_x", "max_std_y", "max_std_pd"):
-            check_positive(getattr(self, name), f"state_machine.stability.{name}")
-
-
-@dataclass(frozen=True)
-class SearchConfig:
-    """The SEARCH behaviour, chosen by name (see :mod:`adroc.core.search`)."""
-
-    behaviour: str = "pulsed_yaw"
-    """Name of a registered search behaviour: 'pulsed_yaw', 'pulsed_yaw_ticks',
-    'constant_yaw', 'sweep', 'last_seen' or 'expanding'."""
-    yaw: float = 0.2
-    """Yaw command while turning (sign chooses the direction)."""
-    on_s: float = 1.0
-    """'pulsed_yaw': turn for this long [s] ..."""
-    off_s: float = 1.1
-    """... then hold still for this long [s]."""
-    on_ticks: int = 10
-    """'pulsed_yaw_ticks': turn for this many state-machine ticks ..."""
-    off_ticks: int = 11
-    """... then hold still for this many; the first turn comes on the tick after SEARCH is
-    entered (released code: 10 on, 11 off, a 2.1 s period at 10 Hz)."""
-    restart_on_entry: bool = True
-    """'pulsed_yaw_ticks': restart the pattern at every SEARCH entry (released code: the
-    counter runs on across entries, so a later SEARCH may begin in its still phase)."""
-    # -- plus-control (issue 15): 'sweep', 'last_seen' and 'expanding' (core/search.py) --
-    hfov_deg: float = 64.0
-    """The camera's horizontal field of view [deg] (the simulated LoCO: 80 deg in air,
-    64 deg in water behind a flat port; docs/sources.md#camera)."""
-    detector_rate_hz: float = 15.0
-    """The detector's frame rate [Hz] (paper §V-C: 15 fps)."""
-    frames_in_view: int = 30
-    """A continuous sweep turns slowly enough that a diver stays in view for at least this
-    many detector frames: rate = hfov / (frames_in_view / detector_rate_hz)."""
-    yaw_rate_full_rad_s: float = 0.77
-    """The vehicle's steady yaw rate at a full yaw command [rad/s] (LoCO: 0.77; see
-    docs/sources.md#plus-control for LoCO's and BlueROV2's)."""
-    yaw_rate_exponent: float = 0.5
-    """Steady yaw rate = yaw_rate_full_rad_s * command ** yaw_rate_exponent (0.5:
-    quadratic drag; 1: a rate loop such as ArduSub's STABILIZE)."""
-    expand_first_deg: float = 45.0
-    """'expanding': the first sweep's half-width about the last-seen bearing [deg] ..."""
-    expand_step_deg: float = 45.0
-    """... and how much each later sweep widens [deg]; past 180 deg it keeps turning."""
-    handover_min_observations: int = 3
-    """SEARCH is handed the last DRP only when the APPROACH before it saw at least this many
-    distinct observations (a lone false positive must not choose the direction; the
-    controller's ``min_samples`` in ``paper`` is 3 likewise)."""
-
-    def __post_init__(self) -> None:
-        # 'behaviour' is checked against the registry when the machine is built (ConfigError).
-        check_fields(self, "state_machine.search")
-        check_in_range(self.hfov_deg, "state_machine.search.hfov_deg", 0.0, 180.0,
-                       low_open=True)
-        check_in_range(self.detector_rate_hz, "state_machine.search.detector_rate_hz", 0.0,
-                       MAX_RATE_HZ, low_open=True)
-        check_int_in_range(self.frames_in_view, "state_machine.search.frames_in_view", 1,
-                           100_000)
-        check_positive(self.yaw_rate_full_rad_s, "state_machine.search.yaw_rate_full_rad_s")
-        check_in_range(self.yaw_rate_exponent, "state_machine.search.yaw_rate_exponent",
-                       0.1, 2.0)
-        check_in_range(self.expand_first_deg, "state_machine.search.expand_first_deg", 0.0,
-                       180.0, low_open=True)
-        check_in_range(self.expand_step_deg, "state_machine.search.expand_step_deg", 0.0,
-                       180.0, low_open=True)
-        check_int_in_range(self.handover_min_observations,
-                           "state_machine.search.handover_min_observations", 1, 100_000)
-        for name in ("on_ticks", "off_ticks"):
-            check_int_in_range(getattr(self, name), f"state_machine.search.{name}", 0, 10_000)
-        if self.on_ticks + self.off_ticks == 0:
-            raise ConfigError("state_machine.search.on_ticks + off_ticks must be > 0, got 0")
-        check_in_range(self.yaw, "state_machine.search.yaw", -1.0, 1.0)
-        check_positive(self.on_s, "state_machine.search.on_s")
-        check_non_negative(self.off_s, "state_machine.search.off_s")
-
-
-@dataclass(frozen=True)
-class StateMachineConfig:
-    """ADROC state machine (paper §III-B)."""
-
-    rate_hz: float = 10.0
-    """State machine update rate [Hz] (paper: 10)."""
-    visible_timeout_s: float = 1.0
-    """The diver is visible when a DRP is younger than this [s]."""
-    visible_timeout_inclusive: bool = True
-    """A DRP exactly ``visible_timeout_s`` old still counts as visible (released: not)."""
-    drp_age_from: DRPAgeFrom = "observation"
-    """Judge visibility from the DRP's newest observation (safe) or from when it was
-    estimated (released code)."""
-    approach_checks: ApproachChecks = "visible_first"
-    """In APPROACH, test "diver lost" before "stable" (ours) or after (released code)."""
-    stability: StabilityConfig = field(default_factory=StabilityConfig)
-    search: SearchConfig = field(default_factory=SearchConfig)
-    conclude_behaviour: ConcludeBehaviour = "stop"
-    """At CONCLUDE: 'stop' commands zero (the paper); 'hold' keeps the approach controller
-    regulating x, y and PD to the target (station keeping; plus-control).  The
-    perception-stale watchdog still zeroes every command."""
-
-    def __post_init__(self) -> None:
-        check_fields(self, "state_machine")  # types and Literal choices
-        check_in_range(self.rate_hz, "state_machine.rate_hz", 0.0, MAX_RATE_HZ, low_open=True)
-        check_positive(self.visible_timeout_s, "state_machine.visible_timeout_s")
-
-
-@dataclass(frozen=True)
 class PilotConfig:
     """How the command reaches the vehicle's autopilot (see :mod:`adroc.core.pilot`)."""
 
@@ -408,107 +241,6 @@ class WatchdogConfig:
 
 
 # --- plus-filter: the DRP filter and the online box calibration ---
-@dataclass(frozen=True)
-class FilterConfig:
-    """The DRP filter between the estimator and its consumers (see :mod:`adroc.core.filters`).
-
-    ``kalman``: per axis (target x and y as fractions of the image, PD) a
-    constant-velocity Kalman filter driven by the last command.  The ``*_per_command``
-    gains are model assumptions (docs/sources.md#plus-filter), not measured figures.
-    """
-
-    kind: FilterKind = "none"
-    """'none': raw DRPs (the paper); 'kalman': the filter."""
-    target_noise: float = 0.02
-    """Std of a target-point measurement, as a fraction of the image size."""
-    box_pd_noise: float = 0.08
-    """Std of a box-width PD measurement."""
-    pose_pd_noise: float = 0.05
-    """Std of a shoulder-width PD measurement."""
-    target_accel_noise: float = 0.5
-    """Process noise: white-acceleration density of the target point [image/s^2/sqrt(Hz)]."""
-    pd_accel_noise: float = 0.3
-    """Process noise: white-acceleration density of the PD [1/s^2/sqrt(Hz)]."""
-    initial_rate_std: float = 0.3
-    """Std of the unknown rates when the filter (re)starts [1/s]."""
-    yaw_per_command: float = 0.7
-    """Image widths per second the target moves left per unit of yaw command (assumption:
-    LoCO's 0.77 rad/s turn in place at full command over its 64° in-water field of view)."""
-    pitch_per_command: float = 0.0
-    """Image heights per second the target moves down per unit of pitch command (0: no
-    effect measurable per command in simulated approaches)."""
-    surge_per_command: float = 0.0
-    """PD per second gained per unit of surge, at PD = 1 (scaled by PD^2: PD is 1/distance);
-    0: surge acts through the vehicle's slow acceleration, which the PD rate state follows."""
-    gate_probability: float = 0.999
-    """Measurements outside this chi-square probability are rejected as outliers."""
-    max_rejections: int = 5
-    """After this many rejected measurements in a row the filter restarts from the next."""
-    max_predict_s: float = 0.0
-    """Without a new observation the filter predicts for at most this long [s] (0: it
-    emits nothing new until the next observation, and the consumers hold the last DRP as
-    in the paper).  Off by default because measured to hurt in the simulated pool: on
-    development seed 2 (243 trials) 95.5 % succeed without prediction, 94.7 % with 0.15 s
-    and 87.2 % with 0.5 s, most of the difference in search failures (README, ADROC+)."""
-    restart_after_s: float = 1.0
-    """An observation more than this long after the previous one restarts the filter
-    from it [s]: after a long gap the old rates and covariance say nothing."""
-
-    def __post_init__(self) -> None:
-        check_fields(self, "filter")
-        for name in ("target_noise", "box_pd_noise", "pose_pd_noise", "target_accel_noise",
-                     "pd_accel_noise", "initial_rate_std"):
-            check_positive(getattr(self, name), f"filter.{name}")
-        for name in ("yaw_per_command", "pitch_per_command", "surge_per_command"):
-            check_in_range(getattr(self, name), f"filter.{name}", 0.0, 100.0)
-        p = check_in_range(self.gate_probability, "filter.gate_probability", 0.5, 1.0)
-        if p == 1.0:
-            raise ConfigError("filter.gate_probability must be < 1, got 1.0")
-        check_int_in_range(self.max_rejections, "filter.max_rejections", 1, 10_000)
-        check_in_range(self.max_predict_s, "filter.max_predict_s", 0.0, 10.0)
-        check_in_range(self.restart_after_s, "filter.restart_after_s", 0.0, 60.0, low_open=True)
-
-
-@dataclass(frozen=True)
-class CalibrationConfig:
-    """Online box calibration: learn this diver's box/shoulder width ratio (core/calibration)."""
-
-    online: bool = False
-    """Learn the ratio while box and shoulders are both seen, and use it for the box PD."""
-    min_pairs: int = 15
-    """Paired frames needed before the learned ratio is used."""
-    window: int = 60
-    """The ratio is the median of the last this many accepted pairs."""
-    max_pair_dt_s: float = 0.05
-    """A box and a pose pair up when stamped at most this far apart [s]."""
-    min_ratio: float = 0.8
-    """Box/shoulder width ratios outside [min_ratio, max_ratio] are rejected."""
-    max_ratio: float = 4.0
-    gate: float = 0.25
-    """Once calibrated, a pair further than this fraction from the median is rejected."""
-    reset_on_lost: bool = True
-    """Forget the learned ratio when the diver is lost (SEARCH entered): the next diver
-    found may be another one.  A clock fault always forgets it."""
-
-    def __post_init__(self) -> None:
-        check_fields(self, "calibration")
-        check_int_in_range(self.min_pairs, "calibration.min_pairs", 1, 100_000)
-        check_int_in_range(self.window, "calibration.window", 1, 100_000)
-        if self.window < self.min_pairs:
-            raise ConfigError(
-                f"calibration.window must be >= min_pairs ({self.min_pairs}), got {self.window}"
-            )
-        check_in_range(self.max_pair_dt_s, "calibration.max_pair_dt_s", 0.0, 10.0)
-        check_positive(self.min_ratio, "calibration.min_ratio")
-        if not check_finite(self.max_ratio, "calibration.max_ratio") > self.min_ratio:
-            raise ConfigError(
-                f"calibration.max_ratio must be > min_ratio ({self.min_ratio}), "
-                f"got {self.max_ratio!r}"
-            )
-        check_positive(self.gate, "calibration.gate")
-# --- /plus-filter ---
-
-
 @dataclass(frozen=True)
 class AdrocConfig:
     """The whole ADROC configuration tree."""

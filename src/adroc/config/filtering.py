@@ -1,0 +1,116 @@
+"""The ADROC+ sections ``filter`` and ``calibration`` (issue 15; both off by default)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from adroc._validate import (
+    check_fields,
+    check_finite,
+    check_in_range,
+    check_int_in_range,
+    check_positive,
+)
+from adroc.config.common import FilterKind
+from adroc.errors import ConfigError
+
+
+@dataclass(frozen=True)
+class FilterConfig:
+    """The DRP filter between the estimator and its consumers (see :mod:`adroc.core.filters`).
+
+    ``kalman``: per axis (target x and y as fractions of the image, PD) a
+    constant-velocity Kalman filter driven by the last command.  The ``*_per_command``
+    gains are model assumptions (docs/sources.md#plus-filter), not measured figures.
+    """
+
+    kind: FilterKind = "none"
+    """'none': raw DRPs (the paper); 'kalman': the filter."""
+    target_noise: float = 0.02
+    """Std of a target-point measurement, as a fraction of the image size."""
+    box_pd_noise: float = 0.08
+    """Std of a box-width PD measurement."""
+    pose_pd_noise: float = 0.05
+    """Std of a shoulder-width PD measurement."""
+    target_accel_noise: float = 0.5
+    """Process noise: white-acceleration density of the target point [image/s^2/sqrt(Hz)]."""
+    pd_accel_noise: float = 0.3
+    """Process noise: white-acceleration density of the PD [1/s^2/sqrt(Hz)]."""
+    initial_rate_std: float = 0.3
+    """Std of the unknown rates when the filter (re)starts [1/s]."""
+    yaw_per_command: float = 0.7
+    """Image widths per second the target moves left per unit of yaw command (assumption:
+    LoCO's 0.77 rad/s turn in place at full command over its 64° in-water field of view)."""
+    pitch_per_command: float = 0.0
+    """Image heights per second the target moves down per unit of pitch command (0: no
+    effect measurable per command in simulated approaches)."""
+    surge_per_command: float = 0.0
+    """PD per second gained per unit of surge, at PD = 1 (scaled by PD^2: PD is 1/distance);
+    0: surge acts through the vehicle's slow acceleration, which the PD rate state follows."""
+    gate_probability: float = 0.999
+    """Measurements outside this chi-square probability are rejected as outliers."""
+    max_rejections: int = 5
+    """After this many rejected measurements in a row the filter restarts from the next."""
+    max_predict_s: float = 0.0
+    """Without a new observation the filter predicts for at most this long [s] (0: it
+    emits nothing new until the next observation, and the consumers hold the last DRP as
+    in the paper).  Off by default because measured to hurt in the simulated pool: on
+    development seed 2 (243 trials) 95.5 % succeed without prediction, 94.7 % with 0.15 s
+    and 87.2 % with 0.5 s, most of the difference in search failures (README, ADROC+)."""
+    restart_after_s: float = 1.0
+    """An observation more than this long after the previous one restarts the filter
+    from it [s]: after a long gap the old rates and covariance say nothing."""
+
+    def __post_init__(self) -> None:
+        check_fields(self, "filter")
+        for name in ("target_noise", "box_pd_noise", "pose_pd_noise", "target_accel_noise",
+                     "pd_accel_noise", "initial_rate_std"):
+            check_positive(getattr(self, name), f"filter.{name}")
+        for name in ("yaw_per_command", "pitch_per_command", "surge_per_command"):
+            check_in_range(getattr(self, name), f"filter.{name}", 0.0, 100.0)
+        p = check_in_range(self.gate_probability, "filter.gate_probability", 0.5, 1.0)
+        if p == 1.0:
+            raise ConfigError("filter.gate_probability must be < 1, got 1.0")
+        check_int_in_range(self.max_rejections, "filter.max_rejections", 1, 10_000)
+        check_in_range(self.max_predict_s, "filter.max_predict_s", 0.0, 10.0)
+        check_in_range(self.restart_after_s, "filter.restart_after_s", 0.0, 60.0, low_open=True)
+
+
+@dataclass(frozen=True)
+class CalibrationConfig:
+    """Online box calibration: learn this diver's box/shoulder width ratio (core/calibration)."""
+
+    online: bool = False
+    """Learn the ratio while box and shoulders are both seen, and use it for the box PD."""
+    min_pairs: int = 15
+    """Paired frames needed before the learned ratio is used."""
+    window: int = 60
+    """The ratio is the median of the last this many accepted pairs."""
+    max_pair_dt_s: float = 0.05
+    """A box and a pose pair up when stamped at most this far apart [s]."""
+    min_ratio: float = 0.8
+    """Box/shoulder width ratios outside [min_ratio, max_ratio] are rejected."""
+    max_ratio: float = 4.0
+    gate: float = 0.25
+    """Once calibrated, a pair further than this fraction from the median is rejected."""
+    reset_on_lost: bool = True
+    """Forget the learned ratio when the diver is lost (SEARCH entered): the next diver
+    found may be another one.  A clock fault always forgets it."""
+
+    def __post_init__(self) -> None:
+        check_fields(self, "calibration")
+        check_int_in_range(self.min_pairs, "calibration.min_pairs", 1, 100_000)
+        check_int_in_range(self.window, "calibration.window", 1, 100_000)
+        if self.window < self.min_pairs:
+            raise ConfigError(
+                f"calibration.window must be >= min_pairs ({self.min_pairs}), got {self.window}"
+            )
+        check_in_range(self.max_pair_dt_s, "calibration.max_pair_dt_s", 0.0, 10.0)
+        check_positive(self.min_ratio, "calibration.min_ratio")
+        if not check_finite(self.max_ratio, "calibration.max_ratio") > self.min_ratio:
+            raise ConfigError(
+                f"calibration.max_ratio must be > min_ratio ({self.min_ratio}), "
+                f"got {self.max_ratio!r}"
+            )
+        check_positive(self.gate, "calibration.gate")
+# --- /plus-filter ---
