@@ -105,55 +105,10 @@ class PID:
             return 0.0
         if not self._output_deadzone and abs(error) < self._deadzone:
             error = 0.0
-        if scale != 1.0:
-            return self._update_scaled(error, dt, scale)
-        p = self._kp * error
-        if self._ki > 0.0 and dt > 0.0 and abs(error) < self._integral_zone:
-            self._integrate(error, dt, p, 1.0)
-        i = self._ki * self._integral
-        if self._last_error is not None and dt > 0.0:
-            if self._released_derivative:
-                self._derivative = self._released_derivative_step(error - self._last_error, dt)
-            else:
-                raw = (error - self._last_error) / dt
-                tau = self._tau_s
-                alpha = dt / (tau + dt) if tau > 0.0 else 1.0
-                self._derivative += alpha * (raw - self._derivative)
-        d = self._kd * self._derivative
-        self._last_error = error
-        self.samples += 1
-        self._p, self._i, self._d = p, i, d
-        out = self._sign * (p + i + d)
-        if not math.isfinite(out):
-            return 0.0
-        if self._output_deadzone and abs(out) <= self._deadzone:
-            return 0.0
-        # max(-limit, min(limit, out)), written out: this runs three times per control tick.
-        limit = self.output_limit
-        if not out < limit:
-            out = limit
-        if not out > -limit:
-            out = -limit
-        return out
-
-    def _integrate(self, error: float, dt: float, p: float, scale: float) -> None:
-        """Advance the integral by ``error * dt``, clamped, unless conditional integration holds it.
-
-        Held: the output (P and I, before the derivative) already saturated in the error's
-        direction.
-        """
-        bound = self._integral_bound
-        new = max(-bound, min(bound, self._integral + error * dt))
-        if self._conditional:
-            u = self._sign * (p + scale * self._ki * new)
-            if abs(u) >= self.output_limit and u * self._sign * error > 0.0:
-                return
-        self._integral = new
-
-    def _update_scaled(self, error: float, dt: float, scale: float) -> float:
-        """:meth:`update` with every gain times ``scale`` (a gain schedule's factor)."""
         if not (math.isfinite(scale) and scale >= 0.0):
             scale = 0.0
+        # With scale == 1.0 every product below equals the unscheduled one exactly
+        # (multiplying by 1.0 is exact), so a schedule that is off changes no bit.
         p = scale * self._kp * error
         if self._ki > 0.0 and dt > 0.0 and abs(error) < self._integral_zone:
             self._integrate(error, dt, p, scale)
@@ -171,6 +126,20 @@ class PID:
         self.samples += 1
         self._p, self._i, self._d = p, i, d
         return self._limit(self._sign * (p + i + d))
+
+    def _integrate(self, error: float, dt: float, p: float, scale: float) -> None:
+        """Advance the integral by ``error * dt``, clamped, unless conditional integration holds it.
+
+        Held: the output (P and I, before the derivative) already saturated in the error's
+        direction.
+        """
+        bound = self._integral_bound
+        new = max(-bound, min(bound, self._integral + error * dt))
+        if self._conditional:
+            u = self._sign * (p + scale * self._ki * new)
+            if abs(u) >= self.output_limit and u * self._sign * error > 0.0:
+                return
+        self._integral = new
 
     def _limit(self, out: float) -> float:
         """The output deadzone and the symmetric limit (0 for a non-finite output)."""
