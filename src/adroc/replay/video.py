@@ -13,6 +13,8 @@ from adroc.perception.images import FrameError, rgb_to_bgr, to_rgb
 from adroc.perception.sources import FrameSource
 from adroc.record import RECORD_COLUMNS, TickRecord
 from adroc.replay.pipeline import FrameResult, Pipeline
+from adroc.replay.plus import PLUS_COLUMNS, PlusTally, plus_cells, plus_enabled
+from adroc.types import State
 
 CSV_COLUMNS = (
     "frame", "status", *RECORD_COLUMNS, "detector_ran", "pose_ran", "boxes",
@@ -22,7 +24,8 @@ CSV_COLUMNS = (
 (the column names of the simulator's ``log.csv``: the diver box and shoulders in use, the
 DRP, state and command), then what ran and how long it took.  ``drp_pd_source`` is where PD
 came from ('box' or 'pose'; empty with no DRP); ``status`` is 'ok' or 'skipped:<reason>'
-for a frame that could not be used."""
+for a frame that could not be used.  With an ADROC+ filter or calibration the columns of
+:data:`~adroc.replay.plus.PLUS_COLUMNS` follow (see :mod:`adroc.replay.plus`)."""
 
 _PLACES = {"time_s": 4, "drp_pseudo_distance": 4}
 """Decimals of a record column in ``drp.csv`` (3 for the others)."""
@@ -73,8 +76,11 @@ def run_video(
     pd_min = pd_max = None
     last_t = 0.0
     start = time.perf_counter()
+    adroc = pipeline.adroc
+    plus = PlusTally(adroc) if plus_enabled(adroc) else None
+    columns = CSV_COLUMNS if plus is None else (*CSV_COLUMNS, *PLUS_COLUMNS)
     with (out / "drp.csv").open("w", newline="", encoding="utf-8") as fh:
-        table = csv.DictWriter(fh, fieldnames=CSV_COLUMNS)
+        table = csv.DictWriter(fh, fieldnames=columns)
         table.writeheader()
         try:
             for raw in source:
@@ -89,7 +95,11 @@ def run_video(
                     continue
                 result = pipeline.process(raw.timestamp_s, image)
                 processed += 1
-                table.writerow(_row(raw.index, result))
+                row = _row(raw.index, result)
+                if plus is not None:
+                    row.update(plus_cells(result.drp, pipeline.estimator.calibration))
+                    plus.add(result.drp)
+                table.writerow(row)
                 if result.drp is not None:
                     drps += 1
                     pd = result.drp.pseudo_distance
@@ -103,7 +113,7 @@ def run_video(
                         rgb_to_bgr(image), drp=result.drp, box=result.last_box,
                         shoulders=result.last_shoulders, state=result.state,
                         command=result.command, timestamp_s=result.timestamp_s,
-                        tracks=result.tracks,
+                        tracks=result.tracks, **_plus_overlay(pipeline, result, plus),
                     ))  # fmt: skip
         finally:
             if writer is not None:
@@ -111,7 +121,6 @@ def run_video(
             source.close()
     wall_s = time.perf_counter() - start
     video_s = last_t + 1.0 / source.fps if read else 0.0
-    adroc = pipeline.adroc
     summary: dict[str, Any] = {
         "source": source.description,
         "frames_read": read,
@@ -144,7 +153,25 @@ def run_video(
             for c in targeting.changes
         ]  # fmt: skip
         summary["target_switches"] = targeting.switches
+    if plus is not None:  # ADROC+: the filter's gated measurements, the calibration's ratio
+        summary.update(plus.summary())
     return summary
+
+
+def _plus_overlay(pipeline: Pipeline, result: FrameResult, plus: PlusTally | None
+                  ) -> dict[str, Any]:  # fmt: skip
+    """The overlay's ADROC+ arguments: the calibration's state, what stability waits for."""
+    from adroc.viz.plus import CalibrationView, stability_text, stability_waits
+
+    if plus is None:
+        return {}
+    cal = pipeline.estimator.calibration
+    note = None
+    if result.state is State.APPROACH and result.drp is not None:
+        note = stability_text(stability_waits(result.drp,
+                                              pipeline.config.state_machine.stability))
+    return {"calibration": None if cal is None else CalibrationView.of(cal),
+            "stability_note": note}  # fmt: skip
 
 
 def _mean_ms(total_s: float, runs: int) -> float | None:

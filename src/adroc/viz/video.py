@@ -3,7 +3,10 @@
 Draws on a frame: the reference circle (image centre, radius at PD = 1), the
 DRP circle (centre at the target point, radius showing PD, from
 :func:`adroc.viz.overlay.drp_circle`), the detector's box, the shoulders, the
-other divers' tracks, and a text panel with PD, state and command.  OpenCV is imported only here.
+other divers' tracks, and a text panel with PD, state and command.  With ADROC+'s filter
+the target's standard deviations are drawn as an ellipse round the target point and a
+predicted DRP is drawn in another colour; the calibration's state and what the stability
+test waits for are extra text lines (:mod:`adroc.viz.plus`).  OpenCV is imported only here.
 """
 
 from __future__ import annotations
@@ -19,6 +22,7 @@ from adroc.core.targeting import TrackView
 from adroc.errors import InputError
 from adroc.types import DRP, BoundingBox, Command, Shoulders, State
 from adroc.viz.overlay import drp_circle, ideal_circle
+from adroc.viz.plus import CalibrationView, pd_text, plus_lines
 
 
 def import_cv2() -> Any:
@@ -33,6 +37,8 @@ _DRP = (0, 255, 0)
 _IDEAL = (200, 200, 200)
 _TEXT = (255, 255, 255)
 _TRACK = (160, 160, 160)
+_PREDICTED = (0, 140, 255)
+_STD = (120, 255, 120)
 
 
 def draw_overlay(
@@ -45,11 +51,14 @@ def draw_overlay(
     command: Command | None = None,
     timestamp_s: float | None = None,
     tracks: Sequence[TrackView] = (),
+    calibration: CalibrationView | None = None,
+    stability_note: str | None = None,
 ) -> np.ndarray:
     """Return a copy of ``image_bgr`` with the DRP visualisation drawn on it.
 
     ``tracks`` (with a ``targeting`` policy): every confirmed diver, its predicted box drawn
-    thin with its id; the target's id is written on ``box``.
+    thin with its id; the target's id is written on ``box``.  ``calibration`` (online box
+    calibration) and ``stability_note`` add a text line each.
     """
     cv2 = import_cv2()
     out = np.ascontiguousarray(image_bgr.copy())
@@ -85,11 +94,8 @@ def draw_overlay(
     if timestamp_s is not None:
         lines.append(f"t {timestamp_s:7.2f} s")
     if drp is not None:
-        c = drp_circle(drp)
-        centre = (round(c.x_px), round(c.y_px))
-        cv2.circle(out, centre, max(1, round(c.radius_px)), _DRP, thick, cv2.LINE_AA)
-        cv2.drawMarker(out, centre, _DRP, cv2.MARKER_CROSS, 4 * thick + 6, thick)
-        lines.append(f"PD {drp.pseudo_distance:.2f} ({drp.pd_source.value})")
+        _draw_drp(cv2, out, drp, thick)
+        lines.append(pd_text(drp))
     else:
         lines.append("PD -")
     if state is not None:
@@ -97,6 +103,7 @@ def draw_overlay(
     if command is not None:
         cmd = command
         lines.append(f"surge {cmd.surge:+.2f} yaw {cmd.yaw:+.2f} pitch {cmd.pitch:+.2f}")
+    lines.extend(plus_lines(drp, calibration, stability_note))
     step = round(22 * font / 0.5)
     for i, text in enumerate(lines):
         org = (6, 6 + step * (i + 1))
@@ -104,6 +111,19 @@ def draw_overlay(
                     cv2.LINE_AA)  # fmt: skip
         cv2.putText(out, text, org, cv2.FONT_HERSHEY_SIMPLEX, font, _TEXT, 1, cv2.LINE_AA)
     return out
+
+
+def _draw_drp(cv2: Any, out: np.ndarray, drp: DRP, thick: int) -> None:
+    """The DRP circle and cross; a filter's 1-std ellipse of the target; a prediction in orange."""
+    c = drp_circle(drp)
+    centre = (round(c.x_px), round(c.y_px))
+    colour = _PREDICTED if drp.predicted else _DRP
+    cv2.circle(out, centre, max(1, round(c.radius_px)), colour, thick, cv2.LINE_AA)
+    cv2.drawMarker(out, centre, colour, cv2.MARKER_CROSS, 4 * thick + 6, thick)
+    u = drp.uncertainty
+    if u is not None:  # one standard deviation of the target point, on each image axis
+        axes = (max(1, round(u.target_x_std_px)), max(1, round(u.target_y_std_px)))
+        cv2.ellipse(out, centre, axes, 0.0, 0.0, 360.0, _STD, 1, cv2.LINE_AA)
 
 
 class VideoWriter:
