@@ -12,7 +12,15 @@ import pytest
 from adroc.config import load_preset
 from adroc.perception.sources import FrameSource, RawFrame
 from adroc.replay.pipeline import Pipeline
-from adroc.types import DRP, BoundingBox, DRPSource, DRPUncertainty, Keypoint, PDComponents, Shoulders
+from adroc.types import (
+    DRP,
+    BoundingBox,
+    DRPSource,
+    DRPUncertainty,
+    Keypoint,
+    PDComponents,
+    Shoulders,
+)
 
 pytest.importorskip("cv2")
 
@@ -32,7 +40,6 @@ class Det:
 
     def __init__(self, silent=range(0)) -> None:
         self.silent = silent
-        self.frame = 0
 
     def setup(self) -> None: ...
     def shutdown(self) -> None: ...
@@ -122,3 +129,130 @@ def test_paper_writes_the_same_table_and_summary_keys_as_main(tmp_path):
         "pseudo_distance_range", "skipped_by_reason", "source", "video", "video_duration_s",
         "wall_time_s",
     ])  # fmt: skip
+
+
+def _plus_run(tmp_path, write_video=False):
+    """adroc-plus (predicting up to 0.5 s) over 3 s: a pose outlier at frame 30, a dropout at
+    frames 40-49 (0.33 s), a box twice the shoulders' width."""
+    config = load_preset("adroc-plus").replace(**{"filter.max_predict_s": 0.5})
+    pipe = Pipeline(config, Det(silent=range(40, 50)), Pose(silent=range(40, 50), wide={30}),
+                    replay=True)  # fmt: skip
+    summary = run_video(_frames(90), pipe, tmp_path, write_video=write_video)
+    return summary, _table(tmp_path)
+
+
+def test_adroc_plus_writes_the_filter_and_the_calibration_after_the_shared_columns(tmp_path):
+    summary, rows = _plus_run(tmp_path)
+    assert tuple(rows[0]) == (*CSV_COLUMNS, *PLUS_COLUMNS)
+    assert all(r["drp_pseudo_distance"] for r in rows)  # a DRP on every frame
+    # The filter: standard deviations on every DRP; they grow through the dropout.
+    assert all(r["drp_target_x_std_px"] and r["drp_pd_std"] for r in rows)
+    dropout = rows[41:52]
+    assert all(r["drp_predicted"] == "1" for r in dropout)
+    pd_std = [float(r["drp_pd_std"]) for r in dropout]
+    assert pd_std == sorted(pd_std) and pd_std[-1] > 2 * float(rows[40]["drp_pd_std"])
+    assert rows[52]["drp_predicted"] == "0"  # the first observation after it
+    assert float(rows[52]["drp_pd_std"]) < pd_std[-1]
+    # Both PDs: before calibration the box's (200 px at ratio 0.3) reads 1.0417, the pose's
+    # (100.02 px at 0.128) 0.7814; once 15 pairs are in, the box PD agrees with the pose's.
+    pairs = [int(r["calibration_pairs"]) for r in rows]
+    assert pairs == sorted(pairs) and pairs[0] == 1
+    first = pairs.index(15)
+    assert all(r["calibration_ratio"] == "" and r["box_pd_calibrated"] == "0"
+               for r in rows[:first])  # fmt: skip
+    assert all(r["box_pd"] == "1.0417" for r in rows[:first])
+    for r in rows[first:]:
+        assert r["calibration_ratio"] == "1.9996" and r["box_pd_calibrated"] == "1"
+        assert r["box_pd"] == r["pose_pd"] == "0.7814"
+    assert rows[30]["pose_pd"] == "2.3438"  # the outlier, gated by the filter
+    # The summary: the gated measurement, the predicted DRPs, the calibration's final state.
+    assert summary["filter_gated"] == {"pose_pd_gated": 1}
+    assert summary["frames_with_predicted_drp"] == sum(r["drp_predicted"] == "1" for r in rows)
+    assert summary["calibration"] == {
+        "final_ratio": 1.9996, "final_pairs": pairs[-1], "last_learned_ratio": 1.9996,
+        "rejections": {"pair_out_of_bounds": 1},  # the outlier's pair: ratio 0.67 < 0.8
+    }  # fmt: skip
+
+
+def test_a_filter_alone_leaves_the_calibration_cells_empty(tmp_path):
+    config = load_preset("paper").replace(**{"filter.kind": "kalman"})
+    pipe = Pipeline(config, Det(), Pose(), replay=True)
+    summary = run_video(_frames(10), pipe, tmp_path, write_video=False)
+    rows = _table(tmp_path)
+    assert tuple(rows[0]) == (*CSV_COLUMNS, *PLUS_COLUMNS)
+    assert all(r["drp_pd_std"] and r["box_pd"] for r in rows)
+    assert all(r["calibration_pairs"] == r["calibration_ratio"] == "" for r in rows)
+    assert "calibration" not in summary and summary["filter_gated"] == {}
+
+
+# -- the overlay -------------------------------------------------------------------------------
+def _drp(pd=0.9, *, unc=None, predicted=False, comps=None, source=DRPSource.POSE) -> DRP:
+    return DRP(1.0, 1.0, 320.0, 240.0, pd, DRPSource.BOTH, source, W, H, None, comps, predicted,
+               unc)  # fmt: skip
+
+
+def test_the_overlay_words_for_the_filter_the_calibration_and_the_stability_test():
+    from adroc.viz.plus import CalibrationView, components_text, pd_text, stability_waits
+
+    plain = _drp()
+    assert pd_text(plain) == "PD 0.90 (pose)"  # the paper's line, unchanged
+    assert components_text(plain) is None
+    unc = DRPUncertainty(12.0, 9.0, 0.034)
+    assert pd_text(_drp(unc=unc, predicted=True)) == "PD 0.90 +/- 0.03 (pose predicted)"
+    comps = PDComponents(0.78, 1.0, 0.81, 1.0, True)
+    assert components_text(_drp(comps=comps)) == "box PD 0.78 cal | pose PD 0.81"
+    assert components_text(_drp(comps=PDComponents(1.04, 1.0, None, None))) == \
+        "box PD 1.04 | pose PD -"
+    assert CalibrationView(7, 15, None).text() == "box cal 7/15 pairs: box PD uncalibrated"
+    assert CalibrationView(20, 15, 1.9996).text() == \
+        "box cal ratio 2.00 (20 pairs): box PD calibrated"
+    plus = load_preset("adroc-plus").state_machine.stability
+    assert stability_waits(_drp(0.95, unc=unc), plus) == ()
+    uncal = _drp(0.8, source=DRPSource.BOX, comps=PDComponents(0.8, 1.0, None, None, False))
+    assert stability_waits(uncal, plus) == ("PD", "calibrated box")
+    filtered = plus.__class__(policy="filtered")
+    assert stability_waits(_drp(0.95, unc=DRPUncertainty(40.0, 9.0, 0.08)), filtered) == \
+        ("std x", "std PD")  # 40 px of 640 > 0.04, 0.08 > 0.05
+    assert stability_waits(_drp(0.95), filtered) == ("filter",)
+
+
+def test_the_overlay_draws_the_std_ellipse_and_a_prediction_in_orange():
+    from adroc.viz.video import draw_overlay
+
+    image = np.zeros((H, W, 3), np.uint8)
+    unc = DRPUncertainty(30.0, 20.0, 0.03)
+    with_std = draw_overlay(image, drp=_drp(unc=unc))
+    plain = draw_overlay(image, drp=_drp())
+    # The ellipse (anti-aliased, in its light green) 30 px right of and 20 px above the target.
+    for y, x in ((240, 350), (220, 320)):
+        b, g, r = (int(v) for v in with_std[y, x])
+        assert g > 150 and b == r and abs(g / b - 255 / 120) < 0.2, (y, x, b, g, r)
+        assert tuple(plain[y, x]) == (0, 0, 0)
+    # The DRP circle (radius 0.9 * 0.1 * 640 = 57.6 px) in green, predicted in orange.
+    assert tuple(plain[240, 320 + 58]) == (0, 255, 0)
+    assert tuple(draw_overlay(image, drp=_drp(predicted=True))[240, 320 + 58]) == (0, 140, 255)
+
+
+def test_an_adroc_plus_replay_gives_the_overlay_the_calibration_and_the_stability_note(tmp_path):
+    from adroc.replay.plus import PlusTally
+    from adroc.replay.video import _plus_overlay
+    from adroc.viz.plus import CalibrationView
+    from adroc.viz.video import draw_overlay
+
+    pipe = Pipeline(load_preset("adroc-plus"), Det(), Pose(), replay=True)
+    image = np.zeros((H, W, 3), np.uint8)
+    results = [pipe.process(k / 30.0, image) for k in range(20)]
+    extra = _plus_overlay(pipe, results[-1], PlusTally(pipe.adroc))
+    assert extra["calibration"] == CalibrationView(7, 15, None)  # 15 + 10 Hz: a pair each 0.1 s
+    # The target point (200, 172) is 0.19 and 0.14 off centre; PD 0.89 is 0.11 short.
+    assert results[-1].drp is not None and results[-1].drp.pd_source is DRPSource.POSE
+    assert extra["stability_note"] == "stable: waiting for yaw, pitch, PD"
+    drawn = draw_overlay(image, drp=results[-1].drp, state=results[-1].state, **extra)
+    bare = draw_overlay(image, drp=results[-1].drp, state=results[-1].state)
+    assert (drawn[100:200, :300] != bare[100:200, :300]).any()  # the extra text lines
+    # The paper preset gives the overlay nothing more.
+    paper = Pipeline(load_preset("paper"), Det(), Pose(), replay=True)
+    assert _plus_overlay(paper, paper.process(0.0, image), None) == {}
+    # And a written video of an adroc-plus run is a video.
+    summary, _ = _plus_run(tmp_path, write_video=True)
+    assert summary["video"] is not None and (tmp_path / "annotated.mp4").stat().st_size > 0
