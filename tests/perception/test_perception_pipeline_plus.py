@@ -256,3 +256,37 @@ def test_an_adroc_plus_replay_gives_the_overlay_the_calibration_and_the_stabilit
     # And a written video of an adroc-plus run is a video.
     summary, _ = _plus_run(tmp_path, write_video=True)
     assert summary["video"] is not None and (tmp_path / "annotated.mp4").stat().st_size > 0
+
+
+@pytest.mark.slow
+def test_adroc_video_with_blazepose_and_a_darknet_box_shows_adroc_plus(tmp_path, capsys):
+    pytest.importorskip("mediapipe")
+    import json
+
+    from perception_helpers import letterbox_by_hand, tiny_darknet
+    from test_perception_cli import _approach_video
+
+    from adroc.cli import main
+
+    video = _approach_video(tmp_path / "approach.mp4", frames=45)
+    cfg, weights, _ = tiny_darknet(tmp_path, letterbox_by_hand((230.0, 60.0, 430.0, 470.0),
+                                                               W, H))  # fmt: skip
+    tables = {}
+    for preset in ("paper", "adroc-plus"):
+        out = tmp_path / preset
+        assert main(["video", str(video), "--out", str(out), "--detector", "darknet", "--cfg",
+                     str(cfg), "--weights", str(weights), "--replay", "--preset", preset,
+                     "--json"]) == 0  # fmt: skip
+        summary = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+        tables[preset] = (summary, _table(out))
+    paper, plus = tables["paper"], tables["adroc-plus"]
+    assert tuple(paper[1][0]) == CSV_COLUMNS and "filter_gated" not in paper[0]
+    assert tuple(plus[1][0]) == (*CSV_COLUMNS, *PLUS_COLUMNS)
+    rows = plus[1]
+    assert all(r["drp_pd_std"] and r["calibration_pairs"].isdigit() for r in rows)
+    # BlazePose's shoulders and the 200 px box pair up at every pose frame the box is fresh.
+    assert int(rows[-1]["calibration_pairs"]) >= 10
+    assert plus[0]["calibration"]["rejections"].keys() <= {"pair_gated", "pair_out_of_bounds"}
+    assert set(plus[0]["filter_gated"]) <= {"target_gated", "box_pd_gated", "pose_pd_gated",
+                                            "filter_restarted"}  # fmt: skip
+    assert plus[0]["video"] is not None
