@@ -95,11 +95,7 @@ def run_video(
                     continue
                 result = pipeline.process(raw.timestamp_s, image)
                 processed += 1
-                row = _row(raw.index, result)
-                if plus is not None:
-                    row.update(plus_cells(result.drp, pipeline.estimator.calibration))
-                    plus.add(result.drp)
-                table.writerow(row)
+                table.writerow(_frame_row(raw.index, result, pipeline, plus))
                 if result.drp is not None:
                     drps += 1
                     pd = result.drp.pseudo_distance
@@ -145,17 +141,34 @@ def run_video(
         "video": str(out / "annotated.mp4") if writer is not None else None,
         "csv": str(out / "drp.csv"),
     }
+    summary.update(_summary_extras(pipeline, plus))
+    return summary
+
+
+def _frame_row(index: int, result: FrameResult, pipeline: Pipeline, plus: PlusTally | None
+               ) -> dict[str, Any]:  # fmt: skip
+    """One used frame's row: the shared columns, then the ADROC+ ones when they are on."""
+    row = _row(index, result)
+    if plus is not None:
+        row.update(plus_cells(result.drp, pipeline.estimator.calibration))
+        plus.add(result.drp)
+    return row
+
+
+def _summary_extras(pipeline: Pipeline, plus: PlusTally | None) -> dict[str, Any]:
+    """The summary's keys of the features that are on: targeting, ADROC+ filter, calibration."""
+    extras: dict[str, Any] = {}
     targeting = pipeline.estimator.targeting
     if targeting is not None:  # a targeting policy: who was approached, and every change
-        summary["target_changes"] = [
+        extras["target_changes"] = [
             {"time_s": round(c.time_s, 4), "from_id": c.from_id, "to_id": c.to_id,
              "reason": c.reason}
             for c in targeting.changes
         ]  # fmt: skip
-        summary["target_switches"] = targeting.switches
+        extras["target_switches"] = targeting.switches
     if plus is not None:  # ADROC+: the filter's gated measurements, the calibration's ratio
-        summary.update(plus.summary())
-    return summary
+        extras.update(plus.summary())
+    return extras
 
 
 def _plus_overlay(pipeline: Pipeline, result: FrameResult, plus: PlusTally | None
