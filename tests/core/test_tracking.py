@@ -9,7 +9,6 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from multi_divers import W, Walker, crossing, far_hidden_behind_near, scene
-from scipy.optimize import linear_sum_assignment as scipy_assignment
 
 from adroc.config import AdrocConfig, DRPConfig, TargetingConfig
 from adroc.core.adroc import Adroc
@@ -24,6 +23,8 @@ from adroc.types import BoundingBox, DRPSource, Keypoint, PerceptionFrame, Shoul
 
 @pytest.mark.parametrize("kind", ["normal", "ties", "wide_range"])
 def test_the_assignment_cost_equals_scipys_optimum_on_random_matrices(kind):
+    # scipy is a test dependency, not the core's: CI also runs tests/core without extras.
+    scipy_assignment = pytest.importorskip("scipy.optimize").linear_sum_assignment
     rng = np.random.default_rng({"normal": 1, "ties": 2, "wide_range": 3}[kind])
     for _ in range(400):
         n, m = (int(v) for v in rng.integers(1, 9, 2))
