@@ -10,7 +10,9 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
 
 from adroc.config import AdrocConfig, DRPConfig
 from adroc.core.adroc import Adroc
@@ -119,7 +121,7 @@ def run_adroc(
         The ADROC core to run, built from ``config`` (default: a new
         :class:`~adroc.core.adroc.Adroc`); e.g. one that records its calls.
     """
-    env = DiverApproachEnv(scenario, camera=camera, truth_in_info=log)
+    env = DiverApproachEnv(scenario, camera=camera, truth_in_info=False)
     chain = actuated(env.vehicle, scenario.actuation)
     adroc = core if core is not None else Adroc(config)
     sm = adroc.state_machine
@@ -127,24 +129,22 @@ def run_adroc(
     start_distance_m = env.truth()[0]  # the diver was evaluated at t = 0 by reset: no draw
     t, frames = _warm_up(env, adroc, obs.time_s, [(obs.time_s, f) for f in obs.frames])
     t_start = t
-    next_view = t_start
-    rl = RunLog() if log else None
+    trace = _Trace(config.drp, t, view_every_s) if log else None
+    if trace is not None:
+        trace.arrived(frames)
+        env.record_trajectory()
     approach_t: float | None = None
     conclude_distance: float | None = None
     reason = "time_limit"
-    seen = _Seen(config.drp)
-    prev_drp: DRP | None = None
     cmd = Command.zero()
     env.track_closest_approach(every_steps=5)  # 10 Hz
     t_end = env.end_time_s
     max_searches = scenario.max_search_entries
+    rows = env.snapshot()[None, :] if trace is not None else None  # the world at the first tick
     while True:
-        seen.new_tick()
         if frames:
             for arrival_s, f in frames:
                 adroc.observe(f, arrival_s)
-                if rl is not None:
-                    seen.add(f)
             cmd = adroc.step(t)
         elif t >= adroc.next_tick_s:
             cmd = adroc.step(t)
@@ -152,15 +152,9 @@ def run_adroc(
         if state is State.APPROACH and approach_t is None:
             approach_t = t
             env.approach_started(t)  # the scenario's push, if any, is the env's event
-        if rl is not None:
-            info = env.info()
-            new_drp = adroc.last_drp if adroc.last_drp is not prev_drp else None
-            prev_drp = adroc.last_drp
-            record = TickRecord(t - t_start, seen.box, seen.shoulders, new_drp, adroc.state, cmd)
-            _log_tick(rl, env, info, record)
-            if view_every_s is not None and t + 1e-9 >= next_view:
-                rl.view.append(_view_frame(env, t, t_start, seen, adroc, cmd))
-                next_view += view_every_s
+        if trace is not None:
+            trace.answered(t, adroc, cmd)
+            trace.log(env, rows, adroc)
         ended = end_of_trial(state, sm.search_entries_after_approach, max_searches)
         if ended is not None:
             if ended == "concluded":
@@ -171,13 +165,18 @@ def run_adroc(
             chain.apply(cmd, t)
             t, arrived = env.advance(Command.zero())
             frames = [(t, f) for f in arrived]
-        elif rl is not None:
-            t, arrived = env.advance(cmd)
-            frames = [(t, f) for f in arrived]
+            if trace is not None:
+                trace.arrived(frames)
         else:
-            t, frames, cmd = _run_to_next_command(env, adroc, cmd, t_end)
+            t_stop = t_end if trace is None else min(t_end, trace.next_view_s - 1e-9)
+            t, frames, cmd = _run_to_next_command(env, adroc, cmd, t_stop, trace)
+        if trace is not None:
+            rows = env.take_trajectory()
         if t >= t_end:
+            if trace is not None:  # the steps before the last one (it is not a tick)
+                trace.log(env, None if rows is None else rows[:-1], adroc)
             break
+    rl = None if trace is None else trace.run_log
     assert env.diver is not None
     return SimResult(
         scenario=scenario,
@@ -219,17 +218,19 @@ def _warm_up(env: DiverApproachEnv, adroc: Adroc, t: float, frames: Timed
     return t, frames
 
 
-def _run_to_next_command(env: DiverApproachEnv, adroc: Adroc, cmd: Command, t_end: float
-                         ) -> tuple[float, Timed, Command]:  # fmt: skip
+def _run_to_next_command(env: DiverApproachEnv, adroc: Adroc, cmd: Command, t_end: float,
+                         trace: _Trace | None = None) -> tuple[float, Timed, Command]:
     """Run the world to ADROC's next command tick in one call; (time, unobserved frames, cmd).
 
     The command cannot change before ADROC's next state-machine or controller tick.
     The frames that arrived on the way are handed in (in arrival order) as the
     step-by-step loop would have: those that had arrived by each DRP tick on the way,
-    then that tick.
+    then that tick.  A ``trace`` is told of every frame and of each tick's answer.
     """
     t_stop = min(adroc.next_command_tick_s, t_end)
     t, timed = env.run_until(cmd, t_stop)
+    if trace is not None:
+        trace.arrived(timed)
     i = 0
     for tick_s in adroc.drp_ticks_before(t_stop):
         t_tick = env.step_time_s(tick_s)
@@ -237,7 +238,75 @@ def _run_to_next_command(env: DiverApproachEnv, adroc: Adroc, cmd: Command, t_en
             adroc.observe(timed[i][1], timed[i][0])
             i += 1
         cmd = adroc.step(t_tick)
+        if trace is not None:
+            trace.answered(t_tick, adroc, cmd)
     return t, timed[i:], cmd
+
+
+class _Trace:
+    """The log of a run, written from the world's recorded steps.
+
+    The world runs in batches (between ADROC's command ticks); the trace is told
+    of every frame that arrived (with its arrival time) and of ADROC's state after
+    each of its ticks, and writes one row per recorded step: the truth replayed
+    from the step's record (:meth:`DiverApproachEnv.truth_row`), the estimator's
+    box and the shoulders of the frames that arrived in the step, the DRP made in
+    it, and the state and command after the step's tick.  With ``view_every_s``
+    it also keeps a camera view that often; the loop stops the world at those times.
+    """
+
+    def __init__(self, config: DRPConfig, t_start: float, view_every_s: float | None) -> None:
+        self.run_log = RunLog()
+        self._seen = _Seen(config)
+        self._t_start = t_start
+        self._view_every_s = view_every_s
+        self.next_view_s = t_start if view_every_s is not None else math.inf
+        """When the next camera view is due [s] (inf: never)."""
+        self._arrivals: list[tuple[float, PerceptionFrame]] = []
+        self._answers: list[tuple[float, DRP | None, State, Command]] = []
+        self._answer: tuple[DRP | None, State, Command] | None = None
+        self._prev_drp: DRP | None = None
+
+    def arrived(self, timed: Timed) -> None:
+        """Frames that arrived, with their arrival times (in arrival order)."""
+        self._arrivals.extend(timed)
+
+    def answered(self, t: float, adroc: Adroc, cmd: Command) -> None:
+        """ADROC after its tick at ``t`` [s] gave ``cmd``."""
+        self._answers.append((t, adroc.last_drp, adroc.state, cmd))
+
+    def log(self, env: DiverApproachEnv, rows: NDArray[np.float64] | None, adroc: Adroc
+            ) -> None:  # fmt: skip
+        """Write one log row for each trajectory row (in time order).
+
+        A camera view comes from the world now: the loop stops the world at each
+        view time, so a row at a view time is the last one, the world's present.
+        """
+        assert rows is not None
+        arrivals, answers, seen = self._arrivals, self._answers, self._seen
+        i = j = 0
+        for row in rows:
+            t = env.row_time_s(row)
+            seen.new_tick()
+            while i < len(arrivals) and arrivals[i][0] <= t:
+                seen.add(arrivals[i][1])
+                i += 1
+            while j < len(answers) and answers[j][0] <= t:
+                self._answer = answers[j][1:]
+                j += 1
+            assert self._answer is not None
+            last_drp, state, command = self._answer
+            new_drp = last_drp if last_drp is not self._prev_drp else None
+            self._prev_drp = last_drp
+            cells = TickRecord(t - self._t_start, seen.box, seen.shoulders, new_drp, state,
+                               command).cells()  # fmt: skip
+            self.run_log.append((cells[0], *env.truth_row(row), *cells[1:]))
+            if t + 1e-9 >= self.next_view_s:
+                self.run_log.view.append(_view_frame(env, t, self._t_start, seen, adroc,
+                                                     command))  # fmt: skip
+                assert self._view_every_s is not None
+                self.next_view_s += self._view_every_s
+        del arrivals[:i], answers[:j]
 
 
 class _Seen:
@@ -269,20 +338,6 @@ class _Seen:
             pair = frame.shoulders[0] if frame.shoulders else None
             self.last_shoulders = pair
             self.shoulders = pair if pair is not None else self.shoulders
-
-
-def _log_tick(rl: RunLog, env: DiverApproachEnv, info: dict[str, Any], record: TickRecord
-              ) -> None:  # fmt: skip
-    """One log row: the truth at this tick around the tick's record."""
-    assert env.diver is not None
-    v = env.vehicle
-    dp = env.diver.position_ned
-    cells = record.cells()
-    rl.append((
-        cells[0], *v.eta.tolist(), *v.nu.tolist(),
-        float(dp[0]), float(dp[1]), float(dp[2]), env.diver.heading_rad,
-        info["distance_m"], info["bearing_deg"], *cells[1:],
-    ))
 
 
 def _view_frame(env: DiverApproachEnv, t: float, t_start: float, seen: _Seen, adroc: Adroc,

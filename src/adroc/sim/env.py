@@ -22,7 +22,7 @@ from adroc.sim import env_kernel as WK
 from adroc.sim.camera import Camera
 from adroc.sim.diver.body import LEFT_SHOULDER, RIGHT_SHOULDER
 from adroc.sim.diver.model import Diver, DriftParams, Hover, Posture, SwimTo, TurnTo
-from adroc.sim.diver.motion import DiverArrays
+from adroc.sim.diver.motion import D_POS, D_PSI, N_DIVER_STATE, DiverArrays, wrap_angle
 from adroc.sim.perception.model import SimPerception
 from adroc.sim.perception.profile import load_perception_profile
 from adroc.sim.scenario import Scenario
@@ -129,6 +129,8 @@ class DiverApproachEnv:
         self._ctl[WK.C_CURRENT : WK.C_CURRENT + 3] = self._current
         self._ctl[WK.C_DT] = self.vehicle.dt_s
         self._kernel_args: tuple[Any, ...] = ()
+        self._trajectory = np.zeros((0, WK.N_TRAJECTORY))
+        self._trajectory_full: list[np.ndarray] = []
 
     # -- Gymnasium-style API -------------------------------------------------------------
     def reset(
@@ -159,6 +161,8 @@ class DiverApproachEnv:
         ctl[WK.C_FAIL_AT] = math.inf if self._fail_at_s is None else self._fail_at_s
         ctl[WK.C_HALF_WIDTH] = 0.5 * self.diver.shoulder_width_m
         ctl[WK.C_RADIUS] = self.diver.bounding_radius_m
+        ctl[WK.C_TRAJ_ON], ctl[WK.C_TRAJ_ROWS] = 0.0, 0.0
+        self._trajectory, self._trajectory_full = np.zeros((0, WK.N_TRAJECTORY)), []
         self._kernel_args = ()
         self._capture(0.0)
         return Observation(0.0, self._poll(0.0)), self.info()
@@ -250,6 +254,10 @@ class DiverApproachEnv:
                 ctl[WK.C_FAIL_AT] = math.inf
             elif code == WK.PUSH_DUE:
                 self._push()
+            elif code == WK.TRAJECTORY_FULL:
+                self._trajectory_full.append(self._trajectory.copy())
+                ctl[WK.C_TRAJ_ROWS] = 0.0
+                continue  # the same arrays
             elif code == WK.SHORT_NORMALS:
                 self.diver.ensure_normals(v.time_s + v.dt_s)
             else:
@@ -265,7 +273,7 @@ class DiverApproachEnv:
         diver_arrays = DiverArrays(diver.kernel_state, diver.legs_array, diver.normals,
                                    diver.kernel_columns)  # fmt: skip
         self._kernel_args = (ctl, self.vehicle.kernel_arrays, diver_arrays,
-                             perception.kernel_arrays)  # fmt: skip
+                             perception.kernel_arrays, self._trajectory)  # fmt: skip
         return self._kernel_args
 
     def approach_started(self, t_s: float) -> None:
@@ -306,12 +314,64 @@ class DiverApproachEnv:
 
     def truth(self) -> tuple[float, float]:
         """True camera-to-shoulder-midpoint distance [m] and bearing [deg] (+: to starboard)."""
+        return self.truth_at(self.snapshot())
+
+    def record_trajectory(self, rows: int = 64) -> None:
+        """From the next step on, record every step's vehicle and diver state.
+
+        One row of :data:`adroc.sim.env_kernel.TRAJECTORY` a step, in a buffer of
+        ``rows`` rows that is emptied when full; :meth:`take_trajectory` hands them out.
+        """
+        self._trajectory = np.zeros((max(1, int(rows)), WK.N_TRAJECTORY))
+        self._trajectory_full = []
+        self._ctl[WK.C_TRAJ_ON], self._ctl[WK.C_TRAJ_ROWS] = 1.0, 0.0
+        self._kernel_args = ()
+
+    def take_trajectory(self) -> np.ndarray:
+        """The rows recorded since the last call (one per step, in order), then forget them."""
+        n = int(self._ctl[WK.C_TRAJ_ROWS])
+        rows = np.concatenate([*self._trajectory_full, self._trajectory[:n]])
+        self._trajectory_full = []
+        self._ctl[WK.C_TRAJ_ROWS] = 0.0
+        return rows
+
+    def snapshot(self) -> np.ndarray:
+        """The world now, as one row of :data:`adroc.sim.env_kernel.TRAJECTORY`."""
         assert self.diver is not None
-        kp = self.diver.keypoints_ned()
+        self.diver.state()  # evaluates the diver at its time
+        row = np.empty(WK.N_TRAJECTORY)
+        row[WK.T_STEP] = self.vehicle.kernel_arrays.aux[VK.A_STEPS]
+        row[WK.T_VEHICLE : WK.T_VEHICLE + 12] = self.vehicle.kernel_arrays.state
+        row[WK.T_DIVER : WK.T_DIVER + N_DIVER_STATE] = self.diver.kernel_state
+        return row
+
+    def row_time_s(self, row: np.ndarray) -> float:
+        """The time of a :data:`~adroc.sim.env_kernel.TRAJECTORY` row [s]."""
+        return int(row[WK.T_STEP]) * self.vehicle.dt_s
+
+    def truth_at(self, row: np.ndarray) -> tuple[float, float]:
+        """:meth:`truth` in the world of a :data:`~adroc.sim.env_kernel.TRAJECTORY` row."""
+        assert self.diver is not None
+        kp = self.diver.keypoints_at(row[WK.T_DIVER : WK.T_DIVER + N_DIVER_STATE])
         mid = 0.5 * (kp[LEFT_SHOULDER] + kp[RIGHT_SHOULDER])
-        pos, r = self._camera_pose()
-        rel = r.T @ (mid - pos)  # camera frame: x right, z forward
+        state, aux = row[WK.T_VEHICLE : WK.T_VEHICLE + 12], self.vehicle.kernel_arrays.aux
+        x, y, z = VK.camera_position_compiled(state, aux)
+        pos = np.array((float(x), float(y), float(z)))
+        r = np.empty(9)
+        VK.camera_rotation_compiled(state, aux, r)
+        rel = r.reshape(3, 3).T @ (mid - pos)  # camera frame: x right, z forward
         return float(np.linalg.norm(rel)), math.degrees(math.atan2(rel[0], rel[2]))
+
+    def truth_row(self, row: np.ndarray) -> tuple[float, ...]:
+        """The :data:`adroc.sim.log.TRUTH_COLUMNS` of a trajectory row.
+
+        Vehicle pose and velocity, diver pose, true distance and bearing, computed
+        by the same code as :meth:`truth` (the row: :data:`adroc.sim.env_kernel.TRAJECTORY`).
+        """
+        diver = row[WK.T_DIVER : WK.T_DIVER + N_DIVER_STATE]
+        n, e, d = float(diver[D_POS]), float(diver[D_POS + 1]), float(diver[D_POS + 2])
+        return (*row[WK.T_VEHICLE : WK.T_VEHICLE + 12].tolist(), n, e, d,
+                wrap_angle(float(diver[D_PSI])), *self.truth_at(row))  # fmt: skip
 
     def distance_m(self) -> float:
         """True camera-to-shoulder-midpoint distance [m] (cheaper than :meth:`truth`)."""

@@ -5,7 +5,9 @@ the simulated perception and tracks the closest approach, until something
 needs Python: a given time comes (the core's next tick, a scripted push, the
 end), a frame arrives (if asked to stop for that), a thruster failure is
 due, or a random-number block or queue row is missing (the owner supplies it
-and calls again; nothing has changed in that case).  One call replaces many
+and calls again; nothing has changed in that case).  When asked, it records
+each step's vehicle and diver state into a trajectory buffer (:data:`TRAJECTORY`),
+so that a logged run takes the same batched path.  One call replaces many
 ``DiverApproachEnv.advance`` calls with the same result; numba compiles it,
 and under ``NUMBA_DISABLE_JIT=1`` the same code runs as plain Python.
 """
@@ -14,13 +16,14 @@ from __future__ import annotations
 
 import math
 
-from adroc.sim._jit import compiled
+from adroc.sim._jit import compiled, jitable
 from adroc.sim._layout import Layout
 from adroc.sim.diver.motion import (
     D_POS,
     D_POSTURE,
     D_PSI,
     D_T,
+    N_DIVER_STATE,
     DiverArrays,
     drift_normals_short,
     evaluate_motion_compiled,
@@ -29,7 +32,7 @@ from adroc.sim.diver.motion import (
 from adroc.sim.perception import kernel as PK
 from adroc.sim.perception import state as PS
 from adroc.sim.vehicle import kernel as VK
-from adroc.sim.vehicle.dynamics import FloatArray
+from adroc.sim.vehicle.dynamics import Buffer, FloatArray
 
 # Return codes of run_ticks.
 DONE = 0
@@ -44,6 +47,8 @@ SHORT_NORMALS = 4
 """The diver's drift needs more normals (``Diver.ensure_normals``, call again)."""
 PUSH_DUE = 5
 """The scenario's push is due before the next step (start it, call again)."""
+TRAJECTORY_FULL = 6
+"""The trajectory buffer is full (read its rows, set ``ctl[C_TRAJ_ROWS]`` to 0, call again)."""
 SHORT_PERCEPTION = 10
 """Plus a ``perception_state.SHORT_*`` code: supply it (``SimPerception.supply``), call again."""
 
@@ -64,12 +69,23 @@ C_MD_EVERY = _CTL.field("C_MD_EVERY")  # every so many steps
 C_STOP_ON_FRAMES = _CTL.field("C_STOP_ON_FRAMES")  # 1.0: return when frames arrive; 0.0: wait
 C_CAM_R = _CTL.field("C_CAM_R", 9)  # scratch: camera-to-NED rotation, row-major
 C_PUSH_AT = _CTL.field("C_PUSH_AT")  # the scenario's push due [s] (inf: none scheduled)
+C_TRAJ_ON = _CTL.field("C_TRAJ_ON")  # 1.0: record every step into the trajectory buffer
+C_TRAJ_ROWS = _CTL.field("C_TRAJ_ROWS")  # rows of the trajectory buffer filled so far
 N_CONTROL = _CTL.size
 _CTL.check(globals())
 
+# One row of the trajectory buffer: the world after one physics step.
+TRAJECTORY = Layout("trajectory")
+T_STEP = TRAJECTORY.field("T_STEP")  # physics steps since reset
+T_VEHICLE = TRAJECTORY.field("T_VEHICLE", 12)  # the vehicle's (eta, nu)
+T_DIVER = TRAJECTORY.field("T_DIVER", N_DIVER_STATE)  # the diver's state, evaluated at the step
+N_TRAJECTORY = TRAJECTORY.size
+TRAJECTORY.check(globals())
+
 
 def run_ticks(
-    ctl: FloatArray, vehicle: VK.VehicleArrays, diver: DiverArrays, perception: PS.PerceptionArrays
+    ctl: FloatArray, vehicle: VK.VehicleArrays, diver: DiverArrays, perception: PS.PerceptionArrays,
+    trajectory: FloatArray,
 ) -> int:
     """Step the world until step ``ctl[C_UNTIL]`` or an event (the module's return codes).
 
@@ -79,6 +95,9 @@ def run_ticks(
     in the outbox for ``SimPerception.poll``), and every ``ctl[C_MD_EVERY]`` steps from
     ``ctl[C_MD_ORIGIN]`` the camera-to-diver distance updates ``ctl[C_MD_MIN]``.
     The vehicle, diver and perception arrays are their owners' (``kernel_arrays``).
+    With ``ctl[C_TRAJ_ON]``, each step also evaluates the diver and appends one
+    :data:`TRAJECTORY` row to ``trajectory`` (rows, :data:`N_TRAJECTORY`) at
+    ``ctl[C_TRAJ_ROWS]``.
     """
     state, aux = vehicle.state, vehicle.aux
     ds, legs, normals = diver.state, diver.legs, diver.normals
@@ -91,7 +110,10 @@ def run_ticks(
     cam_r = ctl[C_CAM_R : C_CAM_R + 9]
     n_normal_rows = normals.shape[0]
     n_fp_rows = perception.fp_u.shape[0]
+    recording = ctl[C_TRAJ_ON] != 0.0
     while aux[VK.A_STEPS] < until_steps:
+        if recording and ctl[C_TRAJ_ROWS] >= trajectory.shape[0]:
+            return TRAJECTORY_FULL
         if aux[VK.A_STEPS] * dt >= fail_at_s:
             return FAILURE_DUE
         if aux[VK.A_STEPS] * dt >= push_at_s:
@@ -106,6 +128,8 @@ def run_ticks(
         VK.vehicle_step_compiled(vehicle, cur_n, cur_e, cur_d, dt)
         t = aux[VK.A_STEPS] * dt
         ds[D_T] = t
+        if recording:
+            _record(trajectory, ctl, aux[VK.A_STEPS], state, diver)
         if t >= ps[PS.NEXT_EVENT]:
             evaluate_motion_compiled(ds, legs, normals)
             cm, sn = leg_swing(ds)
@@ -131,6 +155,21 @@ def run_ticks(
         if t >= t_stop:
             return TIME
     return DONE
+
+
+@jitable
+def _record(trajectory: FloatArray, ctl: FloatArray, step: float, state: Buffer,
+            diver: DiverArrays) -> None:  # fmt: skip
+    """Evaluate the diver at the step's time and append the step's row to ``trajectory``."""
+    ds = diver.state
+    evaluate_motion_compiled(ds, diver.legs, diver.normals)
+    row = trajectory[int(ctl[C_TRAJ_ROWS])]
+    row[T_STEP] = step
+    for i in range(12):
+        row[T_VEHICLE + i] = state[i]
+    for i in range(N_DIVER_STATE):
+        row[T_DIVER + i] = ds[i]
+    ctl[C_TRAJ_ROWS] += 1.0
 
 
 run_ticks_compiled = compiled(run_ticks)

@@ -67,7 +67,7 @@ ENTRY_POINTS: tuple[EntryPoint, ...] = (
                "PerceptionArrays(a1 a2 a2 a2 a1 a2 a2 a2 a2 a2) f", 0.4),
     EntryPoint("world loop", "adroc.sim.env_kernel", "run_ticks_compiled",
                "a1 VehicleArrays(a1 a2 a2 a1 a1 a1 a2) DiverArrays(a1 a2 a2 r3) "
-               "PerceptionArrays(a1 a2 a2 a2 a1 a2 a2 a2 a2 a2)", 1.1),
+               "PerceptionArrays(a1 a2 a2 a2 a1 a2 a2 a2 a2 a2) a2", 1.1),
 )  # fmt: skip
 """Every kernel the simulator compiles, in compile order (callees before their callers)."""
 

@@ -79,6 +79,23 @@ def _leg_rows(legs: Sequence[Leg]) -> FloatArray:
     ).reshape(len(legs), 11)  # fmt: skip
 
 
+def _placement(ds: FloatArray) -> FloatArray:
+    """(10, 3) map from template rows [local | A | B | 1] to NED, at the evaluated ``ds``."""
+    # NED = R(psi) (local + (cos(phi) - 1) A + sin(phi) B) + position (see _leg_basis).
+    psi = float(ds[D_PSI])
+    c, s = math.cos(psi), math.sin(psi)
+    cm, sn = leg_swing(ds)
+    n, e, d = float(ds[D_POS]), float(ds[D_POS + 1]), float(ds[D_POS + 2])
+    return np.array(
+        [
+            c, s, 0.0, -s, c, 0.0, 0.0, 0.0, 1.0,
+            cm * c, cm * s, 0.0, -cm * s, cm * c, 0.0, 0.0, 0.0, cm,
+            sn * c, sn * s, 0.0, -sn * s, sn * c, 0.0, 0.0, 0.0, sn,
+            n, e, d,
+        ]
+    ).reshape(10, 3)  # fmt: skip
+
+
 class Diver:
     """A diver with a body, a posture, scuba gear or not, and a scripted, drifting motion.
 
@@ -276,18 +293,17 @@ class Diver:
     def _matrix(self) -> FloatArray:
         """(10, 3) map from template rows [local | A | B | 1] to NED."""
         self._evaluate()
-        # NED = R(psi) (local + (cos(phi) - 1) A + sin(phi) B) + position (see _leg_basis).
-        c, s = math.cos(self._psi), math.sin(self._psi)
-        cm, sn = leg_swing(self.kernel_state)
-        n, e, d = self._pos
-        return np.array(
-            [
-                c, s, 0.0, -s, c, 0.0, 0.0, 0.0, 1.0,
-                cm * c, cm * s, 0.0, -cm * s, cm * c, 0.0, 0.0, 0.0, cm,
-                sn * c, sn * s, 0.0, -sn * s, sn * c, 0.0, 0.0, 0.0, sn,
-                n, e, d,
-            ]
-        ).reshape(10, 3)  # fmt: skip
+        return _placement(self.kernel_state)
+
+    def keypoints_at(self, ds: FloatArray) -> FloatArray:
+        """Keypoints (K, 3) in NED [m] of an evaluated state vector ``ds``.
+
+        ``ds`` is a recorded copy of :attr:`kernel_state`; the keypoints are computed
+        as :meth:`keypoints_ned` computes them from the diver's present state.
+        """
+        posture = POSTURES[int(ds[D_POSTURE])]
+        kp: FloatArray = np.dot(self._templates[posture], _placement(ds))[: len(KEYPOINT_NAMES)]
+        return kp
 
     def silhouette_ned(self) -> FloatArray:
         """Outline points (S, 3) in NED [m]: keypoints first, then limb, head and gear points.
