@@ -1,4 +1,4 @@
-"""The compiled world loop gives what the step-by-step loop gives, however it is called."""
+"""The compiled world loop gives what stepping one physics step at a time gives, logged or not."""
 
 from __future__ import annotations
 
@@ -15,7 +15,8 @@ import pytest
 
 from adroc.config import load_preset
 from adroc.sim import _jit
-from adroc.sim.closed_loop import run_adroc
+from adroc.sim import env_kernel as WK
+from adroc.sim.closed_loop import SimResult, run_adroc
 from adroc.sim.env import DiverApproachEnv
 from adroc.sim.perception import state as PS
 from adroc.sim.perception.profile import load_perception_profile
@@ -36,22 +37,61 @@ CASES = [
 ]  # fmt: skip
 
 
-def _outcome(scenario: Scenario, preset: str, seed: int, log: bool) -> dict[str, object]:
+def _result(scenario: Scenario, preset: str, seed: int, log: bool) -> dict[str, object]:
     r = run_adroc(scenario, load_preset(preset), seed=seed, log=log)
-    return {
-        "transitions": [(t.time_s, t.from_state, t.to_state) for t in r.transitions],
-        "end": (r.end_reason, r.end_time_s, r.final_state),
-        "distances": (r.final_distance_m, r.min_distance_m, r.distance_at_conclude_m),
-        "search_entries": r.search_entries,
-        "rejections": r.rejections,
-    }
+    assert (r.log is not None) == log
+    fields = {name: getattr(r, name) for name in SimResult.__dataclass_fields__ if name != "log"}
+    fields["outcome"] = r.outcome
+    return fields
 
 
 @pytest.mark.parametrize(("scenario", "preset", "seed"), CASES)
-def test_running_to_each_command_tick_equals_stepping_every_physics_step(scenario, preset, seed):
-    # log=True steps the world one physics step at a time and hands frames in as they
-    # arrive; log=False runs it to ADROC's next command tick in one compiled call.
-    assert _outcome(scenario, preset, seed, log=False) == _outcome(scenario, preset, seed, True)
+def test_a_logged_and_an_unlogged_run_give_the_same_result(scenario, preset, seed):
+    # Both run the world to ADROC's next command tick in one compiled call; the logged
+    # run also records every step's state into the trajectory buffer and replays the
+    # truth from it. Recording must change nothing else.
+    assert _result(scenario, preset, seed, log=False) == _result(scenario, preset, seed, True)
+
+
+def test_the_kernel_records_each_step_as_the_world_is_then():
+    env = DiverApproachEnv(Scenario(distance_m=5.0, diver_motion="swim", warmup_s=0.0))
+    env.reset(seed=3)
+    env.record_trajectory(rows=7)  # fills up several times in one call
+    env.advance_until(Command(0.4, 0.2, 0.0), 2.0, stop_on_frames=False)
+    rows = env.take_trajectory()
+    assert rows[:, WK.T_STEP].tolist() == [float(k) for k in range(1, 101)]
+    # the last row is the world now, bit for bit, and so is the truth computed from it
+    assert rows[-1].tobytes() == env.snapshot().tobytes()
+    assert env.truth_at(rows[-1]) == env.truth()
+    assert env.take_trajectory().shape == (0, WK.N_TRAJECTORY)
+    env.advance(Command.zero())
+    assert env.take_trajectory()[:, WK.T_STEP].tolist() == [101.0]
+
+
+def test_a_small_trajectory_buffer_changes_no_row():
+    runs = []
+    for rows in (1, 500):
+        env = DiverApproachEnv(Scenario(distance_m=5.0, warmup_s=0.0))
+        env.reset(seed=4)
+        env.record_trajectory(rows=rows)
+        env.advance_until(Command(0.3, -0.1, 0.0), 3.0, stop_on_frames=False)
+        runs.append(env.take_trajectory())
+    assert runs[0].shape == (150, WK.N_TRAJECTORY)
+    assert runs[0].tobytes() == runs[1].tobytes()
+
+
+def test_the_camera_views_sit_on_the_logged_ticks():
+    view_every_s = 0.07  # not a multiple of the physics step
+    r = run_adroc(Scenario(distance_m=4.0, angle_deg=30.0, time_limit_s=6.0), load_preset("paper"),
+                  seed=2, view_every_s=view_every_s)  # fmt: skip
+    assert r.log is not None and r.log.view
+    times = r.log.column("time_s").tolist()
+    states, surge = r.log.text_column("state"), r.log.column("cmd_surge")
+    for k, v in enumerate(r.log.view):
+        i = times.index(v.time_s)  # a view is taken at a logged tick ...
+        assert times[i] + 1e-9 >= k * view_every_s > times[i] - 0.02  # ... the first one due
+        assert v.state == states[i] and v.command[0] == pytest.approx(surge[i], abs=1e-6)
+        assert v.keypoints_uv.shape[1] == 2 and np.isfinite(v.keypoints_uv).any()
 
 
 def _per_step(env: DiverApproachEnv, cmd: Command, t_stop: float) -> list[tuple[float, object]]:
@@ -136,9 +176,12 @@ from adroc.sim.closed_loop import run_adroc
 from adroc.sim import _jit
 r = run_adroc(Scenario(distance_m=6.0, angle_deg=45.0, time_limit_s=15.0),
               load_preset("paper"), seed=7, log=False)
+logged = run_adroc(Scenario(distance_m=6.0, angle_deg=45.0, time_limit_s=3.0),
+                   load_preset("paper"), seed=7, log=True).log
 json.dump({"jit": _jit.NUMBA_AVAILABLE, "end": [r.end_reason, r.end_time_s],
            "d": [r.final_distance_m, r.min_distance_m],
-           "tr": [[t.time_s, t.to_state.value] for t in r.transitions]}, sys.stdout)
+           "tr": [[t.time_s, t.to_state.value] for t in r.transitions],
+           "log": logged.column("distance_m").tolist()}, sys.stdout)
 """
 
 
@@ -154,6 +197,8 @@ def test_the_plain_python_kernels_give_the_compiled_result():
     assert runs["0"]["jit"] and not runs["1"]["jit"]
     assert runs["0"]["end"] == runs["1"]["end"] and runs["0"]["tr"] == runs["1"]["tr"]
     assert runs["0"]["d"] == pytest.approx(runs["1"]["d"], rel=1e-9)
+    assert len(runs["0"]["log"]) == len(runs["1"]["log"]) > 100  # the recorded trajectory
+    assert runs["0"]["log"] == pytest.approx(runs["1"]["log"], rel=1e-9)
 
 
 def test_shortage_reports_what_the_arrays_lack():

@@ -34,7 +34,8 @@ FROZEN_WK = {
     "C_UNTIL": 0, "C_T_STOP": 1, "C_FAIL_AT": 2, "C_CURRENT": 3, "C_DT": 6, "C_HALF_WIDTH": 7,
     "C_RADIUS": 8, "C_DET_COVERED": 9, "C_POSE_COVERED": 10, "C_MD_MIN": 11,
     "C_MD_ORIGIN": 12, "C_MD_EVERY": 13, "C_STOP_ON_FRAMES": 14, "C_CAM_R": 15, "C_PUSH_AT": 24,
-    "N_CONTROL": 25,
+    "C_TRAJ_ON": 25, "C_TRAJ_ROWS": 26, "N_CONTROL": 27,
+    "T_STEP": 0, "T_VEHICLE": 1, "T_DIVER": 13, "N_TRAJECTORY": 49,
 }  # fmt: skip
 FROZEN_PARAMS = {
     "P_MASS": 0, "P_RG": 1, "P_INERTIA": 4, "P_ADDED": 7, "P_DLIN": 13, "P_DQUAD": 19,
@@ -75,9 +76,10 @@ def _assert_contiguous(layout: Layout) -> None:
 
 
 def test_every_declared_layout_tiles_its_vector() -> None:
-    for layout in (*PS.LAYOUTS, WK._CTL, D._PARAMS, VK._AUX, DM._DS):
+    for layout in (*PS.LAYOUTS, WK._CTL, WK.TRAJECTORY, D._PARAMS, VK._AUX, DM._DS):
         _assert_contiguous(layout)
     assert PS._PS.size == PS.N_STATE and WK._CTL.size == WK.N_CONTROL
+    assert WK.TRAJECTORY.size == WK.N_TRAJECTORY == 1 + 12 + DM.N_DIVER_STATE
     assert D._PARAMS.size == D.N_PARAMS and VK._AUX.size == VK.N_AUX
     assert DM._DS.size == DM.N_DIVER_STATE
     # The kernels read a queue's count at its head offset + 1 and a record's fields at
