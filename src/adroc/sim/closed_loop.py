@@ -4,6 +4,14 @@
 configuration until CONCLUDE, the search limit or the time limit, and returns a
 :class:`SimResult` (judged by :mod:`adroc.sim.trial_rule`) with, if asked, the
 per-tick log (:mod:`adroc.sim.log`).  One seed gives one byte-identical log.
+
+There is one loop, logged or not: the world runs to ADROC's next command tick in
+one compiled call (:func:`adroc.sim.env_kernel.run_ticks`), and ADROC's DRP ticks
+on the way are run afterwards with the frames that had arrived by each.  A logged
+run has the kernel record every step's vehicle and diver state
+(:data:`adroc.sim.env_kernel.TRAJECTORY`) and writes the log from those rows,
+replaying the truth in Python with the code of ``DiverApproachEnv.truth``.  Only
+the ArduSub actuation chain, itself Python, steps the world one step at a time.
 """
 
 from __future__ import annotations
@@ -112,7 +120,8 @@ def run_adroc(
     seed
         Seed of the run's random generator.
     log
-        Record every physics tick (:data:`adroc.sim.log.LOG_COLUMNS`).
+        Record every physics tick (:data:`adroc.sim.log.LOG_COLUMNS`), from the
+        trajectory the world kernel records; the run itself is the same.
     view_every_s
         Also record the camera view this often (for the animation); None: never.
     camera
@@ -224,8 +233,9 @@ def _run_to_next_command(env: DiverApproachEnv, adroc: Adroc, cmd: Command, t_en
 
     The command cannot change before ADROC's next state-machine or controller tick.
     The frames that arrived on the way are handed in (in arrival order) as the
-    step-by-step loop would have: those that had arrived by each DRP tick on the way,
-    then that tick.  A ``trace`` is told of every frame and of each tick's answer.
+    loop stepping one physics step at a time would: those that had arrived by each
+    DRP tick on the way, then that tick.  A ``trace`` is told of every frame and of
+    each tick's answer.
     """
     t_stop = min(adroc.next_command_tick_s, t_end)
     t, timed = env.run_until(cmd, t_stop)
