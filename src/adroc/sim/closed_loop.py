@@ -17,6 +17,7 @@ from adroc.core.adroc import Adroc
 from adroc.core.drp_input import select_diver_box
 from adroc.record import TickRecord
 from adroc.sim.camera import Camera
+from adroc.sim.crowd_env import make_env
 from adroc.sim.env import DiverApproachEnv, ideal_distance_m
 from adroc.sim.log import RunLog, ViewFrame
 from adroc.sim.scenario import Scenario
@@ -98,6 +99,7 @@ def run_adroc(
     view_every_s: float | None = None,
     camera: Camera | None = None,
     core: Adroc | None = None,
+    env: DiverApproachEnv | None = None,
 ) -> SimResult:
     """Run ADROC in the simulated world until CONCLUDE, the search limit or the time limit.
 
@@ -118,8 +120,12 @@ def run_adroc(
     core
         The ADROC core to run, built from ``config`` (default: a new
         :class:`~adroc.core.adroc.Adroc`); e.g. one that records its calls.
+    env
+        The world to run in, made for ``scenario`` (default:
+        :func:`adroc.sim.crowd_env.make_env`, the one-diver env without other divers).
     """
-    env = DiverApproachEnv(scenario, camera=camera, truth_in_info=log)
+    if env is None:
+        env = make_env(scenario, camera=camera, truth_in_info=log)
     chain = actuated(env.vehicle, scenario.actuation)
     adroc = core if core is not None else Adroc(config)
     sm = adroc.state_machine

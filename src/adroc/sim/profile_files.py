@@ -111,6 +111,8 @@ def build_flat(cls: type[_T], data: Mapping[str, Any], where: str,
     kwargs: dict[str, Any] = {}
     for name in fields:
         if name not in data:
+            if fields[name].default is not dataclasses.MISSING:
+                continue  # a newer, optional key: its default
             raise ConfigError(f"missing key {prefix}{name}")
         value = data[name]
         if name in sections and not where:

@@ -10,6 +10,9 @@ from adroc.errors import ConfigError
 from adroc.sim.trial_rule import MAX_SEARCH_ENTRIES, TIME_LIMIT_S
 
 DIVER_MOTIONS = ("hover", "static", "swim")
+OTHER_MOTIONS = ("hover", "static", "cross")
+MAX_OTHERS = 4
+"""Most divers besides the target (issue 15 asks for 2-3 divers in all)."""
 
 MAX_DISTANCE_M = 100.0
 """Farthest start [m]: the paper's longest range is 15 m (§V-D), and no camera sees a diver
@@ -21,6 +24,44 @@ MAX_WARMUP_S = 60.0
 """Longest perception warm-up before ADROC starts [s]."""
 MIN_PHYSICS_DT_S = 1e-4
 """Shortest physics step [s] (10 kHz); smaller steps only cost time (the default is 0.02 s)."""
+
+
+@dataclass(frozen=True, slots=True)
+class DiverSpec:
+    """A diver other than the target (:attr:`Scenario.others`), placed from the vehicle's start.
+
+    ``bearing_deg`` is measured at the vehicle's start from the line towards the target
+    (positive: to the east of it, starboard when facing the target), ``range_m`` from the
+    vehicle's start; 0 deg and a range short of ``Scenario.distance_m`` puts the diver
+    between the vehicle and the target.  The diver faces the vehicle's start.  Motions:
+    'hover' (drift and posture changes as the target's), 'static' (still, arms at the
+    sides), 'cross' (after ``delay_s`` swims ``cross_m`` along the NED heading
+    ``heading_deg`` at ``speed_m_s``, then hovers).
+    """
+
+    bearing_deg: float = 0.0
+    range_m: float = 3.0
+    shoulder_width_m: float = 0.40
+    height_m: float = 1.75
+    motion: str = "hover"
+    speed_m_s: float = 0.3
+    heading_deg: float = 90.0
+    delay_s: float = 0.0
+    cross_m: float = 4.0
+
+    def __post_init__(self) -> None:
+        check_in_range(self.bearing_deg, "others.bearing_deg", -180.0, 180.0)
+        check_in_range(self.range_m, "others.range_m", 0.0, MAX_DISTANCE_M, low_open=True)
+        check_in_range(self.shoulder_width_m, "others.shoulder_width_m", 0.2, 0.7)
+        check_in_range(self.height_m, "others.height_m", 1.0, 2.3)
+        if self.motion not in OTHER_MOTIONS:
+            raise ConfigError(
+                f"others.motion must be one of {OTHER_MOTIONS}, got {self.motion!r}"
+            )
+        check_in_range(self.speed_m_s, "others.speed_m_s", 0.05, 2.0)
+        check_in_range(self.heading_deg, "others.heading_deg", -360.0, 360.0)
+        check_in_range(self.delay_s, "others.delay_s", 0.0, MAX_TIME_LIMIT_S)
+        check_in_range(self.cross_m, "others.cross_m", 0.0, MAX_DISTANCE_M, low_open=True)
 
 
 @dataclass(frozen=True, slots=True)
@@ -72,6 +113,9 @@ class Scenario:
     max_search_entries: int | None = MAX_SEARCH_ENTRIES
     """Stop once SEARCH has been entered more than this many times after the first APPROACH
     (the paper's trial rule); None runs to CONCLUDE or the time limit."""
+    others: tuple[DiverSpec, ...] = ()
+    """Divers besides the target (:class:`DiverSpec`); the target is the diver above.
+    None (the default) is the one-diver world, unchanged (:mod:`adroc.sim.crowd_env`)."""
 
     def __post_init__(self) -> None:
         check_in_range(self.distance_m, "scenario.distance_m", 0.0, MAX_DISTANCE_M, low_open=True)
@@ -116,6 +160,13 @@ class Scenario:
         ):
             raise ConfigError(
                 f"scenario.max_search_entries must be >= 0, got {self.max_search_entries!r}"
+            )
+
+        if len(self.others) > MAX_OTHERS or not all(
+            isinstance(o, DiverSpec) for o in self.others
+        ):
+            raise ConfigError(
+                f"scenario.others must be up to {MAX_OTHERS} DiverSpec, got {self.others!r}"
             )
 
     @property

@@ -155,6 +155,10 @@ class PoseParams(ModuleParams):
     """Chance per frame that left and right are exchanged."""
     outlier_confidence_factor: float
     """An outlier joint's confidence is multiplied by this."""
+    max_people: int = 1
+    """Shoulder pairs reported per image when several divers are in view (the most prominent,
+    widest first): 1 as a single-person estimator (BlazePose), more as a multi-person one.
+    Only the several-diver world reads it (:mod:`adroc.sim.perception.crowd`)."""
 
     def __post_init__(self) -> None:
         self._check_module("pose")
@@ -166,6 +170,10 @@ class PoseParams(ModuleParams):
         check_non_negative(self.outlier_sigma_fraction, "pose.outlier_sigma_fraction")
         _check_probability(self.swap_probability, "pose.swap_probability")
         check_in_range(self.outlier_confidence_factor, "pose.outlier_confidence_factor", 0.0, 1.0)
+        people = self.max_people
+        if isinstance(people, bool) or not float(people).is_integer() or not 1 <= people <= 16:
+            raise ConfigError(f"pose.max_people must be an integer in [1, 16], got {people!r}")
+        object.__setattr__(self, "max_people", int(people))  # a TOML number may come as float
 
     def quality(self, shoulder_width_px: float, contrast: float) -> float:
         """Shoulder-width factor x contrast factor, in [0, 1]."""
