@@ -47,8 +47,8 @@ def make_other(s: Scenario, spec: DiverSpec, rng: np.random.Generator) -> Diver:
     if spec.motion == "cross":
         h = math.radians(spec.heading_deg)
         end = (n + spec.cross_m * math.cos(h), e + spec.cross_m * math.sin(h), d)
-        script = (Hover(spec.delay_s, "arms_side"), SwimTo((end,), speed_m_s=spec.speed_m_s),
-                  Hover(posture="arms_side"))  # fmt: skip
+        wait = (Hover(spec.delay_s, "arms_side"),) if spec.delay_s > 0.0 else ()
+        script = (*wait, SwimTo((end,), speed_m_s=spec.speed_m_s), Hover(posture="arms_side"))
     elif spec.motion == "static":
         script = (Hover(posture="arms_side"),)
     else:
@@ -79,6 +79,7 @@ class CrowdEnv(DiverApproachEnv):
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None
               ) -> tuple[Observation, dict[str, Any]]:  # fmt: skip
+        """Start a new episode: the target's as alone, then the others from their own streams."""
         obs, info = super().reset(seed=seed, options=options)
         s = self.scenario
         base = 0 if seed is None else seed
@@ -112,6 +113,7 @@ class CrowdEnv(DiverApproachEnv):
                 return t, out
 
     def track_closest_approach(self, every_steps: int = 5) -> None:
+        """As the one-diver env's, for every diver (:attr:`closest_approach_each_m`)."""
         super().track_closest_approach(every_steps)
         self._md_every = every_steps
         self._md_origin = float(self.vehicle.kernel_arrays.aux[VK.A_STEPS])

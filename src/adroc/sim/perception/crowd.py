@@ -138,7 +138,8 @@ def _contrast(water: WaterProfile, range_m: float) -> float:
 
 
 def draw_box(box: Box, range_m: float, u: float, z: FloatArray, profile: PerceptionProfile,
-             water: WaterProfile, scale: float, w: float, h: float) -> BoundingBox | None:  # fmt: skip
+             water: WaterProfile, scale: float, w: float, h: float
+             ) -> BoundingBox | None:  # fmt: skip
     """An other diver's detection of its visible ``box``, from one uniform and 5 normals.
 
     The model of :mod:`adroc.sim.perception.detector_kernel`: found with probability
@@ -153,17 +154,21 @@ def draw_box(box: Box, range_m: float, u: float, z: FloatArray, profile: Percept
         return None
     sx, sy = d.corner_sigma_px * scale + d.corner_sigma_fraction * bw, (
         d.corner_sigma_px * scale + d.corner_sigma_fraction * bh)
-    a, b = sorted((x0 + sx * z[0], x1 + sx * z[1]))
-    c, e = sorted((y0 + sy * z[2], y1 + sy * z[3]))
+    zz = [float(v) for v in z[:5]]
+    a, b = sorted((x0 + sx * zz[0], x1 + sx * zz[1]))
+    c, e = sorted((y0 + sy * zz[2], y1 + sy * zz[3]))
     conf = d.confidence_low + (d.confidence_high - d.confidence_low) * quality
-    conf += d.confidence_sigma * z[4]
+    conf += d.confidence_sigma * zz[4]
     return BoundingBox(max(0.0, a), max(0.0, c), min(w, b), min(h, e), min(max(conf, 0.0), 1.0))
 
 
 def draw_pair(pair: Box, range_m: float, u: float, z: FloatArray, profile: PerceptionProfile,
-              water: WaterProfile, scale: float, w: float, h: float) -> Shoulders | None:  # fmt: skip
-    """An other diver's shoulders from one uniform and 6 normals (the pose kernel's model,
-    without its outliers and swaps)."""
+              water: WaterProfile, scale: float, w: float, h: float
+              ) -> Shoulders | None:  # fmt: skip
+    """An other diver's shoulders from one uniform and 6 normals.
+
+    The pose kernel's model, without its outliers and swaps.
+    """
     p = profile.pose
     ul, vl, ur, vr = pair
     width_px = math.hypot(ur - ul, vr - vl)
@@ -171,12 +176,13 @@ def draw_pair(pair: Box, range_m: float, u: float, z: FloatArray, profile: Perce
     if not u < p.max_probability * quality:
         return None
     sigma = p.joint_sigma_px * scale + p.joint_sigma_fraction * width_px
+    zz = [float(v) for v in z[:6]]
     base = p.confidence_low + (p.confidence_high - p.confidence_low) * quality
-    cl = min(max(base + p.confidence_sigma * z[4], 0.0), 1.0)
-    cr = min(max(base + p.confidence_sigma * z[5], 0.0), 1.0)
+    cl = min(max(base + p.confidence_sigma * zz[4], 0.0), 1.0)
+    cr = min(max(base + p.confidence_sigma * zz[5], 0.0), 1.0)
     return Shoulders(
-        Keypoint(min(max(ul + sigma * z[0], 0.0), w), min(max(vl + sigma * z[1], 0.0), h), cl),
-        Keypoint(min(max(ur + sigma * z[2], 0.0), w), min(max(vr + sigma * z[3], 0.0), h), cr),
+        Keypoint(min(max(ul + sigma * zz[0], 0.0), w), min(max(vl + sigma * zz[1], 0.0), h), cl),
+        Keypoint(min(max(ur + sigma * zz[2], 0.0), w), min(max(vr + sigma * zz[3], 0.0), h), cr),
     )
 
 
@@ -224,10 +230,12 @@ class OwnerBook:
         self._by_corners: dict[Box, int] = {}
 
     def add_box(self, capture_s: float, box: BoundingBox, owner: int) -> None:
+        """Record that ``box``, delivered in the frame captured at ``capture_s``, is ``owner``'s."""
         self._boxes[(capture_s, box_key(box))] = owner
         self._by_corners[box_key(box)] = owner
 
     def add_pair(self, capture_s: float, pair: Shoulders, owner: int) -> None:
+        """Record that ``pair``, in in the frame captured at ``capture_s``, is ``owner`'s."""
         self._pairs[(capture_s, pair_key(pair))] = owner
 
     def box_owner(self, capture_s: float, box: BoundingBox) -> int | None:
@@ -239,6 +247,7 @@ class OwnerBook:
         return self._by_corners.get(box_key(box))
 
     def pair_owner(self, capture_s: float, pair: Shoulders) -> int | None:
+        """The owner of a pair delivered in the frame captured at ``capture_s`` (None: unknown)."""
         return self._pairs.get((capture_s, pair_key(pair)))
 
     @property

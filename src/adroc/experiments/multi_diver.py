@@ -1,0 +1,208 @@
+"""``adroc experiment multi-diver``: the approach with two or three divers in view (issue 15).
+
+The target is the protocol's diver (3, 6 or 9 m away, the vehicle turned 0, 45 or 90 deg
+from it, clear and cloudy pool); the others stand in one of the :data:`LAYOUTS`, all placed
+so that the target is both the closest diver and the first one the vehicle's starboard
+search turn brings into view (the others are farther, or east of the target's line, or
+out of view until they swim in), so the ``closest`` and ``first_seen`` policies both
+name the target:
+
+* ``pair``: one more diver hovering 2.5 m behind the target and 15 deg east of its line;
+* ``trio``: two more, at 12 deg / 2 m and 25 deg / 4.5 m behind;
+* ``cross_behind``: one hovering as in ``pair`` and one swimming east to west 2 m behind
+  the target from the start (passing behind it);
+* ``cross_front``: one swimming east to west 1 m in front of the target, timed to cross
+  the line mid-approach (hiding the target as it passes).
+
+A trial succeeds by the pool rule (CONCLUDE within 0.5 m of the target's ideal distance)
+and only if the box in use at CONCLUDE is the target's: concluding on another diver (or
+a false positive) is the failure ``wrong_target``.  ``right_target`` is the share of the
+APPROACH DRP ticks whose box in use is the target's.  Owners come from the simulator's
+:class:`~adroc.sim.perception.crowd.OwnerBook`, never from what the core sees.
+"""
+
+from __future__ import annotations
+
+import math
+import zlib
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from adroc.config import AdrocConfig
+from adroc.core.adroc import Adroc
+from adroc.experiments.rules import DEFAULT_TOLERANCE_M, MAX_SEARCH_ENTRIES, classify_trial
+from adroc.sim.closed_loop import run_adroc
+from adroc.sim.crowd_env import CrowdEnv
+from adroc.sim.scenario import DiverSpec, Scenario
+from adroc.sim.trial_rule import TIME_LIMIT_S
+from adroc.types import BoundingBox, Command, State
+
+LAYOUTS = ("pair", "trio", "cross_behind", "cross_front")
+DISTANCES_M = (3.0, 6.0, 9.0)
+ANGLES_DEG = (0.0, 45.0, 90.0)
+POOLS = ("clear", "cloudy")
+TARGET_WIDTHS_M = (0.36, 0.40, 0.44)
+"""The target's shoulder width by repeat (cycled); the others are 0.38 and 0.46 m wide."""
+SWIM_SPEED_M_S = 0.4
+"""The crossing divers' speed [m/s] (divers cruise at 0.2-0.5 m/s, see ``SwimTo``)."""
+
+TRIAL_COLUMNS: tuple[str, ...] = (
+    "key", "layout", "divers", "pool", "distance_m", "angle_deg", "repeat",
+    "shoulder_width_m", "policy", "seed", "success", "failure", "time_s", "search_entries",
+    "distance_at_conclude_m", "ideal_distance_m", "conclude_owner", "approach_ticks",
+    "right_target", "target_switches", "target_changes", "min_distance_target_m",
+    "min_distance_any_m", "target_boxes", "other_boxes", "false_positive_boxes",
+    "end_reason",
+)  # fmt: skip
+NUMERIC_COLUMNS: frozenset[str] = frozenset(TRIAL_COLUMNS) - {
+    "key", "layout", "pool", "policy", "failure", "end_reason"}
+
+
+@dataclass(frozen=True, slots=True)
+class MultiDiverSpec:
+    """One multi-diver trial."""
+
+    layout: str
+    pool: str
+    distance_m: float
+    angle_deg: float
+    repeat: int
+
+    @property
+    def key(self) -> str:
+        """A stable identity, for seeds and resuming."""
+        return (f"multi-diver/{self.layout}/{self.pool}/d{self.distance_m:g}"
+                f"/a{self.angle_deg:g}/r{self.repeat}")  # fmt: skip
+
+    def seed(self, experiment_seed: int) -> int:
+        """The trial's seed: from the experiment seed and the trial key only."""
+        crc = zlib.crc32(self.key.encode())
+        ss = np.random.SeedSequence(entropy=experiment_seed, spawn_key=(crc,))
+        return int(ss.generate_state(1, dtype=np.uint32)[0])
+
+    @property
+    def shoulder_width_m(self) -> float:
+        """The target's shoulder width [m]."""
+        return TARGET_WIDTHS_M[self.repeat % len(TARGET_WIDTHS_M)]
+
+
+def multi_diver_protocol(repeats: int = 2) -> list[MultiDiverSpec]:
+    """Every layout, distance, angle and pool, ``repeats`` times (144 trials at 2)."""
+    if repeats < 1:
+        raise ValueError(f"repeats must be >= 1, got {repeats!r}")
+    return [MultiDiverSpec(lay, pool, d, a, r) for lay in LAYOUTS for pool in POOLS
+            for d in DISTANCES_M for a in ANGLES_DEG for r in range(repeats)]  # fmt: skip
+
+
+def _at(north_m: float, east_m: float, distance_m: float) -> tuple[float, float]:
+    """(bearing [deg], range [m]) from the vehicle's start of a point in the target's frame."""
+    dn = north_m + distance_m
+    return math.degrees(math.atan2(east_m, dn)), math.hypot(dn, east_m)
+
+
+def others_for(layout: str, distance_m: float, angle_deg: float) -> tuple[DiverSpec, ...]:
+    """The other divers of ``layout`` for a target ``distance_m`` away."""
+    def behind(bearing: float, extra_m: float, width: float) -> DiverSpec:
+        return DiverSpec(bearing_deg=bearing, range_m=distance_m + extra_m,
+                         shoulder_width_m=width)  # fmt: skip
+
+    def crosser(north_m: float, east_m: float, delay_s: float) -> DiverSpec:
+        b, r = _at(north_m, east_m, distance_m)
+        return DiverSpec(bearing_deg=b, range_m=r, shoulder_width_m=0.38, motion="cross",
+                         speed_m_s=SWIM_SPEED_M_S, heading_deg=-90.0, delay_s=delay_s,
+                         cross_m=2.0 * east_m)  # fmt: skip
+
+    if layout == "pair":
+        return (behind(15.0, 2.5, 0.46),)
+    if layout == "trio":
+        return (behind(12.0, 2.0, 0.46), behind(25.0, 4.5, 0.38))
+    if layout == "cross_behind":
+        return (behind(15.0, 2.5, 0.46), crosser(2.0, 4.0, 0.0))
+    if layout == "cross_front":
+        # Crosses the line ~ halfway through the approach: the turn (~angle / 30 deg/s)
+        # and half the way at ~0.5 m/s, less the 3 m it swims to the line.
+        arrive_s = angle_deg / 30.0 + 0.5 * distance_m / 0.5
+        return (crosser(-1.0, 3.0, max(0.0, arrive_s - 3.0 / SWIM_SPEED_M_S)),)
+    raise ValueError(f"unknown layout {layout!r}; known: {LAYOUTS}")
+
+
+def scenario_for(spec: MultiDiverSpec, vehicle: str = "loco", actuation: str | None = None
+                 ) -> Scenario:  # fmt: skip
+    """The simulated setting of a multi-diver trial."""
+    return Scenario(distance_m=spec.distance_m, angle_deg=spec.angle_deg, pool=spec.pool,
+                    shoulder_width_m=spec.shoulder_width_m, vehicle=vehicle,
+                    actuation=actuation, time_limit_s=TIME_LIMIT_S,
+                    max_search_entries=MAX_SEARCH_ENTRIES,
+                    others=others_for(spec.layout, spec.distance_m, spec.angle_deg))  # fmt: skip
+
+
+class _BoxRecorder(Adroc):
+    """The core, recording the box in use at every tick in APPROACH and the first CONCLUDE."""
+
+    def __init__(self, config: AdrocConfig) -> None:
+        super().__init__(config)
+        self.approach_boxes: list[BoundingBox | None] = []
+        self.conclude_box: BoundingBox | None = None
+        self._concluded = False
+
+    def step(self, t: float) -> Command:
+        cmd = super().step(t)
+        state = self.state_machine.state
+        if state is State.APPROACH:
+            self.approach_boxes.append(self.estimator.box_in_use(t))
+        elif state is State.CONCLUDE and not self._concluded:
+            self._concluded = True
+            box = self.estimator.box_in_use(t)
+            if box is None:  # concluded on the pose alone: the last box the approach used
+                box = next((b for b in reversed(self.approach_boxes) if b is not None), None)
+            self.conclude_box = box
+        return cmd
+
+
+def run_multi_diver_trial(spec: MultiDiverSpec, seed: int, *, config: AdrocConfig,
+                          vehicle: str = "loco", actuation: str | None = None
+                          ) -> dict[str, Any]:  # fmt: skip
+    """Run one trial and return its row (see :data:`TRIAL_COLUMNS`)."""
+    scenario = scenario_for(spec, vehicle, actuation)
+    env = CrowdEnv(scenario, truth_in_info=False)
+    core = _BoxRecorder(config)
+    result = run_adroc(scenario, config, seed=seed, log=False, core=core, env=env)
+    outcome = classify_trial(result.transitions, end_time_s=result.end_time_s,
+                             distance_at_conclude_m=result.distance_at_conclude_m,
+                             ideal_distance_m=result.ideal_distance_m,
+                             tolerance_m=DEFAULT_TOLERANCE_M)  # fmt: skip
+    owners = env.owners
+    used = [owners.owner_of(b) for b in core.approach_boxes if b is not None]
+    conclude_owner = None if core.conclude_box is None else owners.owner_of(core.conclude_box)
+    success, failure = outcome.success, outcome.failure or ""
+    if result.end_reason == "concluded" and conclude_owner not in (0, None):
+        success, failure = False, "wrong_target"
+    box_owners = list(owners.boxes.values())
+    each = env.closest_approach_each_m
+    env_now = [env.distance_m(), *(env.other_distance_m(i) for i in range(len(env.others)))]
+    mins = [min(a, b) for a, b in zip(each, env_now, strict=True)]
+    return {
+        "key": spec.key, "layout": spec.layout, "divers": 1 + len(scenario.others),
+        "pool": spec.pool, "distance_m": spec.distance_m, "angle_deg": spec.angle_deg,
+        "repeat": spec.repeat, "shoulder_width_m": spec.shoulder_width_m,
+        "policy": config.targeting.policy, "seed": seed, "success": int(success),
+        "failure": failure, "time_s": outcome.time_s, "search_entries": outcome.search_entries,
+        "distance_at_conclude_m": ("" if result.distance_at_conclude_m is None
+                                   else result.distance_at_conclude_m),
+        "ideal_distance_m": result.ideal_distance_m,
+        "conclude_owner": "" if conclude_owner is None else conclude_owner,
+        "approach_ticks": len(used),
+        "right_target": (sum(1 for o in used if o == 0) / len(used)) if used else "",
+        "target_switches": core.target_switches, "target_changes": len(core.target_changes),
+        "min_distance_target_m": mins[0], "min_distance_any_m": min(mins),
+        "target_boxes": sum(1 for o in box_owners if o == 0),
+        "other_boxes": sum(1 for o in box_owners if o > 0),
+        "false_positive_boxes": sum(1 for o in box_owners if o < 0),
+        "end_reason": result.end_reason,
+    }  # fmt: skip
+
+
+__all__ = ["LAYOUTS", "MultiDiverSpec", "TRIAL_COLUMNS", "multi_diver_protocol", "others_for",
+           "run_multi_diver_trial", "scenario_for"]  # fmt: skip
