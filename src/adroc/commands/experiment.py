@@ -25,7 +25,8 @@ def register(sub: Any) -> None:
         ),
         formatter_class=DefaultsHelpFormatter,
     )
-    p.add_argument("name", choices=["pool", "limits"], help="which experiment")
+    p.add_argument("name", choices=["pool", "limits", "multi-diver"],  # multi-sim: multi-diver
+                   help="which experiment (multi-diver: 2-3 divers, the target approached)")
     p.add_argument("--preset", default="paper", help="ADROC preset (paper, released-code, ...)")
     p.add_argument("--config", type=Path, default=None, help="ADROC configuration file")
     p.add_argument("--out", type=out_path, required=True, help="output folder")
@@ -60,6 +61,8 @@ def run(args: argparse.Namespace) -> int:
     from adroc.experiments.experiment import run_experiment
 
     config = resolve_config(args.preset, args.config)
+    if args.name == "multi-diver":  # multi-sim
+        return _run_multi_diver(args, config)
     outcome = run_experiment(
         args.name, config, args.out, seed=args.seed, workers=args.workers,
         repeats=args.repeats, scheduler=args.scheduler, progress=not args.quiet,
@@ -79,4 +82,27 @@ def run(args: argparse.Namespace) -> int:
             print(f"  {part}: {_rate_line(p['overall'])}")
     print(f"outputs in {args.out}: trials.csv summary.json table.md"
           + ("" if args.no_figures else " *.png"))
+    return 0
+
+
+def _run_multi_diver(args: argparse.Namespace, config: Any) -> int:  # multi-sim
+    from adroc.experiments.multi_diver_report import run_multi_diver
+
+    outcome = run_multi_diver(
+        config, args.out, seed=args.seed, repeats=args.repeats, workers=args.workers,
+        scheduler=args.scheduler, progress=not args.quiet, figures=not args.no_figures,
+        vehicle=args.vehicle, actuation=args.actuation,
+    )  # fmt: skip
+    if outcome.summary is None:
+        print(f"incomplete: {len(outcome.rows)} trials recorded in {args.out}", file=sys.stderr)
+        return 1
+    o = outcome.summary["overall"]
+    rt = o["right_target_mean"]
+    print(f"multi-diver: {_rate_line(o)}, right target "
+          + ("-" if rt is None else f"{100 * rt:.1f} %")
+          + f", switches {o['switches']}, closest approach {o['min_distance_any_m']:.2f} m, "
+          f"wall {outcome.wall_s:.1f} s")
+    print("failures: " + json.dumps(o["failures"]))
+    print(f"outputs in {args.out}: trials.csv summary.json table.md"
+          + ("" if args.no_figures else " multi_diver.png"))
     return 0

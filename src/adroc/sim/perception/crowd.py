@@ -235,7 +235,7 @@ class OwnerBook:
         self._by_corners[box_key(box)] = owner
 
     def add_pair(self, capture_s: float, pair: Shoulders, owner: int) -> None:
-        """Record that ``pair``, in in the frame captured at ``capture_s``, is ``owner`'s."""
+        """Record that ``pair``, in the frame captured at ``capture_s``, is ``owner``'s."""
         self._pairs[(capture_s, pair_key(pair))] = owner
 
     def box_owner(self, capture_s: float, box: BoundingBox) -> int | None:
