@@ -127,7 +127,8 @@ def run(args: argparse.Namespace) -> int:
         "rejected_inputs": result.rejections,
         "seed": args.seed,
         "preset": config.name,
-        "scenario": {k: getattr(scenario, k) for k in scenario.__dataclass_fields__},
+        "scenario": {k: getattr(scenario, k) for k in scenario.__dataclass_fields__
+                     if k != "others" or scenario.others},  # multi-sim: one diver as before
     }
     write_atomic(out / "summary.json", json.dumps(rounded_for_json(summary), indent=2) + "\n")
     assert result.log is not None

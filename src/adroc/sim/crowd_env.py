@@ -124,6 +124,13 @@ class CrowdEnv(DiverApproachEnv):
         """Closest approach to every diver (the target first) since tracking began [m]."""
         return [self.closest_approach_m, *self._min_others]
 
+    def scene_at(self, capture_s: float) -> list[C.SeenDiver]:
+        """Every diver (the target first) as the image captured at ``capture_s`` saw them.
+
+        Kept for the last :data:`_KEEP_S` seconds; a KeyError for any other time.
+        """
+        return list(self._scenes[capture_s][0])
+
     def other_distance_m(self, i: int) -> float:
         """True camera-to-shoulder-midpoint distance to ``others[i]`` [m]."""
         diver = self.others[i]
@@ -210,6 +217,9 @@ class CrowdEnv(DiverApproachEnv):
             frac, vis = C.visible_part(target.box, occluders)
             if frac < C.MIN_VISIBLE_FRACTION or vis is None:
                 continue  # hidden behind a nearer diver
+            if vis == target.box:
+                out.append((0, b))  # in full view: the box as the one-diver world gives it
+                continue
             tb = target.box  # the noise rides on the visible part's corners
             out.append((0, replace(b, x_min=max(0.0, vis[0] + b.x_min - tb[0]),
                                    y_min=max(0.0, vis[1] + b.y_min - tb[1]),
