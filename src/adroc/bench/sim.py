@@ -44,6 +44,7 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
     logged = time.perf_counter() - logged_start
     from adroc.sim import _jit
 
+    crowd = _three_divers(scenario, cfg, repeats)  # multi-sim
     return {
         "benchmark": "sim",
         "realtime_factor": simulated / best,
@@ -56,7 +57,29 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
         "numba": bool(_jit.NUMBA_AVAILABLE),
         "statistic": "fastest of repeats (median also given), one process",
         "target_realtime_factor": 1000.0,
+        "realtime_factor_3_divers": crowd,  # multi-sim
     }
+
+
+def _three_divers(scenario: Scenario, cfg: Any, repeats: int) -> float:  # multi-sim
+    """Realtime factor (fastest of ``repeats``) of the same run with two more divers in view.
+
+    The ``trio`` layout of ``adroc experiment multi-diver``: hovering 2 and 4.5 m behind the
+    target, 12 and 25 deg east of its line (the several-diver env steps one physics step
+    per kernel call).
+    """
+    from dataclasses import replace
+
+    from adroc.experiments.multi_diver import others_for
+
+    crowd = replace(scenario, others=others_for("trio", scenario.distance_m, 0.0))
+    run_adroc(crowd, cfg, seed=0, log=False)
+    best, simulated = float("inf"), 0.0
+    for k in range(repeats):
+        start = time.perf_counter()
+        simulated = run_adroc(crowd, cfg, seed=k, log=False).end_time_s
+        best = min(best, time.perf_counter() - start)
+    return simulated / best
 
 
 def rows(result: dict[str, Any]) -> list[Row]:
@@ -68,5 +91,7 @@ def rows(result: dict[str, Any]) -> list[Row]:
         Row("same, from CPU time", result["realtime_factor_cpu"], "x"),
         Row("same, with the per-tick log (adroc simulate)", result["realtime_factor_with_log"],
             "x"),
+        Row("same, three divers in view (multi-diver 'trio')",
+            result["realtime_factor_3_divers"], "x"),  # multi-sim
         Row("compiled with numba", result["numba"]),
     ]  # fmt: skip
