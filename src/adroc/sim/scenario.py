@@ -115,7 +115,8 @@ class Scenario:
     (the paper's trial rule); None runs to CONCLUDE or the time limit."""
     others: tuple[DiverSpec, ...] = ()
     """Divers besides the target (:class:`DiverSpec`); the target is the diver above.
-    None (the default) is the one-diver world, unchanged (:mod:`adroc.sim.crowd_env`)."""
+    Empty (the default): the one-diver world, unchanged; otherwise
+    :class:`adroc.sim.crowd_env.CrowdEnv` (docs/sources.md#multi-diver-simulator)."""
 
     def __post_init__(self) -> None:
         check_in_range(self.distance_m, "scenario.distance_m", 0.0, MAX_DISTANCE_M, low_open=True)

@@ -15,8 +15,8 @@ diver exactly as it does alone, false positives included.  With other divers in 
   size and the contrast at the diver's range, corner / joint noise, confidence), each
   diver from its own random stream, a fixed count of numbers per image;
 * the pose estimator's ``pose.max_people`` most prominent pairs (the widest shoulders
-  first): 1 as a single-person network (BlazePose, trt_pose's single-person use) reports
-  one person, more as a multi-person network.
+  first): 1 as a single-person network (BlazePose) reports one person, more as a
+  multi-person one (docs/sources.md#multi-diver-simulator).
 
 Each delivered box and pair is recorded with its owner (the diver's index, 0 = the target,
 -1 = a false positive) in an :class:`OwnerBook`, for scoring; the frames the core sees
@@ -43,9 +43,9 @@ FloatArray = NDArray[np.float64]
 Box = tuple[float, float, float, float]
 
 MIN_VISIBLE_FRACTION = 0.3
-"""A box less visible than this is not reported (assumption: detectors of people find a
-person about a third visible; occluded-pedestrian benchmarks call under ~35 % visible
-"heavy occlusion", docs/sources.md#multi-diver-simulator)."""
+"""A box less visible than this is not reported (assumption; pedestrian benchmarks call
+35-80 % occluded "heavy occlusion", where detectors' miss rates rise steeply:
+docs/sources.md#multi-diver-simulator)."""
 _GRID = 24
 """Samples per side of a box when its visible part is measured."""
 FALSE_POSITIVE = -1
