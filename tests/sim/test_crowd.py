@@ -68,6 +68,8 @@ def test_two_divers_crossing_boxes_occlusion_and_owners() -> None:
             clipped += 1
         both += 0 in owners and 1 in owners
     assert both > 10 and hidden > 0 and clipped > 0
+    assert isinstance(env, CrowdEnv) and 0 < env.hidden_target_boxes <= hidden
+    assert env.clipped_target_boxes >= clipped
 
 
 def test_the_target_is_seen_as_alone_when_nobody_hides_it() -> None:

@@ -53,8 +53,8 @@ TRIAL_COLUMNS: tuple[str, ...] = (
     "shoulder_width_m", "policy", "seed", "success", "failure", "time_s", "search_entries",
     "distance_at_conclude_m", "ideal_distance_m", "conclude_owner", "approach_ticks",
     "right_target", "target_switches", "target_changes", "min_distance_target_m",
-    "min_distance_any_m", "target_boxes", "other_boxes", "false_positive_boxes",
-    "end_reason",
+    "min_distance_any_m", "target_boxes", "target_boxes_hidden", "target_boxes_clipped",
+    "other_boxes", "false_positive_boxes", "end_reason",
 )  # fmt: skip
 NUMERIC_COLUMNS: frozenset[str] = frozenset(TRIAL_COLUMNS) - {
     "key", "layout", "pool", "policy", "failure", "end_reason"}
@@ -198,6 +198,8 @@ def run_multi_diver_trial(spec: MultiDiverSpec, seed: int, *, config: AdrocConfi
         "target_switches": core.target_switches, "target_changes": len(core.target_changes),
         "min_distance_target_m": mins[0], "min_distance_any_m": min(mins),
         "target_boxes": sum(1 for o in box_owners if o == 0),
+        "target_boxes_hidden": env.hidden_target_boxes,
+        "target_boxes_clipped": env.clipped_target_boxes,
         "other_boxes": sum(1 for o in box_owners if o > 0),
         "false_positive_boxes": sum(1 for o in box_owners if o < 0),
         "end_reason": result.end_reason,

@@ -76,6 +76,10 @@ class CrowdEnv(DiverApproachEnv):
         self._min_others: list[float] = []
         self._md_every = 0
         self._md_origin = 0.0
+        self.hidden_target_boxes = 0
+        """The target's detections dropped because a nearer diver hid them."""
+        self.clipped_target_boxes = 0
+        """The target's detections cut to their visible part."""
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None
               ) -> tuple[Observation, dict[str, Any]]:  # fmt: skip
@@ -94,6 +98,7 @@ class CrowdEnv(DiverApproachEnv):
         self._seq = (0.0, 0.0)
         self._min_others = [math.inf] * len(self.others)
         self._md_every = 0
+        self.hidden_target_boxes = self.clipped_target_boxes = 0
         self._after_step(0.0)
         obs.frames = [self._crowded(f) for f in obs.frames]
         return obs, info
@@ -216,10 +221,12 @@ class CrowdEnv(DiverApproachEnv):
                 continue
             frac, vis = C.visible_part(target.box, occluders)
             if frac < C.MIN_VISIBLE_FRACTION or vis is None:
+                self.hidden_target_boxes += 1
                 continue  # hidden behind a nearer diver
             if vis == target.box:
                 out.append((0, b))  # in full view: the box as the one-diver world gives it
                 continue
+            self.clipped_target_boxes += 1
             tb = target.box  # the noise rides on the visible part's corners
             out.append((0, replace(b, x_min=max(0.0, vis[0] + b.x_min - tb[0]),
                                    y_min=max(0.0, vis[1] + b.y_min - tb[1]),
