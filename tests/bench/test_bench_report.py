@@ -16,7 +16,8 @@ CORE_JSON_KEYS = {"benchmark", "tick_us", "ticks", "repeats", "statistic", "targ
                   "machine"}
 SIM_JSON_KEYS = {"benchmark", "realtime_factor", "realtime_factor_median", "realtime_factor_cpu",
                  "simulated_s", "wall_s", "realtime_factor_with_log", "repeats", "numba",
-                 "statistic", "target_realtime_factor", "machine"}
+                 "statistic", "target_realtime_factor", "machine",
+                 "realtime_factor_3_divers"}  # multi-sim: the several-diver world's speed
 
 
 def test_figures_are_rounded_to_three_significant_digits():
