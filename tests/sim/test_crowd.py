@@ -136,3 +136,13 @@ def test_closest_approach_to_every_diver() -> None:
     target_m, other_m = env.closest_approach_each_m
     assert other_m == pytest.approx(env.other_distance_m(0), abs=0.05)
     assert target_m > other_m + 2.5
+
+
+def test_a_conclusion_on_another_diver_is_a_wrong_target() -> None:
+    from adroc.sim.trial_rule import WRONG_TARGET, TrialOutcome, on_target
+
+    good = TrialOutcome(True, None, 7.0, 0)
+    assert on_target(good, 0) is good and on_target(good, None) is good
+    assert on_target(good, 2) == TrialOutcome(False, WRONG_TARGET, 7.0, 0)
+    early = TrialOutcome(False, "early_conclusion", 5.0, 1)
+    assert on_target(early, -1).failure == WRONG_TARGET  # a false positive is no target

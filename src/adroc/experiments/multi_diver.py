@@ -36,7 +36,7 @@ from adroc.experiments.rules import DEFAULT_TOLERANCE_M, MAX_SEARCH_ENTRIES, cla
 from adroc.sim.closed_loop import run_adroc
 from adroc.sim.crowd_env import CrowdEnv
 from adroc.sim.scenario import DiverSpec, Scenario
-from adroc.sim.trial_rule import TIME_LIMIT_S
+from adroc.sim.trial_rule import TIME_LIMIT_S, on_target
 from adroc.types import BoundingBox, Command, State
 
 LAYOUTS = ("pair", "trio", "cross_behind", "cross_front")
@@ -176,9 +176,9 @@ def run_multi_diver_trial(spec: MultiDiverSpec, seed: int, *, config: AdrocConfi
     owners = env.owners
     used = [owners.owner_of(b) for b in core.approach_boxes if b is not None]
     conclude_owner = None if core.conclude_box is None else owners.owner_of(core.conclude_box)
+    if result.end_reason == "concluded":
+        outcome = on_target(outcome, conclude_owner)
     success, failure = outcome.success, outcome.failure or ""
-    if result.end_reason == "concluded" and conclude_owner not in (0, None):
-        success, failure = False, "wrong_target"
     box_owners = list(owners.boxes.values())
     each = env.closest_approach_each_m
     env_now = [env.distance_m(), *(env.other_distance_m(i) for i in range(len(env.others)))]

@@ -28,6 +28,10 @@ from adroc.types import State, Transition
 
 FAILURE_TYPES = ("search", "early_conclusion", "no_conclusion", "conclusion_too_close")
 
+WRONG_TARGET = "wrong_target"
+"""With several divers: CONCLUDE on a diver other than the target (:func:`on_target`).
+Not one of :data:`FAILURE_TYPES`, which the one-diver protocols count."""
+
 DEFAULT_TOLERANCE_M = 0.5
 """Distance tolerance at CONCLUDE [m] (our choice: the paper gives none)."""
 
@@ -111,3 +115,15 @@ def classify_trial(
                 return TrialOutcome(False, "conclusion_too_close", tr.time_s, searches)
             return TrialOutcome(True, None, tr.time_s, searches)
     return TrialOutcome(False, "no_conclusion", end_time_s, searches)
+
+
+def on_target(outcome: TrialOutcome, concluded_on: int | None) -> TrialOutcome:
+    """``outcome`` judged against the target when several divers are in the scene.
+
+    ``concluded_on`` is the owner of the box in use at CONCLUDE (0: the target, another
+    diver's index, -1: a false positive; None: no CONCLUDE or no box).  A CONCLUDE on
+    anything but the target is the failure :data:`WRONG_TARGET`, whatever its distance.
+    """
+    if concluded_on is None or concluded_on == 0:
+        return outcome
+    return TrialOutcome(False, WRONG_TARGET, outcome.time_s, outcome.search_entries)
