@@ -146,3 +146,14 @@ def test_a_conclusion_on_another_diver_is_a_wrong_target() -> None:
     assert on_target(good, 2) == TrialOutcome(False, WRONG_TARGET, 7.0, 0)
     early = TrialOutcome(False, "early_conclusion", 5.0, 1)
     assert on_target(early, -1).failure == WRONG_TARGET  # a false positive is no target
+
+
+def test_the_gym_env_has_the_scenarios_other_divers() -> None:
+    pytest.importorskip("gymnasium")
+    from adroc.sim.gym import DiverApproachGymEnv
+
+    side = DiverSpec(bearing_deg=15.0, range_m=8.0)
+    env = DiverApproachGymEnv(Scenario(distance_m=6.0, others=(side,)))
+    env.reset(seed=2)
+    assert isinstance(env.world, CrowdEnv) and len(env.world.others) == 1
+    assert type(DiverApproachGymEnv(Scenario()).world) is DiverApproachEnv

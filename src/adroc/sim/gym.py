@@ -74,7 +74,8 @@ from adroc._optional import require
 from adroc.config import AdrocConfig, load_preset
 from adroc.core.drp import DRPEstimator
 from adroc.errors import ConfigError
-from adroc.sim.env import DiverApproachEnv, ideal_distance_m
+from adroc.sim.crowd_env import make_env
+from adroc.sim.env import ideal_distance_m
 from adroc.sim.scenario import Scenario
 from adroc.types import DRP, Command, DRPSource
 
@@ -120,7 +121,7 @@ class DiverApproachGymEnv(gymnasium.Env):  # type: ignore[misc,name-defined]
         self.parked_speed_m_s, self.collision_m = parked_speed_m_s, collision_m
         self.action_space = spaces.Box(-1.0, 1.0, shape=(3,), dtype=np.float32)
         self.observation_space = spaces.Box(OBS_LOW, OBS_HIGH, dtype=np.float32)
-        self.world = DiverApproachEnv(self.scenario, truth_in_info=False)
+        self.world = make_env(self.scenario, truth_in_info=False)  # others too, if any
         self.ideal_distance_m = ideal_distance_m(self.world.camera, self.scenario.shoulder_width_m,
                                                  self.config.drp.pose_target_ratio)  # fmt: skip
         self._estimator = DRPEstimator(self.config.drp)
