@@ -77,6 +77,8 @@ def run(args: argparse.Namespace) -> int:
         raise InputError("--additions is for the ablation experiment only")
     if args.name == "ablation":
         return _run_ablation(args, config)
+    if args.name == "multi-diver":
+        return _run_multi_diver(args, config)
     outcome = run_experiment(
         args.name, config, args.out, seed=args.seed, workers=args.workers,
         repeats=args.repeats, scheduler=args.scheduler, progress=not args.quiet,
@@ -118,4 +120,27 @@ def _run_ablation(args: argparse.Namespace, config: Any) -> int:
         print(f"  {name}: {r['successes']}/{r['n']} = {100 * r['success_rate']:.1f} %{effect}")
     print(f"ablation: wall {outcome.wall_s:.1f} s; outputs in {args.out}: table.md "
           "summary.json runs/" + ("" if args.no_figures else " ablation.png"))
+    return 0
+
+
+def _run_multi_diver(args: argparse.Namespace, config: Any) -> int:
+    from adroc.experiments.multi_diver_report import run_multi_diver
+
+    outcome = run_multi_diver(
+        config, args.out, seed=args.seed, repeats=args.repeats, workers=args.workers,
+        scheduler=args.scheduler, progress=not args.quiet, figures=not args.no_figures,
+        vehicle=args.vehicle, actuation=args.actuation,
+    )  # fmt: skip
+    if outcome.summary is None:
+        print(f"incomplete: {len(outcome.rows)} trials recorded in {args.out}", file=sys.stderr)
+        return 1
+    o = outcome.summary["overall"]
+    rt = o["right_target_mean"]
+    print(f"multi-diver: {_rate_line(o)}, right target "
+          + ("-" if rt is None else f"{100 * rt:.1f} %")
+          + f", switches {o['switches']}, closest approach {o['min_distance_any_m']:.2f} m, "
+          f"wall {outcome.wall_s:.1f} s")
+    print("failures: " + json.dumps(o["failures"]))
+    print(f"outputs in {args.out}: trials.csv summary.json table.md"
+          + ("" if args.no_figures else " multi_diver.png"))
     return 0

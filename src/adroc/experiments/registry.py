@@ -6,7 +6,8 @@ change the pool protocol's setting (:mod:`adroc.experiments.variants`), and the
 report it writes (``pool``: the paper's Table II; ``limits``: §V-D's table;
 ``parts``: a table and a figure by part).  ``ablation`` has no protocol of its
 own: it runs the pool protocol once per configuration
-(:mod:`adroc.experiments.ablation`).
+(:mod:`adroc.experiments.ablation`); ``multi-diver`` has its own runner and report
+(:mod:`adroc.experiments.multi_diver_report`).
 """
 
 from __future__ import annotations
@@ -20,7 +21,7 @@ from adroc.errors import ConfigError
 from adroc.experiments.protocol import TrialSpec, limits_protocol, pool_protocol
 from adroc.experiments.variants import FAULT_PARTS, MOVING_PARTS, Part, parts_protocol
 
-Report = Literal["pool", "limits", "parts", "ablation"]
+Report = Literal["pool", "limits", "parts", "ablation", "multi-diver"]
 
 
 @dataclass(frozen=True)
@@ -50,6 +51,8 @@ EXPERIMENTS: dict[str, ExperimentEntry] = {
                         partial(parts_protocol, FAULT_PARTS), FAULT_PARTS),
         ExperimentEntry("ablation", "each addition of a preset switched off in turn, paired on "
                         "the same pool trials (McNemar, bootstrap)", "ablation"),
+        ExperimentEntry("multi-diver", "2-3 divers, some crossing; the target approached "
+                        "(experiments/multi_diver.py)", "multi-diver"),
     )
 }  # fmt: skip
 
