@@ -57,7 +57,7 @@ def _latin1_partial(out: Path) -> None:
     manifest = {}
     if hasattr(experiment, "run_manifest"):  # (the code before issue 9 had no such function)
         manifest = experiment.run_manifest("pool", load_preset("paper"), pool_protocol(1),
-                                           seed=0, repeats=1, vehicle="loco")  # fmt: skip
+                                           seed=0, repeats=1, vehicle="loco")
     (out / "run.json").write_text(json.dumps(manifest), encoding="utf-8")
     (out / "trials.partial.csv").write_bytes(",".join(TRIAL_COLUMNS).encode() + b"\n\xe9\xff\n")
 
@@ -157,7 +157,7 @@ def test_stdout_on_a_full_device_is_a_clear_error():
         result = subprocess.run([sys.executable, "-m", "adroc", "calibrate",
                                  "--measured-shoulder-px", "128", "--image-width-px", "640"],
                                 stdout=full, stderr=subprocess.PIPE, text=True,
-                                timeout=TIMEOUT_S)  # fmt: skip
+                                timeout=TIMEOUT_S)
     result.stdout = ""
     _check(result, 1, "No space left on device", "calibrate")
 
@@ -177,7 +177,7 @@ def test_simulate_checks_its_output_folder_before_computing(tmp_path):
     (tmp_path / "taken").write_text("x", encoding="utf-8")
     result = subprocess.run([sys.executable, "-m", "adroc", "simulate", "--time-limit", "3600",
                              "--out", str(tmp_path / "taken")], capture_output=True, text=True,
-                            timeout=TIMEOUT_S)  # fmt: skip
+                            timeout=TIMEOUT_S)
     _check(result, 1, "exists and is not a folder", "simulate")
     assert "success" not in result.stdout and "failure" not in result.stdout
 

@@ -23,7 +23,7 @@ def finite_float(low: float, high: float, *, low_open: bool = False) -> Callable
             value = float(text)
         except ValueError:
             raise argparse.ArgumentTypeError(f"expected a number, got {short_repr(text)}"
-                                             ) from None  # fmt: skip
+                                             ) from None
         if not math.isfinite(value) or (value <= low if low_open else value < low) or (
             value > high
         ):
@@ -44,7 +44,7 @@ def int_in_range(low: int, high: int) -> Callable[[str], int]:
             value = int(text)
         except ValueError:
             raise argparse.ArgumentTypeError(f"expected an integer, got {short_repr(text)}"
-                                             ) from None  # fmt: skip
+                                             ) from None
         if not low <= value <= high:
             raise argparse.ArgumentTypeError(
                 f"must be an integer in [{low}, {high}], got {short_repr(text)}"

@@ -39,5 +39,5 @@ def prepare_out_dir(path: Path, flag: str = "--out") -> Path:
         if exc.errno == errno.ENAMETOOLONG:
             reason = "the path is too long"
         raise OutputError(f"{flag} {short_repr(str(path))}: cannot write there: {reason}"
-                         ) from exc  # fmt: skip
+                         ) from exc
     return path

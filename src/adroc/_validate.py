@@ -151,7 +151,7 @@ def _check_type(value: Any, hint: Any, where: str) -> None:
     if origin is Literal:
         if value not in typing.get_args(hint):
             raise ConfigError(f"{where} must be one of {list(typing.get_args(hint))}, "
-                              f"got {short_repr(value)}")  # fmt: skip
+                              f"got {short_repr(value)}")
         return
     if origin in (typing.Union, types.UnionType):
         args = typing.get_args(hint)

@@ -121,7 +121,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 1
     except UnicodeDecodeError as exc:
         print(f"{where}: error: a file is not UTF-8 text: {exc.reason} at byte {exc.start}",
-              file=sys.stderr)  # fmt: skip
+              file=sys.stderr)
         return 1
     finally:
         if threading.current_thread() is threading.main_thread():

@@ -22,7 +22,7 @@ RECORD_COLUMNS: tuple[str, ...] = (
     "left_shoulder_x", "left_shoulder_y", "right_shoulder_x", "right_shoulder_y",
     "drp_target_x", "drp_target_y", "drp_pseudo_distance", "drp_target_source", "drp_pd_source",
     "state", "cmd_surge", "cmd_yaw", "cmd_pitch",
-)  # fmt: skip
+)
 """The record's columns, in order: time, diver box, shoulder pair, DRP, state, command."""
 TEXT_COLUMNS = frozenset({"drp_target_source", "drp_pd_source", "state"})
 """The record's columns that hold text (the others are numbers; empty when absent)."""
@@ -53,7 +53,7 @@ class TickRecord:
         box = _NO_BOX if b is None else (b.x_min, b.y_min, b.x_max, b.y_max, b.confidence)
         pair = _NO_PAIR if s is None else (s.left.x_px, s.left.y_px, s.right.x_px, s.right.y_px)
         drp = _NO_DRP if d is None else (d.target_x_px, d.target_y_px, d.pseudo_distance,
-                                         d.target_source.value, d.pd_source.value)  # fmt: skip
+                                         d.target_source.value, d.pd_source.value)
         cmd = _NO_COMMAND if c is None else (c.surge, c.yaw, c.pitch)
         state = "" if self.state is None else self.state.value
         return (self.time_s, *box, *pair, *drp, state, *cmd)

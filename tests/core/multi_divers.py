@@ -41,14 +41,14 @@ class Walker:
         n = rng.normal(0.0, noise_px, 4)
         return BoundingBox(cx - self.width / 2 + n[0], cy - self.height / 2 + n[1],
                            cx + self.width / 2 + n[2], cy + self.height / 2 + n[3],
-                           self.confidence)  # fmt: skip
+                           self.confidence)
 
     def shoulders(self, t: float, rng: np.random.Generator, noise_px: float) -> Shoulders:
         cx, cy = self.centre(t)
         half, y = 0.35 * self.width, cy - 0.3 * self.height
         n = rng.normal(0.0, noise_px, 4)
         return Shoulders(Keypoint(cx - half + n[0], y + n[1], 0.9),
-                         Keypoint(cx + half + n[2], y + n[3], 0.9))  # fmt: skip
+                         Keypoint(cx + half + n[2], y + n[3], 0.9))
 
 
 Hidden = Callable[[int, float], bool]

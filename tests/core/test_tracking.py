@@ -188,7 +188,7 @@ def test_a_lost_target_is_switched_only_after_the_timeout_and_the_switch_is_logg
     changes = est.targeting.changes
     assert [(c.from_id, c.to_id, c.reason) for c in changes] == [
         (None, 1, "acquired"), (1, 2, "target_lost"),
-    ]  # fmt: skip
+    ]
     # Lost at the first frame more than 1.5 s after the near diver was last seen (< 2.0 s).
     assert 3.4 < changes[1].time_s <= 3.6
     assert est.targeting.switches == 1
@@ -266,7 +266,7 @@ def test_one_clean_diver_gives_the_same_drps_tracked_or_not_once_confirmed():
     # min_hits=1: confirmed on its first box, so both see the same boxes and shoulders.
     strip = [(d.timestamp_s, d.target_x_px, d.target_y_px, d.pseudo_distance) for d in tracked]
     assert strip == [(d.timestamp_s, d.target_x_px, d.target_y_px, d.pseudo_distance)
-                     for d in single]  # fmt: skip
+                     for d in single]
     assert {d.track_id for d in tracked} == {1} and {d.track_id for d in single} == {None}
 
 
@@ -294,7 +294,7 @@ coord = st.one_of(
     st.sampled_from([0.0, 10.0, 10.0 + 1e-300, 5e-324, 640.0]),
 )
 any_box = st.builds(BoundingBox, coord, coord, coord, coord,
-                    st.one_of(st.floats(0, 1), st.floats()))  # fmt: skip
+                    st.one_of(st.floats(0, 1), st.floats()))
 any_pose = st.builds(
     Shoulders,
     st.builds(Keypoint, coord, coord, st.floats(0, 1)),

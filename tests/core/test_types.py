@@ -39,7 +39,7 @@ def _examples():
         box, kp, Shoulders(kp, Keypoint(5.0, 2.0)), PerceptionFrame(0.5, 640, 480, (box,)),
         DRP(1.0, 0.9, 320.0, 240.0, 1.0, DRPSource.BOTH, DRPSource.POSE, 640, 480),
         Command(0.1, -0.2, 0.3), Transition(1.0, State.INIT, State.SEARCH, "no diver"),
-    ]  # fmt: skip
+    ]
 
 
 @pytest.mark.parametrize("value", _examples(), ids=lambda v: type(v).__name__)

@@ -58,7 +58,7 @@ def test_one_trial_is_scored_against_the_target() -> None:
 def test_tiny_run_end_to_end(tmp_path: Path) -> None:
     config = resolve_config("paper", None).replace(**{"targeting.policy": "first_seen"})
     specs = [MultiDiverSpec("cross_front", "clear", 3.0, 0.0, 0),
-             MultiDiverSpec("trio", "cloudy", 3.0, 45.0, 0)]  # fmt: skip
+             MultiDiverSpec("trio", "cloudy", 3.0, 45.0, 0)]
     out = tmp_path / "md"
     outcome = run_multi_diver(config, out, seed=1, workers=1, progress=False, specs=specs)
     assert outcome.complete
@@ -71,7 +71,7 @@ def test_tiny_run_end_to_end(tmp_path: Path) -> None:
     assert "| cross_front |" in (out / "table.md").read_text()
     before = (out / "trials.csv").read_bytes()
     again = run_multi_diver(config, out, seed=1, workers=1, progress=False, figures=False,
-                            specs=specs)  # fmt: skip
+                            specs=specs)
     assert again.complete and (out / "trials.csv").read_bytes() == before  # resumed
 
 

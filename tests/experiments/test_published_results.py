@@ -22,13 +22,13 @@ RUNS = [("pool", "paper", None, "pool-paper"),
         ("limits", "paper", None, "limits-paper"),
         ("pool", "paper", "ardusub", "pool-ardusub"),
         ("pool", "adroc-plus", None, "pool-adroc-plus"),
-        ("limits", "adroc-plus", None, "limits-adroc-plus")]  # fmt: skip
+        ("limits", "adroc-plus", None, "limits-adroc-plus")]
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize(("experiment", "preset", "actuation", "folder"), RUNS)
 def test_published_results_reproduced(experiment: str, preset: str, actuation: str | None,
-                                      folder: str, tmp_path: Path) -> None:  # fmt: skip
+                                      folder: str, tmp_path: Path) -> None:
     out = run_experiment(experiment, load_preset(preset), tmp_path, progress=False,
                          figures=False, workers=1, actuation=actuation)
     published = RESULTS / folder

@@ -42,7 +42,7 @@ def test_require_names_the_extra_and_chains_the_import_error(monkeypatch):
     (video.import_cv2, "cv2", "OpenCV (cv2: {})"),
     (_deps.import_onnxruntime, "onnxruntime", "onnxruntime ({})"),
     (_deps.import_mediapipe, "mediapipe", "MediaPipe ({})"),
-])  # fmt: skip
+])
 def test_each_import_helper_keeps_its_message(monkeypatch, call, module, what):
     err = _missing(monkeypatch, module)
     with pytest.raises(DependencyNotInstalled) as info:

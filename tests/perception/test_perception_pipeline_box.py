@@ -53,7 +53,7 @@ def _config():
 def test_last_box_is_the_estimators_box_under_exact_labels_and_a_confidence_floor(replay):
     pose = Pose()
     pipe = Pipeline(_config(), Boxes((LOW, OTHER, INVERTED, USED)), pose, replay=replay,
-                    detector_rate_hz=30.0, pose_rate_hz=30.0)  # fmt: skip
+                    detector_rate_hz=30.0, pose_rate_hz=30.0)
     image = np.zeros((H, W, 3), np.uint8)
     results = [pipe.process(k / 30.0, image) for k in range(4)]
     clipped = BoundingBox(500.0, 100.0, 640.0, 300.0, 0.6, "diver")

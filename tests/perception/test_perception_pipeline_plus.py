@@ -90,7 +90,7 @@ MAIN_HEADER = ",".join((
     "drp_target_source", "drp_pd_source", "state", "cmd_surge", "cmd_yaw", "cmd_pitch",
     "detector_ran", "pose_ran", "boxes", "left_shoulder_confidence",
     "right_shoulder_confidence", "detector_ms", "pose_ms",
-))  # fmt: skip
+))
 MAIN_ROWS = (
     "0,ok,0.0000,100.000,50.000,300.000,400.000,0.900,250.000,120.000,150.000,118.000,200.000,1"
     "72.000,0.7814,both,pose,APPROACH,0.000,0.000,0.000,1,1,1,0.900,0.900",
@@ -128,7 +128,7 @@ def test_paper_writes_the_same_table_and_summary_keys_as_main(tmp_path):
         "frames_skipped", "frames_with_drp", "pose_mean_ms", "pose_rate_hz", "pose_runs",
         "pseudo_distance_range", "skipped_by_reason", "source", "video", "video_duration_s",
         "wall_time_s",
-    ])  # fmt: skip
+    ])
 
 
 def _plus_run(tmp_path, write_video=False):
@@ -136,7 +136,7 @@ def _plus_run(tmp_path, write_video=False):
     frames 40-49 (0.33 s), a box twice the shoulders' width."""
     config = load_preset("adroc-plus").replace(**{"filter.max_predict_s": 0.5})
     pipe = Pipeline(config, Det(silent=range(40, 50)), Pose(silent=range(40, 50), wide={30}),
-                    replay=True)  # fmt: skip
+                    replay=True)
     summary = run_video(_frames(90), pipe, tmp_path, write_video=write_video)
     return summary, _table(tmp_path)
 
@@ -159,7 +159,7 @@ def test_adroc_plus_writes_the_filter_and_the_calibration_after_the_shared_colum
     assert pairs == sorted(pairs) and pairs[0] == 1
     first = pairs.index(15)
     assert all(r["calibration_ratio"] == "" and r["box_pd_calibrated"] == "0"
-               for r in rows[:first])  # fmt: skip
+               for r in rows[:first])
     assert all(r["box_pd"] == "1.0417" for r in rows[:first])
     for r in rows[first:]:
         assert r["calibration_ratio"] == "1.9996" and r["box_pd_calibrated"] == "1"
@@ -171,7 +171,7 @@ def test_adroc_plus_writes_the_filter_and_the_calibration_after_the_shared_colum
     assert summary["calibration"] == {
         "final_ratio": 1.9996, "final_pairs": pairs[-1], "last_learned_ratio": 1.9996,
         "rejections": {"pair_out_of_bounds": 1},  # the outlier's pair: ratio 0.67 < 0.8
-    }  # fmt: skip
+    }
 
 
 def test_a_filter_alone_leaves_the_calibration_cells_empty(tmp_path):
@@ -188,7 +188,7 @@ def test_a_filter_alone_leaves_the_calibration_cells_empty(tmp_path):
 # -- the overlay -------------------------------------------------------------------------------
 def _drp(pd=0.9, *, unc=None, predicted=False, comps=None, source=DRPSource.POSE) -> DRP:
     return DRP(1.0, 1.0, 320.0, 240.0, pd, DRPSource.BOTH, source, W, H, None, comps, predicted,
-               unc)  # fmt: skip
+               unc)
 
 
 def test_the_overlay_words_for_the_filter_the_calibration_and_the_stability_test():
@@ -270,13 +270,13 @@ def test_adroc_video_with_blazepose_and_a_darknet_box_shows_adroc_plus(tmp_path,
 
     video = _approach_video(tmp_path / "approach.mp4", frames=45)
     cfg, weights, _ = tiny_darknet(tmp_path, letterbox_by_hand((230.0, 60.0, 430.0, 470.0),
-                                                               W, H))  # fmt: skip
+                                                               W, H))
     tables = {}
     for preset in ("paper", "adroc-plus"):
         out = tmp_path / preset
         assert main(["video", str(video), "--out", str(out), "--detector", "darknet", "--cfg",
                      str(cfg), "--weights", str(weights), "--replay", "--preset", preset,
-                     "--json"]) == 0  # fmt: skip
+                     "--json"]) == 0
         summary = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
         tables[preset] = (summary, _table(out))
     paper, plus = tables["paper"], tables["adroc-plus"]
@@ -288,5 +288,5 @@ def test_adroc_video_with_blazepose_and_a_darknet_box_shows_adroc_plus(tmp_path,
     assert int(rows[-1]["calibration_pairs"]) >= 10
     assert plus[0]["calibration"]["rejections"].keys() <= {"pair_gated", "pair_out_of_bounds"}
     assert set(plus[0]["filter_gated"]) <= {"target_gated", "box_pd_gated", "pose_pd_gated",
-                                            "filter_restarted"}  # fmt: skip
+                                            "filter_restarted"}
     assert plus[0]["video"] is not None

@@ -43,7 +43,7 @@ def test_the_closest_policy_draws_and_crops_on_the_near_diver_and_lists_both_tra
     config = load_preset("paper").replace(**{"targeting.policy": "closest"})
     pose = Pose()
     pipe = Pipeline(config, Boxes(), pose, replay=replay, detector_rate_hz=30.0,
-                    pose_rate_hz=30.0)  # fmt: skip
+                    pose_rate_hz=30.0)
     image = np.zeros((H, W, 3), np.uint8)
     results = [pipe.process(k / 30.0, image) for k in range(8)]
     assert all(r.last_box is None and r.tracks == () for r in results[:2])  # 3 hits to confirm

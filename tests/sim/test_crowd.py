@@ -18,7 +18,7 @@ from adroc.types import Command, PerceptionFrame
 def _crosser() -> DiverSpec:
     """Swims east to west 3 m from the vehicle's start, across the line to the target."""
     return DiverSpec(bearing_deg=math.degrees(math.atan2(1.5, 3.0)), range_m=math.hypot(3.0, 1.5),
-                     motion="cross", heading_deg=-90.0, speed_m_s=0.5, cross_m=3.0)  # fmt: skip
+                     motion="cross", heading_deg=-90.0, speed_m_s=0.5, cross_m=3.0)
 
 
 def _frames(env: DiverApproachEnv, until_s: float, seed: int = 3) -> list[PerceptionFrame]:
@@ -94,7 +94,7 @@ def test_pose_reports_the_most_prominent_pairs(tmp_path: Path) -> None:
 
     def pairs(pool: str) -> list[int]:
         env = CrowdEnv(Scenario(distance_m=3.0, pool=pool, diver_motion="static",
-                                others=(near,)), truth_in_info=False)  # fmt: skip
+                                others=(near,)), truth_in_info=False)
         frames = _frames(env, 2.0)
         return [len(f.shoulders) for f in frames if f.shoulders is not None]
 
@@ -128,7 +128,7 @@ def test_placement_and_validation() -> None:
 def test_closest_approach_to_every_diver() -> None:
     beside = DiverSpec(bearing_deg=0.0, range_m=3.0, motion="static")  # in front of the target
     env = CrowdEnv(Scenario(distance_m=6.0, diver_motion="static", others=(beside,)),
-                   truth_in_info=False)  # fmt: skip
+                   truth_in_info=False)
     env.reset(seed=1)
     env.track_closest_approach(every_steps=5)
     for _ in range(20):

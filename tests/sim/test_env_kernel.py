@@ -34,7 +34,7 @@ CASES = [
     (Scenario(distance_m=6.0, vehicle="bluerov2", time_limit_s=30.0), "paper", 5),
     (Scenario(distance_m=6.0, thruster_failure=0, thruster_failure_time_s=2.0,
               time_limit_s=20.0), "paper", 6),
-]  # fmt: skip
+]
 
 
 def _result(scenario: Scenario, preset: str, seed: int, log: bool) -> dict[str, object]:
@@ -83,7 +83,7 @@ def test_a_small_trajectory_buffer_changes_no_row():
 def test_the_camera_views_sit_on_the_logged_ticks():
     view_every_s = 0.07  # not a multiple of the physics step
     r = run_adroc(Scenario(distance_m=4.0, angle_deg=30.0, time_limit_s=6.0), load_preset("paper"),
-                  seed=2, view_every_s=view_every_s)  # fmt: skip
+                  seed=2, view_every_s=view_every_s)
     assert r.log is not None and r.log.view
     times = r.log.column("time_s").tolist()
     states, surge = r.log.text_column("state"), r.log.column("cmd_surge")
@@ -111,7 +111,7 @@ def _rough_env(seed: int, **water: float) -> DiverApproachEnv:
         detector=replace(w.detector, false_positives_per_frame=water.get("fp", 2.0),
                          latency_s=water.get("latency", w.detector.latency_s)),
         lag=replace(w.lag, stall_rate_per_s=0.3, spike_probability=0.3),
-    )  # fmt: skip
+    )
     env.reset(seed=seed)
     return env
 
@@ -164,7 +164,7 @@ def test_the_kernel_cache_is_named_after_every_kernel_source(tmp_path, monkeypat
     root = Path(_jit.__file__).parent
     kernels = {f.relative_to(root).as_posix() for f in root.rglob("*.py")
                if "@jitable" in f.read_text(encoding="utf-8")
-               or "= compiled(" in f.read_text(encoding="utf-8")}  # fmt: skip
+               or "= compiled(" in f.read_text(encoding="utf-8")}
     assert {"perception/kernel.py", "env_kernel.py"} <= kernels <= set(_jit.KERNEL_SOURCES)
 
 
@@ -192,7 +192,7 @@ def test_the_plain_python_kernels_give_the_compiled_result():
     for disable in ("0", "1"):
         env = {**os.environ, "NUMBA_DISABLE_JIT": disable}
         out = subprocess.run([sys.executable, "-c", _FALLBACK], env=env, check=True,
-                             capture_output=True, text=True, timeout=600).stdout  # fmt: skip
+                             capture_output=True, text=True, timeout=600).stdout
         runs[disable] = json.loads(out)
     assert runs["0"]["jit"] and not runs["1"]["jit"]
     assert runs["0"]["end"] == runs["1"]["end"] and runs["0"]["tr"] == runs["1"]["tr"]

@@ -38,7 +38,7 @@ RECORD = os.environ.get("ADROC_RECORD_GOLDEN") == "1"
 
 @pytest.mark.parametrize("name", sorted(CASES))
 def test_simulate_matches_golden(name: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
-                                 ) -> None:  # fmt: skip
+                                 ) -> None:
     out = tmp_path / name
     assert main(["simulate", *CASES[name], "--out", str(out), "--no-figures"]) == 0
     capsys.readouterr()

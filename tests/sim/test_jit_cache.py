@@ -65,5 +65,5 @@ def test_importing_the_simulator_hashes_and_compiles_nothing() -> None:
     # The decorator only wraps: the kernel sources are hashed (to name the cache) and the
     # kernels compiled on their first call, not when their modules are imported.
     out = subprocess.run([sys.executable, "-c", _IMPORT_ONLY], capture_output=True, text=True,
-                         timeout=120, check=True)  # fmt: skip
+                         timeout=120, check=True)
     assert out.stdout.split() == ["0", "0"]

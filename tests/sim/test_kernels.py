@@ -53,7 +53,7 @@ def test_argument_types_name_the_bundles_of_arrays():
     assert pose == numba.typeof(CameraPose(0.0, 1.0, 2.0, np.zeros(9)))
     assert len(_jit.argument_types("a1 CameraPose(f f f a1) f", bundles())) == 3
     for bad, message in (("CameraPose(f f", "unclosed"), ("f )", "unbalanced"),
-                         ("Nope(f)", "unknown argument type 'Nope'")):  # fmt: skip
+                         ("Nope(f)", "unknown argument type 'Nope'")):
         with pytest.raises(ValueError, match=message):
             _jit.argument_types(bad, bundles())
 

@@ -29,28 +29,28 @@ FROZEN_PS = {
     "DET_RECORD": 116, "R_POSE_WIDTH": 7, "R_POSE_P": 8, "R_POSE_CONTRAST": 9,
     "R_POSE_RANGE": 10, "R_POSE_COUNT": 11, "R_POSE_PAIR": 12, "POSE_RECORD": 18,
     "POSE_REC": 217, "SCRATCH": 235, "N_STATE": 305,
-}  # fmt: skip
+}
 FROZEN_WK = {
     "C_UNTIL": 0, "C_T_STOP": 1, "C_FAIL_AT": 2, "C_CURRENT": 3, "C_DT": 6, "C_HALF_WIDTH": 7,
     "C_RADIUS": 8, "C_DET_COVERED": 9, "C_POSE_COVERED": 10, "C_MD_MIN": 11,
     "C_MD_ORIGIN": 12, "C_MD_EVERY": 13, "C_STOP_ON_FRAMES": 14, "C_CAM_R": 15, "C_PUSH_AT": 24,
     "C_TRAJ_ON": 25, "C_TRAJ_ROWS": 26, "N_CONTROL": 27,
     "T_STEP": 0, "T_VEHICLE": 1, "T_DIVER": 13, "N_TRAJECTORY": 49,
-}  # fmt: skip
+}
 FROZEN_PARAMS = {
     "P_MASS": 0, "P_RG": 1, "P_INERTIA": 4, "P_ADDED": 7, "P_DLIN": 13, "P_DQUAD": 19,
     "P_WEIGHT": 25, "P_BUOYANCY": 26, "P_RB": 27, "P_MINV": 30, "N_PARAMS": 66,
-}  # fmt: skip
+}
 FROZEN_AUX = {
     "A_STEPS": 0, "A_PUSH": 1, "A_PUSH_START": 2, "A_PUSH_STEPS": 3, "A_PUSH_ANGLE": 4,
     "A_YAW_INERTIA": 5, "A_YAW_DLIN": 6, "A_YAW_DQUAD": 7, "A_PITCH_LIMITED": 8, "A_CAM": 9,
     "A_MOUNT": 12, "N_AUX": 21,
-}  # fmt: skip
+}
 FROZEN_DIVER = {
     "D_T": 0, "D_EVAL_T": 1, "D_LEG": 2, "D_OU_T": 3, "D_PREV": 4, "D_NEXT": 8, "D_POS": 12,
     "D_PSI": 15, "D_POSTURE": 16, "D_BLOCK": 17, "D_LEFT": 18, "D_DRIFT": 19, "D_STEP": 20,
     "D_OUK": 21, "D_FIN_HZ": 34, "D_FIN_AMP": 35, "N_DIVER_STATE": 36,
-}  # fmt: skip
+}
 
 
 @pytest.mark.parametrize(

@@ -167,7 +167,7 @@ def test_the_cases_exercise_every_branch() -> None:
     assert seen >= {
         "det_dropped", "det_delivered", "box", "missed", "edge", "fp", "out_of_view",
         "shoulders", "no_shoulders", "stall", "partly_behind",
-    }  # fmt: skip
+    }
 
 
 if __name__ == "__main__":  # re-record (only when a change is meant to alter the outputs)

@@ -73,7 +73,7 @@ def test_a_bad_value_is_named_with_its_value(tmp_path: Path) -> None:
     with pytest.raises(ConfigError, match=r"pose\.rate_hz must be > 0, got -10\.0"):
         load_perception_profile(path)
     path = write(tmp_path, 'base = "cloudy"\n[lag]\nspike_min_s = 0.5\nspike_max_s = 0.1\n',
-                 "c.toml")  # fmt: skip
+                 "c.toml")
     with pytest.raises(ConfigError, match=r"lag\.spike_min_s \(0\.5\) must not exceed"):
         load_perception_profile(path)
 
@@ -93,7 +93,7 @@ def test_one_resolver_serves_all_three_kinds(tmp_path: Path) -> None:
     assert profile_files.bundled_names("water") == ("clear", "cloudy")
     assert profile_files.bundled_names("perception") == ("clear", "cloudy")
     for kind, load in (("vehicle", load_vehicle_profile), ("water", load_water_profile),
-                       ("perception", load_perception_profile)):  # fmt: skip
+                       ("perception", load_perception_profile)):
         with pytest.raises(ConfigError, match=f"unknown {kind} profile 'nope'; available"):
             load("nope")
         with pytest.raises(ConfigError, match=f"cannot read {kind} profile"):

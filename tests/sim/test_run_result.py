@@ -68,7 +68,7 @@ def test_the_run_stops_and_is_judged_by_one_search_limit() -> None:
     assert end_of_trial(State.SEARCH, 3, None) is None
     assert end_of_trial(State.APPROACH, 2) is None
     s = Scenario(distance_m=9.0, angle_deg=90.0, pool="cloudy", max_search_entries=None,
-                 time_limit_s=20.0)  # fmt: skip
+                 time_limit_s=20.0)
     r = run_adroc(s, load_preset("paper"), seed=0, log=False)
     assert r.search_entries > 2 and r.end_reason != "search_limit"
     assert r.outcome.failure != "search"

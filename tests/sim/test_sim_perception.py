@@ -85,7 +85,7 @@ def quiet(
         detector=replace(det, **(detector or {})),
         pose=replace(pos, **(pose or {})),
         lag=replace(lags, **(lag or {})),
-    ))  # fmt: skip
+    ))
 
 
 def facing(
@@ -97,7 +97,7 @@ def facing(
 
 
 def detections(water: Pool, diver: Diver, n: int, seed: int = 1,
-               camera: Camera = CAM) -> list[DetectionRecord]:  # fmt: skip
+               camera: Camera = CAM) -> list[DetectionRecord]:
     sp = perception(camera, water, np.random.default_rng(seed))
     out = []
     for k in range(n):
@@ -110,7 +110,7 @@ def detections(water: Pool, diver: Diver, n: int, seed: int = 1,
 
 
 def poses(water: Pool, diver: Diver, n: int, seed: int = 1,
-          camera: Camera = CAM) -> list[PoseRecord]:  # fmt: skip
+          camera: Camera = CAM) -> list[PoseRecord]:
     sp = perception(camera, water, np.random.default_rng(seed))
     out = []
     for k in range(n):
@@ -135,7 +135,7 @@ def margin(p: float, n: int, k: float = 4.0) -> float:
 
 
 def run(water: Pool, diver: Diver, duration_s: float, dt_s: float, seed: int = 3
-        ) -> tuple[SimPerception, list[tuple[float, PerceptionFrame]]]:  # fmt: skip
+        ) -> tuple[SimPerception, list[tuple[float, PerceptionFrame]]]:
     """Step a world at ``dt_s``; return the perception and (arrival time, frame) pairs."""
     sp = perception(CAM, water, np.random.default_rng(seed))
     diver.reset(np.random.default_rng(seed + 1))
@@ -311,7 +311,7 @@ def test_joint_noise_matches_its_configured_sigma() -> None:
     assert truth is not None
     sigma = water.pose.joint_sigma_px + water.pose.joint_sigma_fraction * recs[0].shoulder_width_px
     joints = np.array([[s.left.x_px, s.left.y_px, s.right.x_px, s.right.y_px]
-                       for r in recs for s in r.shoulders])  # fmt: skip
+                       for r in recs for s in r.shoulders])
     err = joints - np.array(truth)
     tol = 4.0 / math.sqrt(2.0 * len(joints))
     assert err.std(axis=0) / sigma == pytest.approx(np.ones(4), abs=tol)
@@ -331,7 +331,7 @@ def test_outliers_and_left_right_swaps_occur_at_their_configured_rates() -> None
         assert t is not None
         left, right = (s.right, s.left) if swap else (s.left, s.right)
         err = max(math.hypot(left.x_px - t[0], left.y_px - t[1]),
-                  math.hypot(right.x_px - t[2], right.y_px - t[3]))  # fmt: skip
+                  math.hypot(right.x_px - t[2], right.y_px - t[3]))
         far += err > 6.0 * sigma
         assert 0.0 <= left.confidence <= 1.0 and 0.0 <= right.confidence <= 1.0
     # An outlier's offset has sigma = half a shoulder width per axis: most exceed 6 joint sigmas.
@@ -371,7 +371,7 @@ def test_frames_arrive_after_their_latency_and_in_capture_order() -> None:
         assert delay.min() >= water.lag.latency_min_s
         assert delay.mean() == pytest.approx(module.latency_s + dt / 2, abs=0.002)
         assert delay.std() == pytest.approx(math.hypot(module.latency_jitter_s, dt / math.sqrt(12)),
-                                            rel=0.15)  # fmt: skip
+                                            rel=0.15)
         assert [c for _, c in mine] == sorted(c for _, c in mine)
 
 

@@ -180,7 +180,7 @@ _JUNK = st.one_of(
 @settings(max_examples=200, deadline=None)
 @given(key=st.sampled_from(sorted(loco_data())), thruster_key=st.sampled_from(
     ["name", "position_m", "direction", "max_forward_n", "max_reverse_n", "time_constant_s",
-     "mixing", "failed"]), junk=_JUNK, in_thruster=st.booleans())  # fmt: skip
+     "mixing", "failed"]), junk=_JUNK, in_thruster=st.booleans())
 def test_any_corrupted_profile_loads_or_raises_config_error(
     key: str, thruster_key: str, junk: object, in_thruster: bool
 ) -> None:

@@ -16,7 +16,7 @@ from adroc.sim.water import load_water_profile, water_profile_names
 
 PROFILE_DIR = resources.files("adroc") / "sim" / "profiles"
 SOURCED = ("source", "assumption", "calibration", "paper", "as clear", "default camera",
-           "perception")  # fmt: skip
+           "perception")
 
 
 def write(tmp_path: Path, text: str, name: str = "pool.toml") -> Path:
@@ -36,7 +36,7 @@ def test_clear_and_cloudy_are_bundled_with_their_attenuations() -> None:
 def test_the_water_profile_holds_only_water() -> None:
     fields = {f.name for f in dataclasses.fields(load_water_profile("clear"))}
     assert fields == {"name", "description", "beam_attenuation_per_m", "inherent_contrast",
-                      "perception"}  # fmt: skip
+                      "perception"}
 
 
 def test_contrast_decays_exponentially_with_range() -> None:
@@ -73,7 +73,7 @@ def test_a_full_profile_loads_without_a_base(tmp_path: Path) -> None:
 def test_a_perception_path_is_relative_to_the_water_file(tmp_path: Path) -> None:
     (tmp_path / "sub").mkdir()
     write(tmp_path / "sub", 'base = "clear"\nname = "dim"\n[detector]\nrate_hz = 7.5\n',
-          "dim.toml")  # fmt: skip
+          "dim.toml")
     water = load_water_profile(write(tmp_path, 'base = "cloudy"\nperception = "sub/dim.toml"\n'))
     assert Path(water.perception) == tmp_path / "sub" / "dim.toml"
     assert load_perception_profile(water.perception).detector.rate_hz == 7.5
@@ -82,7 +82,7 @@ def test_a_perception_path_is_relative_to_the_water_file(tmp_path: Path) -> None
 def test_the_old_combined_profile_is_refused_with_where_its_sections_went(tmp_path: Path) -> None:
     path = write(tmp_path, 'base = "clear"\n[detector]\nrate_hz = 15.0\n')
     with pytest.raises(ConfigError, match=r"detector no longer belong in a water profile.*"
-                                          r"perception"):  # fmt: skip
+                                          r"perception"):
         load_water_profile(path)
 
 

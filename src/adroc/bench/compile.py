@@ -31,7 +31,7 @@ def _probe(cache: str) -> tuple[dict[str, Any], float]:
     env = {**os.environ, "ADROC_CACHE_DIR": cache}
     start = time.perf_counter()
     done = subprocess.run([sys.executable, "-c", _PROBE], env=env, check=True,
-                          capture_output=True, text=True, timeout=900)  # fmt: skip
+                          capture_output=True, text=True, timeout=900)
     return json.loads(done.stdout), time.perf_counter() - start
 
 
@@ -72,7 +72,7 @@ def rows(result: dict[str, Any]) -> list[Row]:
     """The human view of :func:`run`'s result."""
     if not result["numba"]:
         return [Row("numba not installed: the kernels run as plain Python, nothing compiles",
-                    None)]  # fmt: skip
+                    None)]
     return [
         at_most("first run, empty cache: compile every kernel", result["cold_s"],
                 result["target_cold_s"], "s"),

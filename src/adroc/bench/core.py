@@ -66,4 +66,4 @@ def rows(result: dict[str, Any]) -> list[Row]:
                 result["target_tick_us"], "µs"),
         Row("ticks timed in each repeat", result["ticks"]),
         Row("repeats (the fastest counts)", result["repeats"]),
-    ]  # fmt: skip
+    ]

@@ -50,4 +50,4 @@ def rows(result: dict[str, Any]) -> list[Row]:
                 result["wall_s"], result["target_wall_s"], "s"),
         Row("trials per second", result["trials_per_s"], "/s"),
         Row("success rate (a check, not a speed)", 100 * result["success_rate"], "%"),
-    ]  # fmt: skip
+    ]

@@ -50,7 +50,7 @@ def _frames(n: int) -> list[np.ndarray]:
         photo = np.random.default_rng(0).integers(0, 255, (512, 512, 3), dtype=np.uint8)
         centre = (256.0, 256.0)
     return [zoom_frame(photo, 0.5 + 0.8 * k / max(1, n - 1), centre, WIDTH_PX, HEIGHT_PX)
-            for k in range(n)]  # fmt: skip
+            for k in range(n)]
 
 
 def _load_average() -> float | None:
@@ -101,7 +101,7 @@ def _pipeline_fps(
     runs = []
     for _ in range(repeats):
         pipe = Pipeline(config, detector, pose, detector_rate_hz=det_hz, pose_rate_hz=pose_hz,
-                        parallel=parallel)  # fmt: skip
+                        parallel=parallel)
         start = time.perf_counter()
         for k, f in enumerate(frames):
             pipe.process(k / input_fps, f)
@@ -118,7 +118,7 @@ STAGES = 4 + 2 * len(VARIANTS) + 2
 
 
 def _variants(config: AdrocConfig, detector: Any, pose: Any, frames: list[np.ndarray],
-              repeats: int, stages: Stages) -> dict[str, tuple[float, int, int]]:  # fmt: skip
+              repeats: int, stages: Stages) -> dict[str, tuple[float, int, int]]:
     """Each variant's fastest run (rate, detector runs, pose runs), by its JSON key."""
     half = frames[: len(frames) // 2]
     out = {}
@@ -126,11 +126,11 @@ def _variants(config: AdrocConfig, detector: Any, pose: Any, frames: list[np.nda
         prefix = "parallel_" if parallel else ""
         stages.start(f"{detector.name}, {prefix}30-fps input")
         out[f"{prefix}input_30fps"] = _pipeline_fps(config, detector, pose, frames, 15.0, 10.0,
-                                                    30.0, parallel, repeats=repeats)  # fmt: skip
+                                                    30.0, parallel, repeats=repeats)
         stages.advance()
         stages.start(f"{detector.name}, {prefix}15-fps input")
         out[f"{prefix}input_15fps"] = _pipeline_fps(config, detector, pose, half, 15.0, 10.0,
-                                                    15.0, parallel, repeats=repeats)  # fmt: skip
+                                                    15.0, parallel, repeats=repeats)
         stages.advance()
     return out
 
@@ -160,7 +160,7 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
             DetectorConfig(cfg_path=str(cfg), weights_path=str(weights), class_filter="")
         )
         onnx = OnnxDetector(DetectorConfig(backend="onnx", model_path=str(onnx_path),
-                                           class_filter=""))  # fmt: skip
+                                           class_filter=""))
         loads = {}
         for det in (darknet, onnx):
             start = time.perf_counter()
@@ -187,14 +187,14 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
             # The headline rate is the Darknet variant at a 30-fps input, modules in turn.
             fps, det_runs, pose_runs = runs["darknet_opencv"]["input_30fps"]
             variants = {backend: {key: round(best[0], 2) for key, best in by_key.items()}
-                        for backend, by_key in runs.items()}  # fmt: skip
+                        for backend, by_key in runs.items()}
             stages.start("both modules on every frame")
             every_fps, _, _ = _pipeline_fps(config, darknet, pose, frames, INPUT_FPS, INPUT_FPS,
-                                            repeats=repeats)  # fmt: skip
+                                            repeats=repeats)
             stages.advance()
             stages.start("pose only")
             pose_only_fps, _, _ = _pipeline_fps(config, None, pose, frames, 15.0, 10.0,
-                                                repeats=repeats)  # fmt: skip
+                                                repeats=repeats)
             stages.advance()
         finally:
             stages.close()
@@ -238,7 +238,7 @@ _VARIANT_LABELS = {
     "input_30fps": "30-fps input", "input_15fps": "15-fps input (detector on every frame)",
     "parallel_input_30fps": "30-fps input, detector in a thread",
     "parallel_input_15fps": "15-fps input, detector in a thread",
-}  # fmt: skip
+}
 
 
 def rows(result: dict[str, Any]) -> list[Row]:
@@ -256,7 +256,7 @@ def rows(result: dict[str, Any]) -> list[Row]:
             b["onnx_yolov4_tiny_320_1class_converted"]["median_ms"], "ms"),
         Row("BlazePose (MediaPipe, tracking), median latency",
             b["mediapipe_blazepose_full_tracking"]["median_ms"], "ms"),
-    ]  # fmt: skip
+    ]
     for backend, label in (("darknet_opencv", "OpenCV"), ("onnx_runtime", "ONNX Runtime")):
         for key, rate in result["pipeline_variants_fps"][backend].items():
             out.append(Row(f"pipeline, {label}, {_VARIANT_LABELS.get(key, key)}", rate, "fps"))
@@ -265,5 +265,5 @@ def rows(result: dict[str, Any]) -> list[Row]:
         Row("pose only", result["pose_only_fps"], "fps"),
         Row("load average at start / end",
             f"{result['load_average_1min_at_start']} / {result['load_average_1min_at_end']}"),
-    ]  # fmt: skip
+    ]
     return out

@@ -74,7 +74,7 @@ def format_table(title: str, rows: Sequence[Row], footer: Sequence[str] = ()) ->
 def generic_rows(result: dict[str, Any]) -> list[Row]:
     """One row per top-level number or flag of a result (for a benchmark without ``rows``)."""
     return [Row(k, v) for k, v in result.items()
-            if isinstance(v, int | float | bool) and k != "machine"]  # fmt: skip
+            if isinstance(v, int | float | bool) and k != "machine"]
 
 
 class Stages:
@@ -96,7 +96,7 @@ class Stages:
             self._plain = lambda s: print(f"{desc}: {self.done}/{total} {s}", file=sys.stderr)
             return
         self._bar = tqdm(total=total, desc=desc, unit="stage", file=sys.stderr,
-                         dynamic_ncols=True, mininterval=0.0)  # fmt: skip
+                         dynamic_ncols=True, mininterval=0.0)
 
     def start(self, stage: str) -> None:
         """Name the stage now running."""

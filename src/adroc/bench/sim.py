@@ -94,4 +94,4 @@ def rows(result: dict[str, Any]) -> list[Row]:
         Row("same, three divers in view (multi-diver 'trio')",
             result["realtime_factor_3_divers"], "x"),  # multi-sim
         Row("compiled with numba", result["numba"]),
-    ]  # fmt: skip
+    ]

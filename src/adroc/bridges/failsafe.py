@@ -90,12 +90,12 @@ class Supervisor:
             "link_lost", not up,
             f"link lost: no vehicle heartbeat for more than {c.heartbeat_timeout_s:g} s; "
             "sending neutral",
-        )  # fmt: skip
+        )
         stalled = self._episode(
             "stall", not lost and x.now_s - x.loop_alive_at_s > c.stall_timeout_s,
             f"stall: ADROC's loop silent for more than {c.stall_timeout_s:g} s; "
             "streaming stopped (the autopilot's pilot-input failsafe takes over)",
-        )  # fmt: skip
+        )
         if lost:
             return Action.NEUTRAL
         if stalled:
@@ -105,13 +105,13 @@ class Supervisor:
         stale_cmd = self._episode(
             "stale_command", x.now_s - x.command_at_s > c.command_timeout_s,
             f"stale command: none for more than {c.command_timeout_s:g} s; sending neutral",
-        )  # fmt: skip
+        )
         stale_perc = self._episode(
             "stale_perception", not stale_cmd
             and x.now_s - x.perception_at_s > c.perception_timeout_s,
             f"stale perception: no frame for more than {c.perception_timeout_s:g} s; "
             "sending neutral",
-        )  # fmt: skip
+        )
         return Action.NEUTRAL if stale_cmd or stale_perc else Action.COMMAND
 
     def exiting(self, why: str) -> None:

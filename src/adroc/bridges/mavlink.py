@@ -171,7 +171,7 @@ class LinkRunner:
         self.clock = clock or ScaledClock()
         self.duration_s = duration_s
         self.link = MavlinkLink(self.link_config.connection, clock=self.clock,
-                                sleep=self.clock.sleep)  # fmt: skip
+                                sleep=self.clock.sleep)
         self.supervisor = Supervisor(self.link_config)
         self.board = Board()
         self.ticks = {a.value: 0 for a in Action}
@@ -189,7 +189,7 @@ class LinkRunner:
             while not self._stop.is_set():
                 with board.lock:
                     vehicle = VehicleStatus(**{k: getattr(board.vehicle, k)
-                                               for k in VehicleStatus.__slots__})  # fmt: skip
+                                               for k in VehicleStatus.__slots__})
                 out = self.producer.produce(clock(), vehicle)
                 now = clock()
                 with board.lock:
@@ -227,7 +227,7 @@ class LinkRunner:
             if board.error is not None:
                 raise board.error
             inputs = Inputs(now, self.link.vehicle.heartbeat_at_s, board.loop_alive_at_s,
-                            board.command_at_s, board.perception_at_s)  # fmt: skip
+                            board.command_at_s, board.perception_at_s)
             command, finished, state = board.command, board.finished, board.state
         action = self.supervisor.decide(inputs)
         self.ticks[action.value] += 1

@@ -44,7 +44,7 @@ class SimProducer:
     """
 
     def __init__(self, config: AdrocConfig, scenario: Any, *, seed: int = 0,
-                 period_s: float = 0.02) -> None:  # fmt: skip
+                 period_s: float = 0.02) -> None:
         from adroc.sim.env import DiverApproachEnv, ideal_distance_m
 
         self.period_s = period_s
@@ -57,7 +57,7 @@ class SimProducer:
         self._adroc_from_s: float | None = None
         self._start = (-s.distance_m, 0.0, s.depth_m, s.start_heading_rad)
         self.ideal_distance_m = ideal_distance_m(self.env.camera, s.shoulder_width_m,
-                                                 config.drp.pose_target_ratio)  # fmt: skip
+                                                 config.drp.pose_target_ratio)
         self.frames = 0
         self.poses = 0
         self.trace: list[tuple[Any, ...]] | None = None
@@ -91,7 +91,7 @@ class SimProducer:
             env.diver.update(now_s)
             if now_s >= env.perception.next_capture_s:
                 env.perception.capture(now_s, np.array(env.vehicle.camera_position_ned()),
-                                       env.vehicle.camera_to_ned(), env.diver)  # fmt: skip
+                                       env.vehicle.camera_to_ned(), env.diver)
             frames = env.perception.poll(now_s)
             if self.trace is not None:
                 self.trace.append((now_s, env.distance_m(), *eta, adroc.state.value))
@@ -114,7 +114,7 @@ class SimProducer:
         return {
             "transitions": [{"time_s": round(t.time_s, 3), "from": t.from_state.value,
                              "to": t.to_state.value, "reason": t.reason}
-                            for t in sm.transitions],  # fmt: skip
+                            for t in sm.transitions],
             "adroc_start_s": self._adroc_from_s,
             "frames": self.frames,
             "poses": self.poses,
@@ -179,7 +179,7 @@ class VideoProducer:
             result = self.pipeline.process(now_s, image)  # ADROC's time: when it is processed
             self.processed += 1
             return Produced(result.command, now_s, result.state,
-                            finished=result.state is State.CONCLUDE)  # fmt: skip
+                            finished=result.state is State.CONCLUDE)
         return Produced(adroc.step(now_s), None, adroc.state, finished=True)
 
     def summary(self) -> dict[str, Any]:
@@ -192,4 +192,4 @@ class VideoProducer:
             "transitions": [{"time_s": round(t.time_s, 3), "from": t.from_state.value,
                              "to": t.to_state.value, "reason": t.reason}
                             for t in sm.transitions],
-        }  # fmt: skip
+        }

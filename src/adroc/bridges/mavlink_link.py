@@ -115,7 +115,7 @@ class MavlinkLink:
     """
 
     def __init__(self, url: str, *, clock: Callable[[], float] = time.monotonic,
-                 sleep: Callable[[float], None] = time.sleep) -> None:  # fmt: skip
+                 sleep: Callable[[float], None] = time.sleep) -> None:
         self.device, self.baud = parse_connection(url)
         self.url = url
         self.clock, self.sleep = clock, sleep
@@ -199,13 +199,13 @@ class MavlinkLink:
     def send_manual_control(self, mc: ManualControl) -> None:
         """One MANUAL_CONTROL to the vehicle."""
         self.mav.manual_control_send(self.vehicle.system_id, mc.x, mc.y, mc.z, mc.r, 0,
-                                     enabled_extensions=mc.enabled_extensions, s=mc.s)  # fmt: skip
+                                     enabled_extensions=mc.enabled_extensions, s=mc.s)
         self._count("MANUAL_CONTROL")
 
     def send_rc_override(self, channels: list[int]) -> None:
         """One RC_CHANNELS_OVERRIDE (channels 1-8 [us]; 0 leaves a channel alone)."""
         self.mav.rc_channels_override_send(self.vehicle.system_id, self.vehicle.component_id,
-                                           *channels[:8])  # fmt: skip
+                                           *channels[:8])
         self._count("RC_CHANNELS_OVERRIDE")
 
     # -- session -------------------------------------------------------------------------
@@ -227,7 +227,7 @@ class MavlinkLink:
             self.sleep(0.01)
 
     def command(self, command: int, params: tuple[float, ...], what: str,
-                timeout_s: float = 3.0) -> None:  # fmt: skip
+                timeout_s: float = 3.0) -> None:
         """Send COMMAND_LONG and wait for its COMMAND_ACK; LinkError unless accepted."""
         p = (*params, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)[:7]
         self._acks.pop(command, None)
@@ -239,7 +239,7 @@ class MavlinkLink:
                 raise LinkError(f"the vehicle did not acknowledge {what} within {timeout_s:g} s")
             if now >= next_try:  # resend once a second, as ground stations do
                 self.mav.command_long_send(self.vehicle.system_id, self.vehicle.component_id,
-                                           command, 0, *p)  # fmt: skip
+                                           command, 0, *p)
                 self._count("COMMAND_LONG")
                 next_try += 1.0
             self.poll()
@@ -254,10 +254,10 @@ class MavlinkLink:
             raise InputError(f"unknown ArduSub mode {name!r}; known: {', '.join(ARDUSUB_MODES)}")
         self.command(MAV_CMD_DO_SET_MODE,
                      (float(MAV_MODE_FLAG_CUSTOM_MODE_ENABLED), float(ARDUSUB_MODES[name])),
-                     f"mode {name.upper()}")  # fmt: skip
+                     f"mode {name.upper()}")
 
     def arm(self, armed: bool) -> None:
         """Arm (True) or disarm (False) the motors."""
         self.command(MAV_CMD_COMPONENT_ARM_DISARM, (1.0 if armed else 0.0,),
-                     "arming" if armed else "disarming")  # fmt: skip
+                     "arming" if armed else "disarming")
         self.vehicle.armed = armed

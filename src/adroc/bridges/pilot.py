@@ -102,11 +102,11 @@ def manual_control(axes: PilotAxes) -> ManualControl:
         x=round(MANUAL_SCALE * axes.forward), y=round(MANUAL_SCALE * axes.lateral),
         z=500 + round(500 * axes.throttle), r=round(MANUAL_SCALE * axes.yaw),
         s=s, enabled_extensions=1 if s else 0,
-    )  # fmt: skip
+    )
 
 
 def axes_from_manual_control(x: int, y: int, z: int, r: int, s: int = 0,
-                             enabled_extensions: int = 0) -> PilotAxes:  # fmt: skip
+                             enabled_extensions: int = 0) -> PilotAxes:
     """Decode MANUAL_CONTROL fields (the vehicle's side); out-of-range values are clamped."""
     def unit(v: float) -> float:
         return max(-1.0, min(1.0, v))
@@ -114,7 +114,7 @@ def axes_from_manual_control(x: int, y: int, z: int, r: int, s: int = 0,
     pitch = unit(s / MANUAL_SCALE) if enabled_extensions & 1 else 0.0
     return PilotAxes(forward=unit(x / MANUAL_SCALE), lateral=unit(y / MANUAL_SCALE),
                      throttle=unit((z - 500) / 500), yaw=unit(r / MANUAL_SCALE),
-                     pitch=pitch)  # fmt: skip
+                     pitch=pitch)
 
 
 # -- RC override ---------------------------------------------------------------------------
@@ -133,7 +133,7 @@ class ChannelMap:
         for axis, (channel, sign) in self.channels.items():
             if axis not in AXES or not 1 <= channel <= 8 or sign not in (1.0, -1.0):
                 raise ConfigError(f"channel map {self.name!r}: bad entry {axis!r} -> "
-                                  f"({channel!r}, {sign!r})")  # fmt: skip
+                                  f"({channel!r}, {sign!r})")
 
 
 CHANNEL_MAPS = {
@@ -144,7 +144,7 @@ CHANNEL_MAPS = {
     # axis, which ArduSub's default RCMAP reads from RC3.
     "loco": ChannelMap("loco", {"pitch": (1, 1.0), "roll": (2, 1.0), "throttle": (3, 1.0),
                                 "yaw": (4, 1.0), "forward": (5, -1.0)}),
-}  # fmt: skip
+}
 
 
 def channel_map(name: str) -> ChannelMap:
@@ -153,7 +153,7 @@ def channel_map(name: str) -> ChannelMap:
         return CHANNEL_MAPS[name]
     except KeyError:
         raise ConfigError(f"unknown channel map {name!r}; available: "
-                          f"{', '.join(sorted(CHANNEL_MAPS))}") from None  # fmt: skip
+                          f"{', '.join(sorted(CHANNEL_MAPS))}") from None
 
 
 def rc_override(axes: PilotAxes, cmap: ChannelMap, pwm_per_unit_us: float = 400.0) -> list[int]:
@@ -171,7 +171,7 @@ def rc_override(axes: PilotAxes, cmap: ChannelMap, pwm_per_unit_us: float = 400.
 
 
 def axes_from_rc(channels: Sequence[int], reversed_channels: frozenset[int] = frozenset(),
-                 pwm_per_unit_us: float = 400.0) -> PilotAxes:  # fmt: skip
+                 pwm_per_unit_us: float = 400.0) -> PilotAxes:
     """Decode RC override channels with ArduSub's default RCMAP (the vehicle's side).
 
     0 and 65535 (UINT16_MAX, "ignore") leave an axis neutral; ``reversed_channels``

@@ -80,7 +80,7 @@ class SimVehicleOptions:
             raise InputError(f"--actuation must be ideal or ardusub, got {self.actuation!r}")
         if self.gcs_failsafe not in GCS_FAILSAFE_ACTIONS:
             raise InputError(f"--gcs-failsafe must be disabled, warn or disarm, got "
-                             f"{self.gcs_failsafe!r}")  # fmt: skip
+                             f"{self.gcs_failsafe!r}")
         for ch in self.rc_reversed:
             if not 1 <= ch <= 8:
                 raise InputError(f"--rc-reversed channels must be in 1..8, got {ch!r}")
@@ -106,7 +106,7 @@ class SimVehicle:
         self.pilot_at_s = -math.inf
         self.gcs_at_s = -math.inf
         self.counts = {"manual_control": 0, "rc_override": 0, "pilot_timeouts": 0,
-                       "gcs_failsafes": 0, "acks": 0}  # fmt: skip
+                       "gcs_failsafes": 0, "acks": 0}
         self._pilot_failsafe = False
         self._gcs_failsafe = False
         self._conn: Any = None
@@ -128,7 +128,7 @@ class SimVehicle:
         mavutil = open_mavutil()
         kwargs: dict[str, Any] = {"source_system": VEHICLE_SYSTEM_ID,
                                   "source_component": VEHICLE_COMPONENT_ID,
-                                  "dialect": "ardupilotmega"}  # fmt: skip
+                                  "dialect": "ardupilotmega"}
         if self.baud is not None:
             kwargs["baud"] = self.baud
         self._conn = mavutil.mavlink_connection(self.device, **kwargs)
@@ -183,7 +183,7 @@ class SimVehicle:
             base |= MAV_MODE_FLAG_SAFETY_ARMED
         state = MAV_STATE_ACTIVE if self.armed else MAV_STATE_STANDBY
         self._conn.mav.heartbeat_send(MAV_TYPE_SUBMARINE, MAV_AUTOPILOT_ARDUPILOTMEGA, base,
-                                      self.mode, state)  # fmt: skip
+                                      self.mode, state)
 
     def _send_pose(self) -> None:
         v = self.vehicle

@@ -83,7 +83,7 @@ def run(args: argparse.Namespace) -> int:
         args.name, config, args.out, seed=args.seed, workers=args.workers,
         repeats=args.repeats, scheduler=args.scheduler, progress=not args.quiet,
         figures=not args.no_figures, vehicle=args.vehicle, actuation=args.actuation,
-    )  # fmt: skip
+    )
     if outcome.summary is None:
         print(f"incomplete: {len(outcome.rows)} trials recorded in {args.out}", file=sys.stderr)
         return 1
@@ -108,7 +108,7 @@ def _run_ablation(args: argparse.Namespace, config: Any) -> int:
         config, args.out, additions=args.additions, seed=args.seed, repeats=args.repeats,
         workers=args.workers, scheduler=args.scheduler, progress=not args.quiet,
         figures=not args.no_figures, vehicle=args.vehicle, actuation=args.actuation,
-    )  # fmt: skip
+    )
     if outcome.summary is None:
         print(f"incomplete: a run in {args.out}/runs is unfinished; re-run to resume",
               file=sys.stderr)
@@ -130,7 +130,7 @@ def _run_multi_diver(args: argparse.Namespace, config: Any) -> int:
         config, args.out, seed=args.seed, repeats=args.repeats, workers=args.workers,
         scheduler=args.scheduler, progress=not args.quiet, figures=not args.no_figures,
         vehicle=args.vehicle, actuation=args.actuation,
-    )  # fmt: skip
+    )
     if outcome.summary is None:
         print(f"incomplete: {len(outcome.rows)} trials recorded in {args.out}", file=sys.stderr)
         return 1

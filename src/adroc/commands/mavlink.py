@@ -19,7 +19,7 @@ from adroc.sim.scenario import Scenario
 
 _LINK_FLAGS = (("connection", "connection"), ("mode", "mode"), ("rate", "rate_hz"),
                ("output", "output"), ("channel_map", "channel_map"),
-               ("pitch_axis", "pitch_axis"))  # fmt: skip
+               ("pitch_axis", "pitch_axis"))
 
 
 def register(sub: Any) -> None:
@@ -81,7 +81,7 @@ def register(sub: Any) -> None:
     p.add_argument("--config", default=None, help="configuration file (TOML/YAML)")
     p.add_argument("--json", action="store_true", help="print the summary as one JSON object")
     p.set_defaults(func=run, class_filter=None, confidence=None, detector_rate_hz=None,
-                   pose_rate_hz=None, crop_to_box=False, threads=None)  # fmt: skip
+                   pose_rate_hz=None, crop_to_box=False, threads=None)
 
 
 def _config(args: argparse.Namespace) -> Any:
@@ -89,7 +89,7 @@ def _config(args: argparse.Namespace) -> Any:
 
     config = resolve_config(args.preset, args.config)
     changes = {f"vehicle_link.{key}": getattr(args, flag) for flag, key in _LINK_FLAGS
-               if getattr(args, flag) is not None}  # fmt: skip
+               if getattr(args, flag) is not None}
     return config.replace(**changes) if changes else config
 
 

@@ -44,17 +44,17 @@ def run(args: argparse.Namespace) -> int:
     if args.preset and args.config:
         raise ConfigError("give --preset or --config, not both")
     config = (load_config(args.config) if args.config
-              else load_preset(args.preset) if args.preset else None)  # fmt: skip
+              else load_preset(args.preset) if args.preset else None)
     summary = replay_log(args.log, args.out, config, figure=not args.no_figure)
     if args.json:
         print(json.dumps(summary))
     elif summary["bit_identical"]:
         print(f"bit-identical: {summary['steps']} steps, {summary['frames']} frames "
-              f"({summary['replay_config']})")  # fmt: skip
+              f"({summary['replay_config']})")
     else:
         d = summary["first_divergence"]
         print(f"diverges at step {d['step']} (t = {d['time_s']:.3f} s): recorded "
               f"{d['recorded']}, replayed {d['replayed']}; "
-              f"{summary['identical_steps']}/{summary['steps']} steps identical")  # fmt: skip
+              f"{summary['identical_steps']}/{summary['steps']} steps identical")
     print(f"outputs in {args.out}")
     return 1 if args.check and not summary["bit_identical"] else 0

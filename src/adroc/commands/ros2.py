@@ -75,10 +75,10 @@ def _backends(config: Any) -> Any:
         print(f"adroc ros2: warning: perception.detector.class_filter "
               f"{det_cfg.class_filter!r} differs from drp.diver_label "
               f"{config.drp.diver_label!r}: the DRP estimator may ignore the detector's boxes "
-              "(adroc video aligns them; here set both)", file=sys.stderr)  # fmt: skip
+              "(adroc video aligns them; here set both)", file=sys.stderr)
     if det_cfg is None and pose_cfg is None:
         raise ConfigError("perception.detector and perception.pose are both none: "
-                          "nothing to run on the images")  # fmt: skip
+                          "nothing to run on the images")
     detector = make_detector(det_cfg) if det_cfg is not None else None
     pose = make_pose_estimator(pose_cfg) if pose_cfg is not None else None
     for backend in (detector, pose):
@@ -97,7 +97,7 @@ def _link_changes(args: argparse.Namespace) -> dict[str, Any]:
         given = [f"--{k.split('_')[0]}" for k, v in flags.items() if v is not None]
         if args.arm or given:
             raise InputError(f"{', '.join(given + (['--arm'] if args.arm else []))} "
-                             "needs --mavlink URL")  # fmt: skip
+                             "needs --mavlink URL")
         return {}
     from adroc.bridges.mavlink_link import open_mavutil, parse_connection
 
@@ -137,13 +137,13 @@ def run(args: argparse.Namespace) -> int:
 
         init["signal_handler_options"] = SignalHandlerOptions.NO
     rclpy.init(args=["adroc", "--ros-args", *args.ros_args] if args.ros_args else ["adroc"],
-               **init)  # fmt: skip
+               **init)
     node = None
     code = 0
     try:
         node = AdrocNode(config, _backends, compressed=args.compressed,
                          frame_hook=recorder.on_frame if recorder else None,
-                         core_factory=recorder.make_core if recorder else Adroc)  # fmt: skip
+                         core_factory=recorder.make_core if recorder else Adroc)
         node.get_logger().info("ready: idle until ~/start")
         if link:
             code = _fly(rclpy, node, link, arm=args.arm)

@@ -55,7 +55,7 @@ def run(args: argparse.Namespace) -> int:
         stream_rate_hz=args.stream_rate, pilot_timeout_s=args.pilot_timeout,
         gcs_failsafe=args.gcs_failsafe, rc_reversed=frozenset(args.rc_reversed),
         duration_s=args.duration,
-    )  # fmt: skip
+    )
     sim = SimVehicle(args.connection, options)
 
     def stop(signum: int, frame: FrameType | None) -> None:

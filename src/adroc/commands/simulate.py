@@ -95,7 +95,7 @@ def run(args: argparse.Namespace) -> int:
         thruster_failure=args.fail_thruster, thruster_failure_time_s=args.fail_time,
         actuation=args.actuation,
         time_limit_s=args.time_limit,
-    )  # fmt: skip
+    )
     out: Path = prepare_out_dir(args.out)  # before the work, so a bad --out costs nothing
     animate = not (args.no_animation or args.no_figures)
     recording = None
@@ -143,7 +143,7 @@ def run(args: argparse.Namespace) -> int:
         result.log.write_csv(out / "log.csv")
     except OSError as exc:  # a full disk, say: name the file
         raise OutputError(f"cannot write {str(out / 'log.csv')!r}: {exc.strerror or exc}"
-                          ) from exc  # fmt: skip
+                          ) from exc
     if not args.no_figures:
         from adroc.viz.sim_plots import camera_animation, timeline_figure, trajectory_figure
 

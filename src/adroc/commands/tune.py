@@ -94,7 +94,7 @@ def run(args: argparse.Namespace) -> int:
         result = tuning.tune(base, space, objective, storage=storage, study_name=study_name,
                              n_trials=args.trials, timeout_s=args.timeout,
                              sampler_seed=args.seed, arguments=arguments,
-                             progress=not args.quiet)  # fmt: skip
+                             progress=not args.quiet)
     finally:
         if client is not None:
             client.close()

@@ -87,19 +87,19 @@ def _choose(args: argparse.Namespace, base: Any) -> tuple[Any, Any]:
         det = None
     elif args.detector is not None:
         det = dataclasses.replace(det, backend=args.detector) if det else DetectorConfig(
-            backend=args.detector)  # fmt: skip
+            backend=args.detector)
     if args.pose == "none":
         pose = None
     elif args.pose is not None:
         pose = dataclasses.replace(pose, backend=args.pose) if pose else PoseConfig(
-            backend=args.pose)  # fmt: skip
+            backend=args.pose)
     det_onnx = det is not None and det.backend == "onnx"
     pose_onnx = pose is not None and pose.backend == "onnx"
     det_model, pose_model = args.detector_model, args.pose_model
     if args.model:
         if det_onnx and pose_onnx:
             raise ConfigError("--model is ambiguous when both backends are onnx: use "
-                              "--detector-model and --pose-model")  # fmt: skip
+                              "--detector-model and --pose-model")
         if not (det_onnx or pose_onnx):
             raise ConfigError(f"--model {args.model!r} needs --detector onnx or --pose onnx")
         if det_onnx:
@@ -169,7 +169,7 @@ def run(args: argparse.Namespace) -> int:
             detector_rate_hz=det_cfg.rate_hz if det_cfg else 15.0,
             pose_rate_hz=pose_cfg.rate_hz if pose_cfg else 10.0,
             replay=args.replay, parallel=args.parallel,
-        )  # fmt: skip
+        )
         try:
             summary = run_video(source, pipeline, args.out, write_video=not args.no_video)
         finally:

@@ -52,4 +52,4 @@ __all__ = [
     "resolve_config", "VehicleLinkConfig",
     "FilterConfig", "CalibrationConfig", "TargetingConfig",  # ADROC+ (issue 15)
     "GainScheduleConfig", "SurgeProfileConfig", "YawFirstConfig",
-]  # fmt: skip
+]

@@ -100,11 +100,11 @@ def _check_shape(data: Any, what: str, where: str) -> None:
         nodes += 1
         if nodes > MAX_NODES:
             raise ConfigError(f"{what} {where!r} holds more than {MAX_NODES} values "
-                              "(counting every use of a YAML alias)")  # fmt: skip
+                              "(counting every use of a YAML alias)")
         if isinstance(node, Mapping | list | tuple):
             if depth >= MAX_DEPTH:
                 raise ConfigError(f"{what} {where!r} nests tables or lists more than "
-                                  f"{MAX_DEPTH} deep")  # fmt: skip
+                                  f"{MAX_DEPTH} deep")
             children = node.values() if isinstance(node, Mapping) else node
             stack.extend((child, depth + 1) for child in children)
 
@@ -119,7 +119,7 @@ def parse_table(text: str, *, suffix: str, what: str, where: str) -> dict[str, A
             depth, dots = _toml_shape(text)
             if depth > MAX_DEPTH or dots >= MAX_DEPTH:
                 raise ConfigError(f"{what} {where!r} nests tables or lists more than "
-                                  f"{MAX_DEPTH} deep")  # fmt: skip
+                                  f"{MAX_DEPTH} deep")
             data: Any = tomllib.loads(text)
         elif suffix in (".yaml", ".yml"):
             import yaml
@@ -134,7 +134,7 @@ def parse_table(text: str, *, suffix: str, what: str, where: str) -> dict[str, A
         raise ConfigError(f"{what} {where!r} nests tables or lists too deeply") from exc
     except Exception as exc:  # tomllib.TOMLDecodeError, yaml.YAMLError
         raise ConfigError(f"cannot parse {what} {where!r}: {short_repr(str(exc), 300)[1:-1]}"
-                          ) from exc  # fmt: skip
+                          ) from exc
     _check_shape(data, what, where)
     if not isinstance(data, Mapping):
         raise ConfigError(f"{what} {where!r} must hold a table, got {short_repr(data)}")
@@ -222,9 +222,9 @@ class DataFiles:
         if name not in names:
             raise ConfigError(f"unknown {self.kind} {name!r}; available: {', '.join(names)}")
         res = resources.files(self.package).joinpath(*self.folder.split("/"),
-                                                     f"{self.prefix}{name}.toml")  # fmt: skip
+                                                     f"{self.prefix}{name}.toml")
         return parse_table(res.read_text(encoding="utf-8"), suffix=".toml", what=self.what,
-                           where=name)  # fmt: skip
+                           where=name)
 
     def load(self, name_or_path: str | Path) -> dict[str, Any]:
         """The table of a bundled name or a path, with its inheritance resolved.
@@ -237,7 +237,7 @@ class DataFiles:
         return self._load(name_or_path, None, ())
 
     def _load(self, ref: str | Path, parent_dir: Path | None,
-              chain: tuple[str, ...]) -> dict[str, Any]:  # fmt: skip
+              chain: tuple[str, ...]) -> dict[str, Any]:
         if self.is_path(ref):
             path = Path(ref)
             if parent_dir is not None and not path.is_absolute():
@@ -254,13 +254,13 @@ class DataFiles:
             raise ConfigError(f"{self.what} {where!r}: '{INHERIT_KEY} =' makes a cycle: {loop}")
         if len(chain) >= MAX_CHAIN:
             raise ConfigError(f"{self.what} {where!r}: more than {MAX_CHAIN} files in one "
-                              f"'{INHERIT_KEY} =' chain")  # fmt: skip
+                              f"'{INHERIT_KEY} =' chain")
         parent = self._parent(data, where)
         if parent is None:
             return data
         if here is None and self.is_path(parent):
             raise ConfigError(f"bundled {self.kind} {where!r}: {INHERIT_KEY} must be a bundled "
-                              f"name, got {short_repr(parent)}")  # fmt: skip
+                              f"name, got {short_repr(parent)}")
         return deep_merge(self._load(parent, here, (*chain, ident)), data)
 
     def _parent(self, data: dict[str, Any], where: str) -> str | None:
@@ -269,14 +269,14 @@ class DataFiles:
         if self.legacy_key is not None and self.legacy_key in data:
             if parent is not None:
                 raise ConfigError(f"{self.what} {where!r} has both '{INHERIT_KEY}' and "
-                                  f"'{self.legacy_key}': keep '{INHERIT_KEY}'")  # fmt: skip
+                                  f"'{self.legacy_key}': keep '{INHERIT_KEY}'")
             parent = data.pop(self.legacy_key)
             warnings.warn(f"{self.what} {where!r}: '{self.legacy_key} =' is deprecated, write "
                           f"'{INHERIT_KEY} =' instead", DeprecationWarning,
-                          stacklevel=4)  # fmt: skip
+                          stacklevel=4)
         if parent is not None and not isinstance(parent, str):
             raise ConfigError(f"{self.what} {where!r}: {INHERIT_KEY} must be a {self.kind} "
-                              f"name or a path, got {short_repr(parent)}")  # fmt: skip
+                              f"name or a path, got {short_repr(parent)}")
         return parent
 
 
@@ -287,6 +287,6 @@ def _bundled_names(files: DataFiles) -> tuple[str, ...]:
     for p in root.iterdir():
         name = p.name
         if (name.startswith(files.prefix) and name.endswith(".toml")
-                and not name.startswith(files.exclude_prefixes)):  # fmt: skip
+                and not name.startswith(files.exclude_prefixes)):
             out.append(name[len(files.prefix) : -len(".toml")])
     return tuple(sorted(out))

@@ -274,7 +274,7 @@ class AdrocConfig:
             )
         det = self.perception.detector
         if det is not None and self.drp.label_match != "any" and (
-                det.class_filter not in self.drp.diver_label):  # fmt: skip
+                det.class_filter not in self.drp.diver_label):
             raise ConfigError(
                 f"perception.detector.class_filter {det.class_filter!r} drops the boxes the DRP "
                 f"looks for (drp.diver_label {self.drp.diver_label!r}): the detector keeps only "

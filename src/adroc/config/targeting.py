@@ -59,7 +59,7 @@ class TargetingConfig:
         check_int_in_range(self.min_hits, "targeting.min_hits", 1, 1000)
         check_in_range(self.birth_confidence, "targeting.birth_confidence", 0.0, 1.0)
         check_in_range(self.track_timeout_s, "targeting.track_timeout_s", 0.0, 3600.0,
-                       low_open=True)  # fmt: skip
+                       low_open=True)
         check_in_range(self.gate_distance, "targeting.gate_distance", 0.0, 100.0, low_open=True)
         check_in_range(self.gate_growth_per_s, "targeting.gate_growth_per_s", 0.0, 100.0)
         check_in_range(self.gate_scale, "targeting.gate_scale", 1.0, 100.0, low_open=True)

@@ -162,7 +162,7 @@ def load_preset(name: str) -> AdrocConfig:
 def _preset_name(name: str) -> str:
     if not isinstance(name, str) or PRESETS.is_path(name) or name not in PRESETS.names():
         raise ConfigError(f"unknown preset {short_repr(name)}; available: "
-                          f"{', '.join(PRESETS.names())}")  # fmt: skip
+                          f"{', '.join(PRESETS.names())}")
     return name
 
 

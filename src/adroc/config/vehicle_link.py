@@ -67,9 +67,9 @@ class VehicleLinkConfig:
             )
         if check_positive(self.rate_hz, "vehicle_link.rate_hz") < MIN_RATE_HZ:
             raise ConfigError(f"vehicle_link.rate_hz must be >= {MIN_RATE_HZ:g}, got "
-                              f"{self.rate_hz!r}")  # fmt: skip
+                              f"{self.rate_hz!r}")
         check_in_range(self.pwm_per_unit_us, "vehicle_link.pwm_per_unit_us", 0.0, 400.0,
-                       low_open=True)  # fmt: skip
+                       low_open=True)
         for key in ("connect_timeout_s", "heartbeat_timeout_s", "command_timeout_s",
                     "perception_timeout_s", "stall_timeout_s"):
             check_positive(getattr(self, key), f"vehicle_link.{key}")
@@ -80,7 +80,7 @@ class VehicleLinkConfig:
                 "is answered with neutral before streaming stops"
             )
         if (self.output == "rc-override" and self.channel_map == "loco"
-                and self.pitch_axis != "heave"):  # fmt: skip
+                and self.pitch_axis != "heave"):
             raise ConfigError(
                 "vehicle_link.channel_map 'loco' has no pitch channel (LoCO's pilot put the "
                 "pitch command on RC3, the throttle): set vehicle_link.pitch_axis = 'heave'"

@@ -148,7 +148,7 @@ def select_diver_box(
     return _select_diver_box(
         boxes, width, height, config.label_match, config.diver_label, config.min_box_confidence,
         rejections,
-    )  # fmt: skip
+    )
 
 
 def diver_boxes(

@@ -101,7 +101,7 @@ class DiverTargeting:
             return None
         box = boxes[matched[target.serial]]
         return BoundingBox(box.x_min, box.y_min, box.x_max, box.y_max, box.confidence,
-                           box.label, target.track_id)  # fmt: skip
+                           box.label, target.track_id)
 
     def on_poses(
         self, t: float, midpoints: Sequence[tuple[float, float]], widths_px: Sequence[float]

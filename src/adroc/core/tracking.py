@@ -78,14 +78,14 @@ class Track:
         dt = min(max(t - self.box_s, 0.0), horizon_s)
         cx, cy = b.center_px
         return (cx + self.velocity_x_px_s * dt, cy + self.velocity_y_px_s * dt,
-                b.width_px, b.height_px)  # fmt: skip
+                b.width_px, b.height_px)
 
     def predicted_box(self, t: float, horizon_s: float) -> BoundingBox:
         """The predicted box at ``t`` (label, confidence and id of this track)."""
         cx, cy, w, h = self.predicted(t, horizon_s)
         b = self.box
         return BoundingBox(cx - 0.5 * w, cy - 0.5 * h, cx + 0.5 * w, cy + 0.5 * h,
-                           b.confidence, b.label, self.track_id)  # fmt: skip
+                           b.confidence, b.label, self.track_id)
 
 
 def _iou(p: tuple[float, float, float, float], b: BoundingBox) -> float:
@@ -156,7 +156,7 @@ class DiverTracker:
             if j not in taken and b.confidence >= self._config.birth_confidence:
                 self._serials += 1
                 self.tracks.append(Track(self._serials, b, t, t, t, None, 1, 0.0, 0.0,
-                                         b.confidence, 1))  # fmt: skip
+                                         b.confidence, 1))
                 matched[self._serials] = j
                 self._confirm_if_due(self.tracks[-1])
         return matched

@@ -54,7 +54,7 @@ def _differing(config: AdrocConfig, reference: AdrocConfig) -> dict[str, Any]:
     """Leaf keys (dotted) whose value differs from the reference's, sections ignored."""
     a, b = _leaves(config_to_dict(config)), _leaves(config_to_dict(reference))
     return {k: a[k] for k in sorted(a) if k.split(".")[0] not in IGNORED_SECTIONS
-            and a[k] != b.get(k)}  # fmt: skip
+            and a[k] != b.get(k)}
 
 
 def additions_by_section(config: AdrocConfig, reference: AdrocConfig) -> dict[str, list[str]]:
@@ -66,26 +66,26 @@ def additions_by_section(config: AdrocConfig, reference: AdrocConfig) -> dict[st
 
 
 def additions_from_file(path: Path, config: AdrocConfig, reference: AdrocConfig
-                        ) -> dict[str, list[str]]:  # fmt: skip
+                        ) -> dict[str, list[str]]:
     """The groups of an ``[additions]`` table: name -> keys or sections, expanded to leaf keys."""
     data = read_table(path, what="additions file")
     table = data.get("additions")
     if not isinstance(table, Mapping) or not table or set(data) != {"additions"}:
         raise ConfigError(f"{path}: needs one [additions] table of name = [keys], got keys "
-                          f"{sorted(data)}")  # fmt: skip
+                          f"{sorted(data)}")
     leaves = _leaves(config_to_dict(config))
     differing = _differing(config, reference)
     groups: dict[str, list[str]] = {}
     for name, keys in table.items():
         if not isinstance(keys, list) or not keys or not all(isinstance(k, str) for k in keys):
             raise ConfigError(f"{path}: additions.{name} must be a list of dotted keys, got "
-                              f"{keys!r}")  # fmt: skip
+                              f"{keys!r}")
         expanded = []
         for key in keys:
             under = [k for k in leaves if k == key or k.startswith(key + ".")]
             if not under:
                 raise ConfigError(f"{path}: additions.{name}: {key!r} is not a configuration "
-                                  "key or section")  # fmt: skip
+                                  "key or section")
             expanded += [k for k in under if k in differing and k not in expanded]
         if not expanded:
             raise ConfigError(f"{path}: additions.{name}: the configuration equals "
@@ -118,7 +118,7 @@ class AblationOutcome:
 
 
 def _variants(config: AdrocConfig, reference: AdrocConfig, groups: Mapping[str, list[str]]
-              ) -> tuple[list[tuple[str, AdrocConfig]], dict[str, str]]:  # fmt: skip
+              ) -> tuple[list[tuple[str, AdrocConfig]], dict[str, str]]:
     """(run name, configuration) for every run, and why a group's reverted form is skipped."""
     runs = [("full", config)]
     skipped: dict[str, str] = {}
@@ -145,30 +145,30 @@ def run_ablation(config: AdrocConfig, out_dir: Path, *, additions: Path | None =
     check_run_arguments(seed=seed, repeats=repeats, workers=workers)
     reference = load_preset(REFERENCE)
     groups = (additions_from_file(additions, config, reference) if additions is not None
-              else additions_by_section(config, reference))  # fmt: skip
+              else additions_by_section(config, reference))
     if not groups:
         raise ConfigError(f"the configuration {config.name!r} equals {REFERENCE!r} in every key "
-                          "the simulator reads: there is nothing to ablate")  # fmt: skip
+                          "the simulator reads: there is nothing to ablate")
     runs, skipped = _variants(config, reference, groups)
     prepare_out_dir(out_dir, "output folder")
     manifest = {"experiment": "ablation", "seed": seed, "repeats": repeats, "vehicle": vehicle,
                 "actuation": actuation, "additions": groups, "config": config_to_dict(config),
                 "trials": None if specs is None else [s.key for s in specs]}
     check_run_manifest(out_dir, json.loads(json.dumps(manifest)),
-                       has_trials=(out_dir / "runs").exists())  # fmt: skip
+                       has_trials=(out_dir / "runs").exists())
     start = time.perf_counter()
     results: dict[str, list[dict[str, str]]] = {}
     for name, cfg in runs:
         outcome = run_experiment("pool", cfg, out_dir / "runs" / _folder(name), seed=seed,
                                  workers=workers, repeats=repeats, scheduler=scheduler,
                                  progress=progress, figures=False, vehicle=vehicle,
-                                 actuation=actuation, specs=specs)  # fmt: skip
+                                 actuation=actuation, specs=specs)
         if outcome.summary is None:
             return AblationOutcome(out_dir, None, time.perf_counter() - start)
         results[name] = outcome.rows
     summary = ablation_summary(results, groups, skipped, seed=seed)
     summary["meta"] = {"preset": config.name, "seed": seed, "repeats": repeats,
-                       "vehicle": vehicle, "actuation": actuation}  # fmt: skip
+                       "vehicle": vehicle, "actuation": actuation}
     from adroc.experiments.ablation_report import ablation_figure, ablation_table
 
     (out_dir / "table.md").write_text(ablation_table(summary), encoding="utf-8")
@@ -176,7 +176,7 @@ def run_ablation(config: AdrocConfig, out_dir: Path, *, additions: Path | None =
         ablation_figure(summary, out_dir / "ablation.png")
     summary["wall_s"] = time.perf_counter() - start
     write_atomic(out_dir / "summary.json",
-                 json.dumps(rounded_for_json(summary), indent=2) + "\n")  # fmt: skip
+                 json.dumps(rounded_for_json(summary), indent=2) + "\n")
     return AblationOutcome(out_dir, summary, summary["wall_s"])
 
 
@@ -186,7 +186,7 @@ def _folder(name: str) -> str:
 
 def ablation_summary(results: Mapping[str, Sequence[dict[str, str]]],
                      groups: Mapping[str, list[str]], skipped: Mapping[str, str], *,
-                     seed: int) -> dict[str, Any]:  # fmt: skip
+                     seed: int) -> dict[str, Any]:
     """Each run's success (Wilson 95 %) and its paired comparison with the full run."""
     full = {r["key"]: r["success"] == "1" for r in results["full"]}
     runs: dict[str, Any] = {}
@@ -198,11 +198,11 @@ def ablation_summary(results: Mapping[str, Sequence[dict[str, str]]],
         k, n = sum(ok.values()), len(ok)
         entry: dict[str, Any] = {"keys": groups.get(name.removeprefix("without "), []),
                                  "successes": k, "n": n, "success_rate": k / n,
-                                 "ci95": list(wilson_interval(k, n))}  # fmt: skip
+                                 "ci95": list(wilson_interval(k, n))}
         if name != "full":
             c = paired_comparison([full[x] for x in keys], [ok[x] for x in keys], seed=seed)
             entry["vs_full"] = {"difference": c.difference, "ci95": list(c.difference_ci95),
                                 "full_only": c.a_only, "this_only": c.b_only,
-                                "mcnemar_p": c.p_value}  # fmt: skip
+                                "mcnemar_p": c.p_value}
         runs[name] = entry
     return {"runs": runs, "skipped": dict(skipped)}

@@ -92,7 +92,7 @@ def run_experiment(
     entry = get_experiment(name)
     if entry.protocol is None:
         raise ConfigError(f"experiment {name!r} is made of other runs; use its own runner "
-                          "(adroc experiment ablation)")  # fmt: skip
+                          "(adroc experiment ablation)")
     check_run_arguments(seed=seed, repeats=repeats, workers=workers)
     protocol = list(specs) if specs is not None else entry.protocol(repeats)
     manifest = run_manifest(name, config, protocol, seed=seed, repeats=repeats, vehicle=vehicle)
@@ -108,7 +108,7 @@ def run_experiment(
         protocol, fn, out_dir, columns=TRIAL_COLUMNS, experiment_seed=seed, manifest=manifest,
         workers=workers, scheduler=scheduler, progress=progress,
         numeric_columns=NUMERIC_COLUMNS,
-    )  # fmt: skip
+    )
     wall = time.perf_counter() - start
     summary = None
     if len(rows) == len(protocol):
@@ -120,7 +120,7 @@ def run_experiment(
 
 
 def _part_changes(entry: ExperimentEntry, protocol: Sequence[TrialSpec], out_dir: Path,
-                  manifest: dict[str, Any]) -> ScenarioChanges | None:  # fmt: skip
+                  manifest: dict[str, Any]) -> ScenarioChanges | None:
     """The parts' scenario changes (writing their derived profiles); recorded in ``manifest``."""
     if not entry.parts:
         return None
@@ -140,14 +140,14 @@ def check_run_arguments(*, seed: int, repeats: int, workers: int | None) -> None
     """Refuse arguments no run can use, before anything is written."""
     for label, value, low, high in (("--seed", seed, 0, MAX_SEED),
                                     ("--repeats", repeats, 1, MAX_REPEATS),
-                                    ("--workers", workers, 1, MAX_WORKERS)):  # fmt: skip
+                                    ("--workers", workers, 1, MAX_WORKERS)):
         if value is None and label == "--workers":
             continue
         check_int_in_range(value, label, low, high)
 
 
 def run_manifest(name: str, config: AdrocConfig, protocol: Sequence[TrialSpec], *, seed: int,
-                 repeats: int, vehicle: str) -> dict[str, Any]:  # fmt: skip
+                 repeats: int, vehicle: str) -> dict[str, Any]:
     """What the run's results depend on (``run.json``); loading the profiles also checks them.
 
     The vehicle, water and perception profiles are loaded here, so a bad ``--vehicle`` or
@@ -187,7 +187,7 @@ def _seeds_text(seed: int, rows: Sequence[dict[str, str]]) -> str:
 def _write_outputs(entry: ExperimentEntry, config: AdrocConfig, out_dir: Path,
                    rows: list[dict[str, str]], protocol: Sequence[TrialSpec], seed: int,
                    figures: bool, vehicle: str, actuation: str | None = None
-                   ) -> dict[str, Any]:  # fmt: skip
+                   ) -> dict[str, Any]:
     name = entry.name
     meta: dict[str, Any] = {"experiment": name, "preset": config.name, "seed": seed,
                             "vehicle": vehicle, "tolerance_m": DEFAULT_TOLERANCE_M,
@@ -211,10 +211,10 @@ def _write_outputs(entry: ExperimentEntry, config: AdrocConfig, out_dir: Path,
         from adroc.experiments.variants_report import parts_summary, parts_table
 
         summary = {"meta": meta, "overall": aggregate(rows),
-                   "parts": parts_summary(rows, entry.parts)}  # fmt: skip
+                   "parts": parts_summary(rows, entry.parts)}
         (out_dir / "table.md").write_text(
             parts_table(summary, title=_parts_title(entry, config, vehicle),
-                        seeds=_seeds_text(seed, rows)), encoding="utf-8")  # fmt: skip
+                        seeds=_seeds_text(seed, rows)), encoding="utf-8")
     if figures:
         _write_figures(entry, config, out_dir, rows, protocol, summary, vehicle, actuation)
     return summary
@@ -222,13 +222,13 @@ def _write_outputs(entry: ExperimentEntry, config: AdrocConfig, out_dir: Path,
 
 def _parts_title(entry: ExperimentEntry, config: AdrocConfig, vehicle: str) -> str:
     return (f"{entry.name.capitalize()} experiment (simulated, preset '{config.name}', "
-            f"vehicle '{vehicle}'): the pool protocol once per part")  # fmt: skip
+            f"vehicle '{vehicle}'): the pool protocol once per part")
 
 
 def _write_figures(entry: ExperimentEntry, config: AdrocConfig, out_dir: Path,
                    rows: list[dict[str, str]], protocol: Sequence[TrialSpec],
                    summary: dict[str, Any], vehicle: str, actuation: str | None
-                   ) -> None:  # fmt: skip
+                   ) -> None:
     from adroc.experiments.figures import success_figure, time_figure
 
     name = entry.name
@@ -240,7 +240,7 @@ def _write_figures(entry: ExperimentEntry, config: AdrocConfig, out_dir: Path,
 
         parts_figure(summary, out_dir / "success_by_part.png",
                      title=f"{name.capitalize()} experiment, preset '{config.name}', "
-                     f"vehicle '{vehicle}'")  # fmt: skip
+                     f"vehicle '{vehicle}'")
     what = {"pool": "Pool experiment", "limits": "Limitation experiments (§V-D)"}.get(
         entry.report, f"{name.capitalize()} experiment")
     time_figure(rows, out_dir / "times.png",

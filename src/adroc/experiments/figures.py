@@ -39,7 +39,7 @@ def paper_interval(section: str, key: str) -> tuple[float, float, int]:
 
 
 def success_figure(summary: dict[str, Any], path: Path, *, label: str = "simulation"
-                   ) -> dict[str, Any]:  # fmt: skip
+                   ) -> dict[str, Any]:
     """Success rate by distance, angle and pool: ours beside the paper's, both with Wilson 95 %.
 
     ``label`` names our bars (e.g. ``simulation, preset 'paper'``).  Returns the bars drawn.
@@ -62,16 +62,16 @@ def success_figure(summary: dict[str, Any], path: Path, *, label: str = "simulat
             ax.bar(x + 0.2, rate, 0.4, color=SIM_COLOUR,
                    yerr=[[max(0.0, rate - lo)], [max(0.0, hi - rate)]], capsize=3)
             bars.append({"key": key, "paper": [p_rate, p_lo, p_hi, p_n],
-                         "ours": [rate, lo, hi, n]})  # fmt: skip
+                         "ours": [rate, lo, hi, n]})
         drawn["groups"][section] = bars
         ax.set_xticks(range(len(keys)), [f"{k}\nn = {b['paper'][3]} / {b['ours'][3]}"
-                                         for k, b in zip(keys, bars, strict=True)])  # fmt: skip
+                                         for k, b in zip(keys, bars, strict=True)])
         ax.set_xlabel(xlabel)
         ax.set_ylim(0, 1.05)
         ax.grid(axis="y", alpha=0.3)
     axes[0].set_ylabel("success rate (Wilson 95 % interval)")
     handles = [plt.Rectangle((0, 0), 1, 1, color=PAPER_COLOUR),
-               plt.Rectangle((0, 0), 1, 1, color=SIM_COLOUR)]  # fmt: skip
+               plt.Rectangle((0, 0), 1, 1, color=SIM_COLOUR)]
     fig.legend(handles, ["paper: real pool trials (Table II)", label], loc="upper center",
                ncol=2, fontsize=9, frameon=False, bbox_to_anchor=(0.5, 0.93))
     fig.suptitle("Success rate by initial distance, angle and pool (n = paper / ours)",
@@ -103,7 +103,7 @@ def _time_groups(cats: list[tuple[str, list[dict[str, Any]]]]) -> list[dict[str,
         for key, col in (("time_s", "time_s"), ("ratio", "time_ratio_to_bound")):
             entry[key] = {"success": [float(r[col]) for r, s in zip(group, ok, strict=True) if s],
                           "failure": [float(r[col]) for r, s in zip(group, ok, strict=True)
-                                      if not s]}  # fmt: skip
+                                      if not s]}
         out.append(entry)
     return out
 
@@ -114,19 +114,19 @@ def _time_panel(ax: Any, groups: list[dict[str, Any]], key: str, labels: list[st
     ax.boxplot([v if v else [float("nan")] for v in ok], positions=xs, widths=0.5,
                showfliers=False, showmeans=True, medianprops={"color": "black"},
                meanprops={"marker": "D", "markerfacecolor": "white",
-                          "markeredgecolor": "black", "markersize": 5})  # fmt: skip
+                          "markeredgecolor": "black", "markersize": 5})
     for x, g in zip(xs, groups, strict=True):
         ax.scatter([x - 0.05] * len(g[key]["success"]), g[key]["success"], s=7,
-                   color=SUCCESS_MARK, alpha=0.5, lw=0)  # fmt: skip
+                   color=SUCCESS_MARK, alpha=0.5, lw=0)
         ax.scatter([x + 0.38] * len(g[key]["failure"]), g[key]["failure"], s=22, marker="x",
-                   color=FAILURE_MARK)  # fmt: skip
+                   color=FAILURE_MARK)
     ax.set_xticks(xs, labels)
     ax.set_xlim(0.4, len(groups) + 0.7)
     ax.grid(axis="y", alpha=0.3)
 
 
 def time_figure(rows: Sequence[dict[str, Any]], path: Path, *, title: str = "Trial times"
-                ) -> dict[str, Any]:  # fmt: skip
+                ) -> dict[str, Any]:
     """Times of the successful trials (boxes), and of the failures beside them (crosses).
 
     Left: time to CONCLUDE (a failure: to its end) [s]; right: that time over the physical
@@ -154,7 +154,7 @@ def time_figure(rows: Sequence[dict[str, Any]], path: Path, *, title: str = "Tri
     if not several_parts and all(p is not None for p in paper):
         drawn["paper_mean_s"] = [p[1] for p in paper if p is not None]
         axes[0].plot(range(1, len(labels) + 1), drawn["paper_mean_s"], "s", color=PAPER_COLOUR,
-                     ms=7)  # fmt: skip
+                     ms=7)
     handles = [
         plt.Line2D([], [], color=SUCCESS_MARK, marker="o", lw=0, ms=4, label="successful trial"),
         plt.Line2D([], [], color=FAILURE_MARK, marker="x", lw=0,
@@ -163,10 +163,10 @@ def time_figure(rows: Sequence[dict[str, Any]], path: Path, *, title: str = "Tri
                    label="box: median and quartiles of the successes; whiskers: 1.5 IQR"),
         plt.Line2D([], [], color="black", marker="D", markerfacecolor="white", lw=0,
                    label="mean of the successes"),
-    ]  # fmt: skip
+    ]
     if "paper_mean_s" in drawn:
         handles.append(plt.Line2D([], [], color=PAPER_COLOUR, marker="s", lw=0,
-                                  label="paper's mean time (all its trials, §V-C)"))  # fmt: skip
+                                  label="paper's mean time (all its trials, §V-C)"))
     fig.legend(handles=handles, loc="upper center", ncol=3, fontsize=8, frameon=False,
                bbox_to_anchor=(0.5, 0.935 if several_parts else 0.93))
     fig.suptitle(f"{title}\nlower bound: turn in place at the capped yaw rate, then a straight "

@@ -62,12 +62,12 @@ def fingerprint(profile_paths: Iterable[str | Path] = ()) -> dict[str, Any]:
     bundled = sorted(
         p for d in ("presets", "sim/profiles") if (root / d).is_dir()
         for p in (root / d).rglob("*") if p.suffix in (".toml", ".yaml", ".yml", ".json")
-    )  # fmt: skip
+    )
     data = {p.relative_to(root).as_posix(): file_sha256(p) for p in bundled}
     for path in profile_paths:
         data[str(Path(path).resolve())] = file_sha256(path)
     return {"adroc_version": _version(), "code_sha256": code_sha256(),
-            "data_sha256": data}  # fmt: skip
+            "data_sha256": data}
 
 
 def _version() -> str:
@@ -91,7 +91,7 @@ def manifest_differences(old: Mapping[str, Any], new: Mapping[str, Any]) -> list
     a, b = _flatten(old), _flatten(new)
     keys = sorted(k for k in a.keys() | b.keys() if a.get(k, _MISSING) != b.get(k, _MISSING))
     return [f"{k}: was {_show(a.get(k, _MISSING))}, now {_show(b.get(k, _MISSING))}"
-            for k in keys]  # fmt: skip
+            for k in keys]
 
 
 class _Missing:
@@ -117,7 +117,7 @@ def read_manifest(out_dir: Path) -> dict[str, Any] | None:
         raise InputError(f"cannot read {path}: {short_repr(str(exc), 200)[1:-1]}") from exc
     if not isinstance(old, dict):
         raise InputError(f"{path} must hold a JSON object, got a {type(old).__name__}; "
-                         "use another --out or delete the folder")  # fmt: skip
+                         "use another --out or delete the folder")
     return old
 
 
@@ -131,7 +131,7 @@ def check_run_manifest(out_dir: Path, manifest: dict[str, Any], *, has_trials: b
     if old is None:
         if has_trials:
             raise RunMismatch(f"{out_dir} holds trials but no {MANIFEST_NAME}, so what made them "
-                              "is unknown; use another --out or delete the folder")  # fmt: skip
+                              "is unknown; use another --out or delete the folder")
         write_atomic(out_dir / MANIFEST_NAME, json.dumps(manifest, indent=2, sort_keys=True))
         return
     diff = manifest_differences(old, manifest)
@@ -139,7 +139,7 @@ def check_run_manifest(out_dir: Path, manifest: dict[str, Any], *, has_trials: b
         more = len(diff) - MAX_LISTED_KEYS
         detail = "; ".join(diff[:MAX_LISTED_KEYS]) + (f"; and {more} more" if more > 0 else "")
         raise RunMismatch(f"{out_dir} holds a run made with other arguments, code or data "
-                          f"({detail}); use another --out or delete the folder")  # fmt: skip
+                          f"({detail}); use another --out or delete the folder")
 
 
 def _umask() -> int:
@@ -149,7 +149,7 @@ def _umask() -> int:
 
 
 def write_atomic(path: Path, text: str, *, newline: str | None = None, fsync: bool = False
-                 ) -> None:  # fmt: skip
+                 ) -> None:
     """Write ``text`` to ``path`` through a uniquely named temporary file and an atomic rename.
 
     Readers see the old file or the whole new one, never a part; two writers

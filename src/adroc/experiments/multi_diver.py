@@ -55,7 +55,7 @@ TRIAL_COLUMNS: tuple[str, ...] = (
     "right_target", "target_switches", "target_changes", "min_distance_target_m",
     "min_distance_any_m", "target_boxes", "target_boxes_hidden", "target_boxes_clipped",
     "other_boxes", "false_positive_boxes", "end_reason",
-)  # fmt: skip
+)
 NUMERIC_COLUMNS: frozenset[str] = frozenset(TRIAL_COLUMNS) - {
     "key", "layout", "pool", "policy", "failure", "end_reason"}
 
@@ -74,7 +74,7 @@ class MultiDiverSpec:
     def key(self) -> str:
         """A stable identity, for seeds and resuming."""
         return (f"multi-diver/{self.layout}/{self.pool}/d{self.distance_m:g}"
-                f"/a{self.angle_deg:g}/r{self.repeat}")  # fmt: skip
+                f"/a{self.angle_deg:g}/r{self.repeat}")
 
     def seed(self, experiment_seed: int) -> int:
         """The trial's seed: from the experiment seed and the trial key only."""
@@ -93,7 +93,7 @@ def multi_diver_protocol(repeats: int = 2) -> list[MultiDiverSpec]:
     if repeats < 1:
         raise ValueError(f"repeats must be >= 1, got {repeats!r}")
     return [MultiDiverSpec(lay, pool, d, a, r) for lay in LAYOUTS for pool in POOLS
-            for d in DISTANCES_M for a in ANGLES_DEG for r in range(repeats)]  # fmt: skip
+            for d in DISTANCES_M for a in ANGLES_DEG for r in range(repeats)]
 
 
 def _at(north_m: float, east_m: float, distance_m: float) -> tuple[float, float]:
@@ -106,13 +106,13 @@ def others_for(layout: str, distance_m: float, angle_deg: float) -> tuple[DiverS
     """The other divers of ``layout`` for a target ``distance_m`` away."""
     def behind(bearing: float, extra_m: float, width: float) -> DiverSpec:
         return DiverSpec(bearing_deg=bearing, range_m=distance_m + extra_m,
-                         shoulder_width_m=width)  # fmt: skip
+                         shoulder_width_m=width)
 
     def crosser(north_m: float, east_m: float, delay_s: float) -> DiverSpec:
         b, r = _at(north_m, east_m, distance_m)
         return DiverSpec(bearing_deg=b, range_m=r, shoulder_width_m=0.38, motion="cross",
                          speed_m_s=SWIM_SPEED_M_S, heading_deg=-90.0, delay_s=delay_s,
-                         cross_m=2.0 * east_m)  # fmt: skip
+                         cross_m=2.0 * east_m)
 
     if layout == "pair":
         return (behind(15.0, 2.5, 0.46),)
@@ -129,13 +129,13 @@ def others_for(layout: str, distance_m: float, angle_deg: float) -> tuple[DiverS
 
 
 def scenario_for(spec: MultiDiverSpec, vehicle: str = "loco", actuation: str | None = None
-                 ) -> Scenario:  # fmt: skip
+                 ) -> Scenario:
     """The simulated setting of a multi-diver trial."""
     return Scenario(distance_m=spec.distance_m, angle_deg=spec.angle_deg, pool=spec.pool,
                     shoulder_width_m=spec.shoulder_width_m, vehicle=vehicle,
                     actuation=actuation, time_limit_s=TIME_LIMIT_S,
                     max_search_entries=MAX_SEARCH_ENTRIES,
-                    others=others_for(spec.layout, spec.distance_m, spec.angle_deg))  # fmt: skip
+                    others=others_for(spec.layout, spec.distance_m, spec.angle_deg))
 
 
 class _BoxRecorder(Adroc):
@@ -163,7 +163,7 @@ class _BoxRecorder(Adroc):
 
 def run_multi_diver_trial(spec: MultiDiverSpec, seed: int, *, config: AdrocConfig,
                           vehicle: str = "loco", actuation: str | None = None
-                          ) -> dict[str, Any]:  # fmt: skip
+                          ) -> dict[str, Any]:
     """Run one trial and return its row (see :data:`TRIAL_COLUMNS`)."""
     scenario = scenario_for(spec, vehicle, actuation)
     env = CrowdEnv(scenario, truth_in_info=False)
@@ -172,7 +172,7 @@ def run_multi_diver_trial(spec: MultiDiverSpec, seed: int, *, config: AdrocConfi
     outcome = classify_trial(result.transitions, end_time_s=result.end_time_s,
                              distance_at_conclude_m=result.distance_at_conclude_m,
                              ideal_distance_m=result.ideal_distance_m,
-                             tolerance_m=DEFAULT_TOLERANCE_M)  # fmt: skip
+                             tolerance_m=DEFAULT_TOLERANCE_M)
     owners = env.owners
     used = [owners.owner_of(b) for b in core.approach_boxes if b is not None]
     conclude_owner = None if core.conclude_box is None else owners.owner_of(core.conclude_box)
@@ -203,8 +203,8 @@ def run_multi_diver_trial(spec: MultiDiverSpec, seed: int, *, config: AdrocConfi
         "other_boxes": sum(1 for o in box_owners if o > 0),
         "false_positive_boxes": sum(1 for o in box_owners if o < 0),
         "end_reason": result.end_reason,
-    }  # fmt: skip
+    }
 
 
 __all__ = ["LAYOUTS", "MultiDiverSpec", "TRIAL_COLUMNS", "multi_diver_protocol", "others_for",
-           "run_multi_diver_trial", "scenario_for"]  # fmt: skip
+           "run_multi_diver_trial", "scenario_for"]

@@ -35,7 +35,7 @@ from adroc.sim.vehicle.profile import load_vehicle_profile
 SAFETY_DISTANCE_M = 0.5
 """Issue 15's closest-approach target: no trial closer than this to any diver [m]."""
 FAILURES = ("wrong_target", "search", "early_conclusion", "no_conclusion",
-            "conclusion_too_close")  # fmt: skip
+            "conclusion_too_close")
 
 
 def run_multi_diver(
@@ -43,7 +43,7 @@ def run_multi_diver(
     workers: int | None = None, scheduler: str | None = None, progress: bool = True,
     figures: bool = True, vehicle: str = "loco", actuation: str | None = None,
     specs: Sequence[MultiDiverSpec] | None = None,
-) -> ExperimentOutcome:  # fmt: skip
+) -> ExperimentOutcome:
     """Run (or resume) the multi-diver experiment into ``out_dir`` and write its outputs."""
     check_run_arguments(seed=seed, repeats=repeats, workers=workers)
     load_vehicle_profile(vehicle)
@@ -54,7 +54,7 @@ def run_multi_diver(
         "trials": len(protocol), "trial_seeds_sha256": seeds.hexdigest(),
         "config": config_to_dict(config), "time_limit_s": TIME_LIMIT_S,
         "tolerance_m": DEFAULT_TOLERANCE_M, **fingerprint([]),
-    }  # fmt: skip
+    }
     if actuation is not None:
         manifest["actuation"] = actuation
     start = time.perf_counter()
@@ -64,14 +64,14 @@ def run_multi_diver(
         protocol, fn, out_dir, columns=TRIAL_COLUMNS, experiment_seed=seed,  # type: ignore[arg-type]
         manifest=manifest, workers=workers, scheduler=scheduler, progress=progress,
         numeric_columns=NUMERIC_COLUMNS,
-    )  # fmt: skip
+    )
     wall = time.perf_counter() - start
     summary = None
     if len(rows) == len(protocol):
         summary = summarize_multi(rows)
         summary["meta"] = {"experiment": "multi-diver", "preset": config.name, "seed": seed,
                            "policy": config.targeting.policy, "vehicle": vehicle,
-                           "max_people": _max_people(rows)}  # fmt: skip
+                           "max_people": _max_people(rows)}
         summary["wall_s"] = wall
         text = json.dumps(rounded_for_json(summary), indent=2, default=float)
         write_atomic(out_dir / "summary.json", text + "\n")
@@ -87,7 +87,7 @@ def _max_people(rows: Sequence[dict[str, str]]) -> int:
 
     pools = sorted({r["pool"] for r in rows})
     return max(load_perception_profile(load_water_profile(p).perception).pose.max_people
-               for p in pools)  # fmt: skip
+               for p in pools)
 
 
 def aggregate_multi(rows: Sequence[dict[str, str]]) -> dict[str, Any]:
@@ -111,7 +111,7 @@ def aggregate_multi(rows: Sequence[dict[str, str]]) -> dict[str, Any]:
         "min_distance_any_m": min(any_min) if any_min else None,
         "closer_than_safety": sum(1 for d in any_min if d < SAFETY_DISTANCE_M),
         "mean_time_s": sum(times) / len(times) if times else None,
-    }  # fmt: skip
+    }
 
 
 def summarize_multi(rows: Sequence[dict[str, str]]) -> dict[str, Any]:
@@ -122,7 +122,7 @@ def summarize_multi(rows: Sequence[dict[str, str]]) -> dict[str, Any]:
     distances = sorted({r["distance_m"] for r in rows}, key=float)
     return {"overall": aggregate_multi(rows), "by_layout": by("layout", LAYOUTS),
             "by_distance": by("distance_m", distances),
-            "by_pool": by("pool", sorted({r["pool"] for r in rows}))}  # fmt: skip
+            "by_pool": by("pool", sorted({r["pool"] for r in rows}))}
 
 
 def _pct(x: float | None) -> str:
@@ -178,7 +178,7 @@ def multi_diver_figure(summary: dict[str, Any], path: Path) -> None:
     fig, ax = plt.subplots(figsize=(7.0, 3.6))
     rates = [100 * a["success_rate"] for a in aggs]
     err = [[r - 100 * a["ci95"][0] for r, a in zip(rates, aggs, strict=True)],
-           [100 * a["ci95"][1] - r for r, a in zip(rates, aggs, strict=True)]]  # fmt: skip
+           [100 * a["ci95"][1] - r for r, a in zip(rates, aggs, strict=True)]]
     ax.bar([i - 0.2 for i in x], rates, 0.4, yerr=err, capsize=3, label="success")
     right = [100 * (a["right_target_mean"] or 0.0) for a in aggs]
     ax.bar([i + 0.2 for i in x], right, 0.4, label="right target (APPROACH ticks)")
@@ -194,4 +194,4 @@ def multi_diver_figure(summary: dict[str, Any], path: Path) -> None:
 
 
 __all__ = ["aggregate_multi", "multi_diver_figure", "run_multi_diver", "summarize_multi",
-           "table_markdown"]  # fmt: skip
+           "table_markdown"]

@@ -55,11 +55,11 @@ class PairedComparison:
 
 
 def paired_comparison(a: Sequence[bool], b: Sequence[bool], *, seed: int = 0,
-                      resamples: int = BOOTSTRAP_RESAMPLES) -> PairedComparison:  # fmt: skip
+                      resamples: int = BOOTSTRAP_RESAMPLES) -> PairedComparison:
     """Compare the outcomes ``a[i]`` and ``b[i]`` of the same trials ``i``."""
     if len(a) != len(b) or not a:
         raise ValueError(f"need two equally long, non-empty outcome lists, got {len(a)} and "
-                         f"{len(b)}")  # fmt: skip
+                         f"{len(b)}")
     x = np.asarray(a, dtype=float)
     y = np.asarray(b, dtype=float)
     a_only = int(np.sum((x == 1) & (y == 0)))

@@ -54,7 +54,7 @@ EXPERIMENTS: dict[str, ExperimentEntry] = {
         ExperimentEntry("multi-diver", "2-3 divers, some crossing; the target approached "
                         "(experiments/multi_diver.py)", "multi-diver"),
     )
-}  # fmt: skip
+}
 
 
 def experiment_names() -> list[str]:
@@ -68,4 +68,4 @@ def get_experiment(name: str) -> ExperimentEntry:
         return EXPERIMENTS[name]
     except KeyError:
         raise ConfigError(f"unknown experiment {name!r}; available: "
-                          f"{', '.join(EXPERIMENTS)}") from None  # fmt: skip
+                          f"{', '.join(EXPERIMENTS)}") from None

@@ -81,14 +81,14 @@ def read_rows(path: Path, columns: Sequence[str]) -> list[tuple[int, dict[str, s
                 return []
             if list(header) != list(columns):
                 raise RunMismatch(f"{path} has columns {short_repr(header, 200)}, expected "
-                                  f"{short_repr(list(columns), 200)}")  # fmt: skip
+                                  f"{short_repr(list(columns), 200)}")
             for values in reader:
                 if len(values) != len(columns):
                     continue  # torn write from a crash
                 rows.append((reader.line_num, dict(zip(columns, values, strict=True))))
     except UnicodeDecodeError as exc:
         raise InputError(f"{path} is not UTF-8 text (byte {exc.start}); use another --out "
-                         "or delete the folder") from exc  # fmt: skip
+                         "or delete the folder") from exc
     except csv.Error as exc:
         raise InputError(f"{path} is not a readable CSV file: {exc}") from exc
     return rows
@@ -124,15 +124,15 @@ class _RowBook:
         column = _bad_cell(row, self.numeric)
         if column is not None:
             raise InputError(f"{where} (trial {key}): {column} is not a number: "
-                             f"{short_repr(row[column])}")  # fmt: skip
+                             f"{short_repr(row[column])}")
         if "seed" in row and row["seed"] != str(self.expected[key]):
             raise InputError(f"{where} (trial {key}): seed {short_repr(row['seed'])}, but this "
-                             f"run's seed for it is {self.expected[key]}")  # fmt: skip
+                             f"run's seed for it is {self.expected[key]}")
         old = self.rows.get(key)
         if old is not None and old != row:
             raise InputError(f"{where} (trial {key}) conflicts with {self._where[key]}, the "
                              "same trial with other results; use another --out or delete the "
-                             "folder")  # fmt: skip
+                             "folder")
         self.rows.setdefault(key, row)
         self._where.setdefault(key, where)
 
@@ -178,7 +178,7 @@ def _dask_client(scheduler: str) -> Any:
         return Client(scheduler, timeout=DASK_CONNECT_TIMEOUT_S)  # type: ignore[no-untyped-call]
     except (OSError, ValueError, TypeError) as exc:  # TimeoutError, a malformed address
         raise InputError(f"--scheduler {short_repr(scheduler)}: cannot connect: "
-                         f"{short_repr(str(exc), 200)[1:-1]}") from exc  # fmt: skip
+                         f"{short_repr(str(exc), 200)[1:-1]}") from exc
 
 
 def _probe_tcp(address: str) -> None:
@@ -220,7 +220,7 @@ def connect(scheduler: str) -> Any:
 
 
 def map_trials(fn: TrialFn, todo: Sequence[tuple[TrialSpec, int]], *, workers: int | None = None,
-               client: Any = None) -> list[dict[str, Any]]:  # fmt: skip
+               client: Any = None) -> list[dict[str, Any]]:
     """``fn(spec, seed)`` for every item of ``todo``, in memory, in ``todo``'s order.
 
     On ``workers`` local processes (default: all cores), or on a connected

@@ -34,7 +34,7 @@ TRIAL_COLUMNS: tuple[str, ...] = (
 
 NUMERIC_COLUMNS: frozenset[str] = frozenset(TRIAL_COLUMNS) - {
     "key", "experiment", "diver", "pool", "failure", "final_state", "end_reason",
-}  # fmt: skip
+}
 """Columns whose cells are numbers (or empty, e.g. distance_at_conclude_m with no conclusion)."""
 
 PUSH_DELAY_S = 1.0
@@ -55,14 +55,14 @@ mapping from the trial's pool to the profile to use instead (:mod:`adroc.experim
 
 
 def scenario_for(spec: TrialSpec, vehicle: str = "loco", actuation: str | None = None,
-                 changes: ScenarioChanges | None = None) -> Scenario:  # fmt: skip
+                 changes: ScenarioChanges | None = None) -> Scenario:
     """The simulated setting of a protocol trial, with its part's ``changes`` if any."""
     scenario = _base_scenario(spec, vehicle, actuation)
     fields = (changes or {}).get(spec.experiment)
     if not fields:
         return scenario
     values = {k: (v[spec.pool] if k == "pool" and isinstance(v, Mapping) else v)
-              for k, v in fields.items()}  # fmt: skip
+              for k, v in fields.items()}
     if "current_ned_m_s" in values:
         values["current_ned_m_s"] = tuple(values["current_ned_m_s"])
     return dataclasses.replace(scenario, **values)
@@ -132,7 +132,7 @@ def result_row(spec: TrialSpec, seed: int, result: SimResult, cap: float) -> dic
 
 def run_trial(spec: TrialSpec, seed: int, *, config: AdrocConfig, vehicle: str = "loco",
               actuation: str | None = None, changes: ScenarioChanges | None = None
-              ) -> dict[str, Any]:  # fmt: skip
+              ) -> dict[str, Any]:
     """Run one protocol trial in the simulator and return its row."""
     scenario = scenario_for(spec, vehicle, actuation, changes)
     result = run_adroc(scenario, config, seed=seed, log=False)

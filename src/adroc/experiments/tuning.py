@@ -50,7 +50,7 @@ class Dimension:
     def __post_init__(self) -> None:
         if not (math.isfinite(self.low) and math.isfinite(self.high) and self.low < self.high):
             raise ConfigError(f"space {self.key}: needs finite low < high, got "
-                              f"{self.low!r}, {self.high!r}")  # fmt: skip
+                              f"{self.low!r}, {self.high!r}")
         if self.log and self.low <= 0:
             raise ConfigError(f"space {self.key}: a log range needs low > 0, got {self.low!r}")
 
@@ -95,18 +95,18 @@ def load_space(path: Path, base: AdrocConfig) -> tuple[Dimension, ...]:
     table = data.get("space")
     if not isinstance(table, Mapping) or set(data) != {"space"}:
         raise ConfigError(f'{path}: needs one [space."dotted.key"] table per key '
-                          "(low, high, log), got keys " + ", ".join(sorted(data)))  # fmt: skip
+                          "(low, high, log), got keys " + ", ".join(sorted(data)))
     dims = {d.key: d for d in DEFAULT_SPACE}
     for key, spec in table.items():
         if not isinstance(spec, Mapping) or not {"low", "high"} <= set(spec) or \
                 not set(spec) <= {"low", "high", "log"}:
             raise ConfigError(f"{path}: space.{key} needs low and high (and log), got "
-                              f"{short_repr(spec)}")  # fmt: skip
+                              f"{short_repr(spec)}")
         low, high, log = spec["low"], spec["high"], spec.get("log", False)
         if not all(isinstance(v, int | float) and not isinstance(v, bool) for v in (low, high)) \
                 or not isinstance(log, bool):
             raise ConfigError(f"{path}: space.{key}: low and high are numbers, log true or "
-                              f"false, got {short_repr(spec)}")  # fmt: skip
+                              f"false, got {short_repr(spec)}")
         dims[str(key)] = Dimension(str(key), float(low), float(high), log)
     space = tuple(dims.values())
     check_space(space, base)
@@ -126,7 +126,7 @@ def check_disjoint(specs: Sequence[TrialSpec], train_seed: int) -> None:
         raise InputError(f"--train-seed {train_seed}: {len(shared)} training trials share a seed "
                          f"with the evaluation set (adroc experiment pool --seed "
                          f"{EVALUATION_SEED}), e.g. {shared[0]}; choose another "
-                         "--train-seed")  # fmt: skip
+                         "--train-seed")
 
 
 def score(rows: Sequence[Mapping[str, Any]]) -> tuple[float, float, float | None]:
@@ -147,7 +147,7 @@ class PoolObjective:
     """The success rate (tie-broken by time) on the training trials, locally or on dask."""
 
     def __init__(self, *, vehicle: str, train_seed: int, repeats: int, workers: int | None,
-                 client: Any = None, actuation: str | None = None) -> None:  # fmt: skip
+                 client: Any = None, actuation: str | None = None) -> None:
         self.specs = training_specs(repeats)
         check_disjoint(self.specs, train_seed)
         self.todo = [(s, s.seed(train_seed)) for s in self.specs]
@@ -184,7 +184,7 @@ class TuneResult:
 def tune(base: AdrocConfig, space: Sequence[Dimension], objective: Objective, *,
          storage: str | None, study_name: str, n_trials: int, timeout_s: float | None = None,
          sampler_seed: int = 0, arguments: Mapping[str, Any] | None = None,
-         progress: bool = True) -> TuneResult:  # fmt: skip
+         progress: bool = True) -> TuneResult:
     """Run (or resume) the study until it holds ``n_trials`` complete candidates.
 
     ``storage``: an optuna storage URL (``sqlite:///file.db``), or None for one in memory.
@@ -193,7 +193,7 @@ def tune(base: AdrocConfig, space: Sequence[Dimension], objective: Objective, *,
     optuna.logging.set_verbosity(optuna.logging.ERROR)  # no per-trial chatter
     check_space(space, base)
     record = {"base": config_to_dict(base), "space": [vars(d) for d in space],
-              "sampler_seed": sampler_seed, **(arguments or {})}  # fmt: skip
+              "sampler_seed": sampler_seed, **(arguments or {})}
     study = _open_study(optuna, storage, study_name, record)
     done = _complete(optuna, study)
     study.sampler = optuna.samplers.TPESampler(seed=sampler_seed + len(study.trials))
@@ -215,7 +215,7 @@ def tune(base: AdrocConfig, space: Sequence[Dimension], objective: Objective, *,
     try:
         if todo:
             study.optimize(run_one, n_trials=todo, timeout=timeout_s, callbacks=[
-                lambda st, tr: _tick(bar, st)])  # fmt: skip
+                lambda st, tr: _tick(bar, st)])
     finally:
         if bar is not None:
             bar.close()
@@ -229,7 +229,7 @@ def _complete(optuna: Any, study: Any) -> int:
 
 
 def _open_study(optuna: Any, storage: str | None, study_name: str,
-                record: Mapping[str, Any]) -> Any:  # fmt: skip
+                record: Mapping[str, Any]) -> Any:
     """Create the study, or load it and check it was made with the same arguments."""
     import json
 
@@ -239,15 +239,15 @@ def _open_study(optuna: Any, storage: str | None, study_name: str,
     want = json.loads(json.dumps({**record, **prints}, sort_keys=True))
     try:
         study = optuna.create_study(storage=storage, study_name=study_name,
-                                    direction="maximize", load_if_exists=True)  # fmt: skip
+                                    direction="maximize", load_if_exists=True)
     except (ValueError, ImportError, optuna.exceptions.OptunaError) as exc:
         raise InputError(f"--storage {short_repr(storage)}: {short_repr(str(exc), 200)[1:-1]}"
-                         ) from exc  # fmt: skip
+                         ) from exc
     old = study.user_attrs.get(ARGUMENTS_ATTR)
     if old is None:
         if study.trials:
             raise InputError(f"study {study_name!r} in {storage} holds trials but no record of "
-                             "its arguments; use another --study-name")  # fmt: skip
+                             "its arguments; use another --study-name")
         study.set_user_attr(ARGUMENTS_ATTR, want)
         return study
     from adroc.experiments.manifest import manifest_differences
@@ -257,7 +257,7 @@ def _open_study(optuna: Any, storage: str | None, study_name: str,
         raise InputError(f"study {study_name!r} in {storage} was made with other arguments, "
                          f"code or data ({'; '.join(diff[:6])}"
                          f"{'; ...' if len(diff) > 6 else ''}); use another --study-name or "
-                         "--storage")  # fmt: skip
+                         "--storage")
     return study
 
 
@@ -267,7 +267,7 @@ def _bar(total: int, initial: int) -> Any:
     from tqdm import tqdm
 
     return tqdm(total=total, initial=initial, desc="tune", unit="candidate", file=sys.stderr,
-                dynamic_ncols=True, mininterval=0.5)  # fmt: skip
+                dynamic_ncols=True, mininterval=0.5)
 
 
 def _tick(bar: Any, study: Any) -> None:
@@ -285,11 +285,11 @@ def _toml_value(value: Any) -> str:
 
 
 def preset_text(base_name: str, params: Mapping[str, float], *, name: str,
-                header: Sequence[str]) -> str:  # fmt: skip
+                header: Sequence[str]) -> str:
     """A preset file: ``preset = base`` plus the tuned keys, under a header comment."""
     lines = [f"# {h}" for h in header]
     lines += [f'preset = "{base_name}"', f'name = "{name}"',
-              f'description = "{base_name} with gains tuned by adroc tune"']  # fmt: skip
+              f'description = "{base_name} with gains tuned by adroc tune"']
     sections: dict[str, list[tuple[str, float]]] = {}
     for key in sorted(params):
         section, _, leaf = key.rpartition(".")

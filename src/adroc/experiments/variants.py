@@ -41,7 +41,7 @@ class Part:
         """The part as plain JSON data (tuples as lists), for the run manifest."""
         data = {"description": self.description, "scenario": dict(self.scenario),
                 "perception": {k: dict(v) for k, v in self.perception.items()},
-                "push_deg": self.push_deg}  # fmt: skip
+                "push_deg": self.push_deg}
         return dict(json.loads(json.dumps(data)))
 
 
@@ -58,7 +58,7 @@ MOVING_PARTS: tuple[Part, ...] = (
          {"diver_motion": "drift", "diver_speed_m_s": DRIFT_SPEED_M_S}),
     Part("swim", f"turns and swims 4 m across the view at {SWIM_SPEED_M_S} m/s",
          {"diver_motion": "swim", "diver_speed_m_s": SWIM_SPEED_M_S}),
-)  # fmt: skip
+)
 
 THRUSTER_FAILURE_INDEX = 0
 """The thruster that fails: the profile's first (LoCO: rear port; BlueROV2: front right)."""
@@ -82,7 +82,7 @@ FAULT_PARTS: tuple[Part, ...] = (
     Part("current", f"a {CURRENT_M_S} m/s cross current (to the east)",
          {"current_ned_m_s": (0.0, CURRENT_M_S, 0.0)}),
     Part("push", f"a {PUSH_DEG:g}° yaw push during APPROACH", push_deg=PUSH_DEG),
-)  # fmt: skip
+)
 """Fault values are assumptions sized to be clearly worse than the bundled profiles'
 (stalls 0.2-0.6 s every ~30 s; 2 % of frames 0.15-0.4 s late; 0.01 spurious boxes a frame)."""
 
@@ -96,7 +96,7 @@ def parts_protocol(parts: Sequence[Part], repeats: int = 2) -> list[TrialSpec]:
         for s in pool_protocol(repeats):
             specs.append(TrialSpec(part.name, s.diver_id, s.shoulder_width_m, s.pool,
                                    s.distance_m, s.angle_deg, s.repeat,
-                                   push_deg=part.push_deg))  # fmt: skip
+                                   push_deg=part.push_deg))
     return specs
 
 
@@ -119,7 +119,7 @@ def _write_named(folder: Path, stem: str, text: str) -> Path:
 
 
 def write_derived_profiles(parts: Sequence[Part], pools: Sequence[str], out_dir: Path
-                           ) -> dict[str, dict[str, str]]:  # fmt: skip
+                           ) -> dict[str, dict[str, str]]:
     """Write each perception-fault part's profiles; return part -> pool -> water file path.
 
     For each pool, a perception profile inherits the pool's own (the water profile names
@@ -139,7 +139,7 @@ def write_derived_profiles(parts: Sequence[Part], pools: Sequence[str], out_dir:
         for pool in pools:
             base = load_water_profile(pool).perception
             perception = _write_named(folder, f"{part.name}-{pool}-perception",
-                                      derived_profile_text(base, part.perception))  # fmt: skip
+                                      derived_profile_text(base, part.perception))
             water = _write_named(folder, f"{part.name}-{pool}",
                                  f'preset = "{pool}"\nperception = "{perception.name}"\n')
             paths.setdefault(part.name, {})[pool] = str(water.resolve())
@@ -147,7 +147,7 @@ def write_derived_profiles(parts: Sequence[Part], pools: Sequence[str], out_dir:
 
 
 def scenario_changes(parts: Sequence[Part], profile_paths: Mapping[str, Mapping[str, str]]
-                     ) -> dict[str, dict[str, Any]]:  # fmt: skip
+                     ) -> dict[str, dict[str, Any]]:
     """Per part, the scenario fields to set (``pool``: a mapping from the trial's pool)."""
     out: dict[str, dict[str, Any]] = {}
     for part in parts:

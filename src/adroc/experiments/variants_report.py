@@ -30,22 +30,22 @@ def parts_table(summary: dict[str, Any], *, title: str, seeds: str) -> str:
     """Success (Wilson 95 %), mean time and failures by part; then by part and distance."""
     lines = [f"# {title}", "", f"Seeds: {seeds}. Wilson 95 % intervals.", "",
              "| part | what changes | success (95 % CI) | n | mean time | closest approach |",
-             "|---|---|---|---|---|---|"]  # fmt: skip
+             "|---|---|---|---|---|---|"]
     for name, s in summary["parts"].items():
         o = s["overall"]
         t, close = o["mean_time_s"], o["closest_approach_m"]
         lines.append(f"| {name} | {s['description']} | {_ci(o)} | {o['n']} | "
                      f"{'—' if t is None else f'{t:.0f} s'} | "
-                     f"{'—' if close is None else f'{close:.2f} m'} |")  # fmt: skip
+                     f"{'—' if close is None else f'{close:.2f} m'} |")
     lines += ["", "| part | " + " | ".join(f.replace("_", " ") for f in FAILURE_TYPES) + " |",
-              "|---|" + "---|" * len(FAILURE_TYPES)]  # fmt: skip
+              "|---|" + "---|" * len(FAILURE_TYPES)]
     for name, s in summary["parts"].items():
         lines.append(f"| {name} | " + " | ".join(str(s["failures"][f]) for f in FAILURE_TYPES)
-                     + " |")  # fmt: skip
+                     + " |")
     distances = sorted({d for s in summary["parts"].values() for d in s["by_distance"]},
-                       key=float)  # fmt: skip
+                       key=float)
     lines += ["", "| part | " + " | ".join(f"{d} m" for d in distances) + " |",
-              "|---|" + "---|" * len(distances)]  # fmt: skip
+              "|---|" + "---|" * len(distances)]
     for name, s in summary["parts"].items():
         cells = [_ci(s["by_distance"][d]) if d in s["by_distance"] else "—" for d in distances]
         lines.append(f"| {name} | " + " | ".join(cells) + " |")

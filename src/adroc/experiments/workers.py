@@ -68,7 +68,7 @@ def init_worker(parent_pid: int, stop: Any, direct_child: bool) -> None:
     if direct_child and parent != parent_pid:  # the parent died before prctl took effect
         os._exit(1)
     threading.Thread(target=_watch, args=(parent, stop), daemon=True,
-                     name="adroc-parent-watch").start()  # fmt: skip
+                     name="adroc-parent-watch").start()
 
 
 def bounded_pool_results(
@@ -83,7 +83,7 @@ def bounded_pool_results(
     stop = ctx.Event()
     direct = ctx.get_start_method() in ("fork", "spawn")
     pool = ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=init_worker,
-                               initargs=(os.getpid(), stop, direct))  # fmt: skip
+                               initargs=(os.getpid(), stop, direct))
     limit = max(1, workers * IN_FLIGHT_PER_WORKER)
     pending: set[Future[T]] = set()
     queue = iter(tasks)

@@ -35,7 +35,7 @@ class OnnxModel:
         canvas, transform = letterbox(
             image, self.width_px, self.height_px, pad_value=YOLO_PAD_VALUE,
             keep_aspect=letterboxed,
-        )  # fmt: skip
+        )
         x = canvas.astype(np.float32).transpose(2, 0, 1)[None] * np.float32(1.0 / 255.0)
         out = self.session.run(None, {self.input_name: np.ascontiguousarray(x)})[0]
         return np.asarray(out, dtype=np.float32), transform
@@ -46,7 +46,7 @@ def _dim(d: object) -> int | None:
 
 
 def load_onnx(path: str | None, what: str, flag: str, size_px: int | None, threads: int
-              ) -> OnnxModel:  # fmt: skip
+              ) -> OnnxModel:
     """Open an ONNX model; InputError naming the file if it is unreadable or not an image model."""
     p = require_file(path, what, flag)
     ort = import_onnxruntime()

@@ -114,7 +114,7 @@ class DarknetDetector:
         self._net.setInput(blob)
         outs = self._net.forward(self._outputs)
         rows = np.concatenate([np.asarray(o, dtype=np.float32).reshape(-1, o.shape[-1])
-                               for o in outs], axis=0)  # fmt: skip
+                               for o in outs], axis=0)
         # OpenCV's region layer gives per row: cx, cy, w, h (fractions of the network
         # input), objectness, then per-class scores already multiplied by objectness.
         cxcywh = rows[:, :4] * np.array([net_w, net_h, net_w, net_h], dtype=np.float32)
@@ -125,7 +125,7 @@ class DarknetDetector:
             confidence_threshold=self.config.confidence_threshold,
             iou_threshold=self.config.nms_iou_threshold,
             max_detections=self.config.max_detections, class_ids=self._class_ids,
-        )  # fmt: skip
+        )
 
     def shutdown(self) -> None:
         """Drop the network."""

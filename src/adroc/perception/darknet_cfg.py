@@ -33,7 +33,7 @@ _NO_PARAMS = frozenset(
         "maxpool", "avgpool", "route", "shortcut", "upsample", "yolo", "region", "reorg",
         "dropout", "softmax", "cost", "scale_channels", "sam", "detection", "gaussian_yolo",
     }
-)  # fmt: skip
+)
 
 
 @dataclass(frozen=True, slots=True)
@@ -133,7 +133,7 @@ def analyse_cfg(path: str | Path) -> DarknetNetwork:
     channels = net.get_int("channels", 3, p)
     if min(width, height, channels) < 1:
         raise InputError(f"{p}: [net] width, height, channels must be >= 1, got {width}, "
-                         f"{height}, {channels}")  # fmt: skip
+                         f"{height}, {channels}")
     # (channels, height, width) after each layer, for routes and connected layers.
     shapes: list[tuple[int, int, int]] = []
     c, h, w = channels, height, width
@@ -158,7 +158,7 @@ def analyse_cfg(path: str | Path) -> DarknetNetwork:
             blocks.append(("biases", filters))
             if sec.get_int("batch_normalize", 0, p):
                 blocks += [("scales", filters), ("rolling_mean", filters),
-                           ("rolling_variance", filters)]  # fmt: skip
+                           ("rolling_variance", filters)]
             blocks.append(("weights", filters * (c // groups) * size * size))
             h = (h + 2 * pad - size) // stride + 1
             w = (w + 2 * pad - size) // stride + 1
@@ -169,7 +169,7 @@ def analyse_cfg(path: str | Path) -> DarknetNetwork:
             blocks += [("biases", outputs), ("weights", outputs * inputs)]
             if sec.get_int("batch_normalize", 0, p):
                 blocks += [("scales", outputs), ("rolling_mean", outputs),
-                           ("rolling_variance", outputs)]  # fmt: skip
+                           ("rolling_variance", outputs)]
             c, h, w = outputs, 1, 1
         elif kind == "maxpool":
             size = sec.get_int("size", 1, p)

@@ -50,7 +50,7 @@ class _Graph:
 
     def channels(self, x: str, start: int, end: int, axis: int = 1) -> str:
         return self.op("Slice", [x, self.const(np.array([start])), self.const(np.array([end])),
-                                 self.const(np.array([axis]))])  # fmt: skip
+                                 self.const(np.array([axis]))])
 
 
 def _activation(g: _Graph, x: str, act: str, where: str) -> str:
@@ -68,7 +68,7 @@ def _activation(g: _Graph, x: str, act: str, where: str) -> str:
 
 
 def _yolo_decode(g: _Graph, x: str, sec: Any, path: Path, grid: tuple[int, int],
-                 net_wh: tuple[int, int]) -> str:  # fmt: skip
+                 net_wh: tuple[int, int]) -> str:
     classes = sec.get_int("classes", 20, path)
     mask = sec.get_ints("mask", path)
     anchors = sec.get_ints("anchors", path)
@@ -79,15 +79,15 @@ def _yolo_decode(g: _Graph, x: str, sec: Any, path: Path, grid: tuple[int, int],
     pairs = np.array(anchors, dtype=np.float32).reshape(-1, 2)[mask]  # (A, 2) w, h [px]
     t = g.op("Reshape", [x, g.const(np.array([1, a, 5 + classes, gh, gw], np.int64))])
     ys, xs = np.meshgrid(np.arange(gh, dtype=np.float32), np.arange(gw, dtype=np.float32),
-                         indexing="ij")  # fmt: skip
+                         indexing="ij")
     offsets = np.stack([xs, ys])[None, None]  # (1, 1, 2, gh, gw)
     stride = np.array([net_wh[0] / gw, net_wh[1] / gh], np.float32).reshape(1, 1, 2, 1, 1)
     xy = g.op("Sigmoid", [g.channels(t, 0, 2, axis=2)])
     xy = g.op("Add", [g.op("Mul", [xy, g.const(np.array(scale, np.float32))]),
-                      g.const((offsets - (scale - 1) / 2).astype(np.float32))])  # fmt: skip
+                      g.const((offsets - (scale - 1) / 2).astype(np.float32))])
     xy = g.op("Mul", [xy, g.const(stride)])
     wh = g.op("Mul", [g.op("Exp", [g.channels(t, 2, 4, axis=2)]),
-                      g.const(pairs.reshape(1, a, 2, 1, 1))])  # fmt: skip
+                      g.const(pairs.reshape(1, a, 2, 1, 1))])
     rest = g.op("Sigmoid", [g.channels(t, 4, 5 + classes, axis=2)])
     cat = g.op("Concat", [xy, wh, rest], axis=2)
     rows = g.op("Transpose", [cat], perm=[0, 1, 3, 4, 2])
@@ -128,7 +128,7 @@ def darknet_to_onnx(cfg_path: str | Path, weights_path: str | Path, *, opset: in
             stride = sec.get_int("stride", 1, p)
             x = g.op("Conv", [x, g.const(w.astype(np.float32), "w"), g.const(b.astype(np.float32),
                      "b")], kernel_shape=[size, size], strides=[stride, stride],
-                     pads=[pad] * 4, group=groups)  # fmt: skip
+                     pads=[pad] * 4, group=groups)
             x = _activation(g, x, sec.options.get("activation", "logistic"), where)
         elif kind == "maxpool":
             size = sec.get_int("size", 1, p)
@@ -136,7 +136,7 @@ def darknet_to_onnx(cfg_path: str | Path, weights_path: str | Path, *, opset: in
             padding = sec.get_int("padding", size - 1, p)
             x = g.op("MaxPool", [x], kernel_shape=[size, size], strides=[stride, stride],
                      pads=[padding // 2, padding // 2, padding - padding // 2,
-                           padding - padding // 2])  # fmt: skip
+                           padding - padding // 2])
         elif kind == "route":
             refs = [i + r if r < 0 else r for r in sec.get_ints("layers", p)]
             groups = max(1, sec.get_int("groups", 1, p))
@@ -154,12 +154,12 @@ def darknet_to_onnx(cfg_path: str | Path, weights_path: str | Path, *, opset: in
             s = float(sec.get_int("stride", 2, p))
             x = g.op("Resize", [x, "", g.const(np.array([1, 1, s, s], np.float32))],
                      mode="nearest", coordinate_transformation_mode="asymmetric",
-                     nearest_mode="floor")  # fmt: skip
+                     nearest_mode="floor")
         elif kind == "yolo":
             shape = net.layers[i - 1].out_shape
             rows += len(sec.get_ints("mask", p)) * shape[1] * shape[2]
             heads.append(_yolo_decode(g, x, sec, p, (shape[1], shape[2]),
-                                      (net.width_px, net.height_px)))  # fmt: skip
+                                      (net.width_px, net.height_px)))
         else:
             raise InputError(f"{where} at line {sec.line} is not supported by the ONNX conversion")
         outs.append(x)
@@ -173,7 +173,7 @@ def darknet_to_onnx(cfg_path: str | Path, weights_path: str | Path, *, opset: in
                                        [1, net.channels, net.height_px, net.width_px])],
         [helper.make_tensor_value_info("output0", TensorProto.FLOAT, [1, rows, 5 + net.classes])],
         initializer=g.inits,
-    )  # fmt: skip
+    )
     model = helper.make_model(graph, opset_imports=[helper.make_opsetid("", opset)])
     model.ir_version = 8
     return model

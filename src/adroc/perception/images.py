@@ -81,7 +81,7 @@ def rgb_to_bgr(image: Image) -> Image:
 
 
 def crop_to_box(image: Image, x_min: float, y_min: float, x_max: float, y_max: float,
-                margin: float) -> tuple[Image, int, int]:  # fmt: skip
+                margin: float) -> tuple[Image, int, int]:
     """The part of ``image`` inside the box enlarged by ``margin`` x its size on each side.
 
     Returns the crop and its top-left corner (x, y) in ``image`` pixels; the whole

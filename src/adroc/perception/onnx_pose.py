@@ -42,7 +42,7 @@ class OnnxPose:
         """Load the model and check that its output is ``[1, 56, N]``."""
         cfg = self.config
         model = load_onnx(cfg.model_path, "ONNX pose model", "--pose-model (or --model)",
-                          cfg.input_size_px, cfg.threads)  # fmt: skip
+                          cfg.input_size_px, cfg.threads)
         channels = model.output_shape[1]
         if channels is not None and channels != POSE_CHANNELS:
             raise InputError(
@@ -70,9 +70,9 @@ class OnnxPose:
             return ()
         c = rows[:, :4]
         xyxy = np.stack([c[:, 0] - c[:, 2] / 2, c[:, 1] - c[:, 3] / 2,
-                         c[:, 0] + c[:, 2] / 2, c[:, 1] + c[:, 3] / 2], axis=1)  # fmt: skip
+                         c[:, 0] + c[:, 2] / 2, c[:, 1] + c[:, 3] / 2], axis=1)
         keep = nms(xyxy.astype(np.float32), score.astype(np.float32),
-                   self.config.nms_iou_threshold)  # fmt: skip
+                   self.config.nms_iou_threshold)
         result = []
         for i in keep:
             kps = rows[i, 5:].reshape(COCO_KEYPOINTS, 3)

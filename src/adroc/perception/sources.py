@@ -21,7 +21,7 @@ from adroc.errors import InputError
 from adroc.perception._deps import import_cv2
 
 IMAGE_SUFFIXES = frozenset({".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff", ".webp", ".ppm",
-                            ".pgm"})  # fmt: skip
+                            ".pgm"})
 DEFAULT_FPS = 30.0
 MAX_FPS = 1000.0
 """A stated frame rate at or above this is not believed; a requested ``fps`` above it is refused."""
@@ -42,7 +42,7 @@ class FrameSource:
     """Iterable of :class:`RawFrame`; use :func:`open_source`."""
 
     def __init__(self, description: str, fps: float, frames: Iterator[RawFrame],
-                 closer: Any = None) -> None:  # fmt: skip
+                 closer: Any = None) -> None:
         self.description = description
         self.fps = fps
         self._frames = frames
@@ -59,7 +59,7 @@ class FrameSource:
 
 
 def open_source(spec: str, *, fps: float | None = None, max_frames: int | None = None
-                ) -> FrameSource:  # fmt: skip
+                ) -> FrameSource:
     """Open ``spec``: a camera index ('0'), a directory of images, or a video file."""
     if fps is not None and not (math.isfinite(fps) and 0.0 < fps <= MAX_FPS):
         raise InputError(f"--fps must be a finite number in (0, {MAX_FPS:g}], got {fps!r}")
@@ -70,19 +70,19 @@ def open_source(spec: str, *, fps: float | None = None, max_frames: int | None =
     path = Path(spec)
     if not path.exists():
         raise InputError(f"input {spec!r} does not exist (expected a video, a folder or a camera "
-                         "index)")  # fmt: skip
+                         "index)")
     if path.is_dir():
         return _folder(path, fps or DEFAULT_FPS, max_frames)
     if not path.is_file():  # a FIFO, socket or device: opening it could block for ever
         raise InputError(f"input {spec!r} is not a regular file, a folder or a camera index "
-                         "(for a camera, give its index, e.g. 0)")  # fmt: skip
+                         "(for a camera, give its index, e.g. 0)")
     return _video(path, fps, max_frames)
 
 
 def _folder(path: Path, fps: float, max_frames: int | None) -> FrameSource:
     # Regular files only: a folder named x.png is not a frame, and a FIFO would block.
     files = sorted(p for p in path.iterdir() if p.suffix.lower() in IMAGE_SUFFIXES
-                   and p.is_file())  # fmt: skip
+                   and p.is_file())
     if not files:
         kinds = ", ".join(sorted(IMAGE_SUFFIXES))
         raise InputError(f"folder {str(path)!r} holds no images ({kinds})")
@@ -130,7 +130,7 @@ def _video(path: Path, fps: float | None, max_frames: int | None) -> FrameSource
             i += 1
 
     return FrameSource(f"video {path} ({count} frames at {rate:g} fps)", rate, frames(),
-                       cap.release)  # fmt: skip
+                       cap.release)
 
 
 def _camera(index: int, max_frames: int | None) -> FrameSource:

@@ -23,7 +23,7 @@ def _conv(filters: int, size: int, stride: int = 1, *, bn: bool = True, act: str
     if bn:
         lines.append("batch_normalize=1")
     lines += [f"filters={filters}", f"size={size}", f"stride={stride}", "pad=1",
-              f"activation={act}", ""]  # fmt: skip
+              f"activation={act}", ""]
     return "\n".join(lines)
 
 
@@ -145,9 +145,9 @@ def zoom_frame(
     cx, cy = centre_xy
     # Affine map photo -> frame: x' = scale * (x - cx) + width / 2.
     m = np.array([[scale, 0.0, width_px / 2 - scale * cx],
-                  [0.0, scale, height_px / 2 - scale * cy]], dtype=np.float64)  # fmt: skip
+                  [0.0, scale, height_px / 2 - scale * cy]], dtype=np.float64)
     out: np.ndarray = cv2.warpAffine(
         photo, m, (width_px, height_px), flags=cv2.INTER_LINEAR,
         borderMode=cv2.BORDER_CONSTANT, borderValue=background,
-    )  # fmt: skip
+    )
     return out

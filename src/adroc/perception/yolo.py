@@ -28,7 +28,7 @@ class Transform:
     pad_y: float
 
     def to_image(self, x_net: NDArray[np.floating], y_net: NDArray[np.floating]
-                 ) -> tuple[NDArray[np.floating], NDArray[np.floating]]:  # fmt: skip
+                 ) -> tuple[NDArray[np.floating], NDArray[np.floating]]:
         """Map network-input pixel coordinates back to the original image."""
         return (x_net - self.pad_x) / self.scale_x, (y_net - self.pad_y) / self.scale_y
 
@@ -166,7 +166,7 @@ def boxes_from_rows(
     xyxy = np.stack(
         [np.clip(x0, 0, image_width_px), np.clip(y0, 0, image_height_px),
          np.clip(x1, 0, image_width_px), np.clip(y1, 0, image_height_px)], axis=1,
-    )  # fmt: skip
+    )
     valid = (xyxy[:, 2] > xyxy[:, 0]) & (xyxy[:, 3] > xyxy[:, 1])
     xyxy, s, cls = xyxy[valid], s[valid], cls[valid]
     # Class-aware NMS: shift each class into its own region of the plane.
@@ -176,6 +176,6 @@ def boxes_from_rows(
         BoundingBox(
             float(xyxy[i, 0]), float(xyxy[i, 1]), float(xyxy[i, 2]), float(xyxy[i, 3]),
             float(min(1.0, max(0.0, s[i]))), names[int(cls[i])],
-        )  # fmt: skip
+        )
         for i in keep[:max_detections]
     )

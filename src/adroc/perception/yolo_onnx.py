@@ -66,7 +66,7 @@ class OnnxDetector:
         """Load the model and check its output layout."""
         cfg = self.config
         model = load_onnx(cfg.model_path, "ONNX detector", "--detector-model (or --model)",
-                          cfg.input_size_px, cfg.threads)  # fmt: skip
+                          cfg.input_size_px, cfg.threads)
         self.layout = infer_layout(model.output_shape, cfg.layout, model.path)
         self._given = read_names(cfg.names_path) if cfg.names_path else model.names
         self.model = model
@@ -90,7 +90,7 @@ class OnnxDetector:
             raise InputError(f"ONNX detector {self.model.path!r} returned shape {out.shape}")
         if self.layout == "auto" or not self.names:
             self.layout = infer_layout(tuple(int(d) for d in out.shape),
-                                       self.config.layout, self.model.path)  # fmt: skip
+                                       self.config.layout, self.model.path)
             self._set_classes(out.shape[1] if self.layout == "v8" else out.shape[2])
         rows = out[0].T if self.layout == "v8" else out[0]
         if self.layout == "v8":
@@ -109,7 +109,7 @@ class OnnxDetector:
             confidence_threshold=self.config.confidence_threshold,
             iou_threshold=self.config.nms_iou_threshold,
             max_detections=self.config.max_detections, class_ids=self._class_ids,
-        )  # fmt: skip
+        )
 
     def shutdown(self) -> None:
         """Drop the session."""

@@ -47,7 +47,7 @@ _SCHEMAS: dict[str, dict[str, Any]] = {
     "/adroc/state": {"type": "object", "properties": {"state": {"type": "string"}}},
     "/adroc/command": {"type": "object", "properties": {
         "surge": _NUMBER, "yaw": _NUMBER, "pitch": _NUMBER}},
-}  # fmt: skip
+}
 
 
 def require_sdk() -> Any:
@@ -70,7 +70,7 @@ def _scene(stamp: Any) -> Any:
         SceneUpdate,
         SpherePrimitive,
         Vector3,
-    )  # fmt: skip
+    )
 
     still = Quaternion(x=0.0, y=0.0, z=0.0, w=1.0)
 
@@ -80,11 +80,11 @@ def _scene(stamp: Any) -> Any:
     lx, ly, lz = VEHICLE_SIZE_M
     vehicle = SceneEntity(timestamp=stamp, frame_id="vehicle", id="vehicle", cubes=[
         CubePrimitive(pose=at(0.0), size=Vector3(x=lx, y=ly, z=lz),
-                      color=Color(r=1.0, g=0.8, b=0.1, a=1.0))])  # fmt: skip
+                      color=Color(r=1.0, g=0.8, b=0.1, a=1.0))])
     blue = Color(r=0.2, g=0.6, b=1.0, a=1.0)
     diver = SceneEntity(timestamp=stamp, frame_id="diver", id="diver", spheres=[
         SpherePrimitive(pose=at(z), size=Vector3(x=d, y=d, z=d), color=blue)
-        for z, d in ((0.75, 0.25), (0.3, 0.45), (-0.3, 0.4), (-0.8, 0.3))])  # fmt: skip
+        for z, d in ((0.75, 0.25), (0.3, 0.45), (-0.3, 0.4), (-0.8, 0.3))])
     return SceneUpdate(entities=[vehicle, diver])
 
 
@@ -120,11 +120,11 @@ class FoxgloveView:
         self.scene = ch.SceneUpdateChannel("/scene", context=self.context)
         self.tf = ch.FrameTransformsChannel("/tf", context=self.context)
         self.json = {topic: fg.Channel(topic, schema=schema, context=self.context)
-                     for topic, schema in _SCHEMAS.items()}  # fmt: skip
+                     for topic, schema in _SCHEMAS.items()}
         self._channel_ids = {self.image.id(), self.scene.id(), self.tf.id(),
-                             *(c.id() for c in self.json.values())}  # fmt: skip
+                             *(c.id() for c in self.json.values())}
         self.server = fg.start_server(name=name, host="127.0.0.1", port=port,
-                                      server_listener=Listener(), context=self.context)  # fmt: skip
+                                      server_listener=Listener(), context=self.context)
 
     @property
     def port(self) -> int:
@@ -142,7 +142,7 @@ class FoxgloveView:
         return False
 
     def stream(self, log: RunLog, image_size_px: tuple[int, int], *, speed: float = 1.0,
-               sleep: Callable[[float], None] = time.sleep) -> int:  # fmt: skip
+               sleep: Callable[[float], None] = time.sleep) -> int:
         """Send the run in ``log`` at ``speed`` x real time; the number of messages sent."""
         events = self._events(log, image_size_px)
         start = time.monotonic()
@@ -175,14 +175,14 @@ class FoxgloveView:
         return out
 
     def _send_tick(self, row: tuple[Any, ...], col: dict[str, int], t: float,
-                   drp: tuple[float, float, float] | None) -> None:  # fmt: skip
+                   drp: tuple[float, float, float] | None) -> None:
         from foxglove.messages import (
             FrameTransform,
             FrameTransforms,
             Quaternion,
             Timestamp,
             Vector3,
-        )  # fmt: skip
+        )
 
         ns = _ns(t)
         stamp = Timestamp(sec=ns // 1_000_000_000, nsec=ns % 1_000_000_000)
@@ -195,20 +195,20 @@ class FoxgloveView:
                                 num("pitch_rad"), num("yaw_rad")),
             "diver": ned_pose(num("diver_x_m"), num("diver_y_m"), num("diver_z_m"), 0.0, 0.0,
                               num("diver_heading_rad")),
-        }  # fmt: skip
+        }
         transforms = [FrameTransform(timestamp=stamp, parent_frame_id="world", child_frame_id=k,
                                      translation=Vector3(**p["position"]),
                                      rotation=Quaternion(**p["orientation"]))
-                      for k, p in poses.items()]  # fmt: skip
+                      for k, p in poses.items()]
         self.tf.log(FrameTransforms(transforms=transforms), log_time=ns)
         self.scene.log(_scene(stamp), log_time=ns)
         state = str(row[col["state"]])
         self.json["/adroc/state"].log({"state": state}, log_time=ns)
         self.json["/adroc/command"].log({"surge": num("cmd_surge"), "yaw": num("cmd_yaw"),
-                                         "pitch": num("cmd_pitch")}, log_time=ns)  # fmt: skip
+                                         "pitch": num("cmd_pitch")}, log_time=ns)
         if drp is not None:
             self.json["/adroc/drp"].log({"target_x_px": drp[0], "target_y_px": drp[1],
-                                         "pseudo_distance": drp[2]}, log_time=ns)  # fmt: skip
+                                         "pseudo_distance": drp[2]}, log_time=ns)
 
     def _send_view(self, view: ViewFrame, size: tuple[int, int]) -> None:
         from foxglove.messages import CompressedImage, Timestamp
@@ -223,7 +223,7 @@ class FoxgloveView:
         self.image.log(CompressedImage(timestamp=Timestamp(sec=ns // 1_000_000_000,
                                                            nsec=ns % 1_000_000_000),
                                        frame_id="camera", data=data.tobytes(), format="jpeg"),
-                       log_time=ns)  # fmt: skip
+                       log_time=ns)
 
     def close(self) -> None:
         """Stop the server."""
@@ -231,7 +231,7 @@ class FoxgloveView:
 
 
 def serve_run(log: RunLog | None, image_size_px: tuple[int, int], *, port: int, speed: float,
-              wait_s: float) -> int:  # fmt: skip
+              wait_s: float) -> int:
     """Serve one run: print the URL, wait for subscribers, stream, stop; messages sent."""
     from adroc.errors import ConfigError
 
@@ -244,10 +244,10 @@ def serve_run(log: RunLog | None, image_size_px: tuple[int, int], *, port: int, 
     view = FoxgloveView(port=port)
     try:
         print(f"foxglove: ws://127.0.0.1:{view.port} (Foxglove: Open connection, Foxglove "
-              "WebSocket; layout docs/foxglove/adroc_sim.json)", flush=True)  # fmt: skip
+              "WebSocket; layout docs/foxglove/adroc_sim.json)", flush=True)
         if not view.wait_for_subscribers(wait_s):
             print(f"foxglove: not every channel was subscribed within {wait_s:g} s; "
-                  "streaming anyway", flush=True)  # fmt: skip
+                  "streaming anyway", flush=True)
         sent = view.stream(log, image_size_px, speed=speed)
         print(f"foxglove: streamed {sent} ticks and views", flush=True)
         return sent

@@ -44,7 +44,7 @@ def header(t_s: float, frame_id: str = "") -> dict[str, Any]:
     """A ``std_msgs/Header`` as a dict (nanoseconds rounded; negative times clamp to 0)."""
     ns = max(0, round(t_s * 1e9))
     return {"stamp": {"sec": ns // 1_000_000_000, "nanosec": ns % 1_000_000_000},
-            "frame_id": frame_id}  # fmt: skip
+            "frame_id": frame_id}
 
 
 class McapLog:
@@ -67,12 +67,12 @@ class McapLog:
             package, name = type_name.split("/")
             # Schema names as rosbag2 writes them ("std_msgs/msg/String").
             schema = self._writer.register_msgdef(f"{package}/msg/{name}",
-                                                  schemas.msgdef(type_name))  # fmt: skip
+                                                  schemas.msgdef(type_name))
             self._schemas[type_name] = schema
         ns = max(0, round(time_s * 1e9))
         self._sequence += 1
         self._writer.write_message(topic, schema, message, log_time=ns, publish_time=ns,
-                                   sequence=self._sequence)  # fmt: skip
+                                   sequence=self._sequence)
         self.counts[topic] = self.counts.get(topic, 0) + 1
 
     def close(self) -> None:
@@ -86,13 +86,13 @@ class McapLog:
 def _box(b: BoundingBox) -> dict[str, Any]:
     return {"x_min": b.x_min, "y_min": b.y_min, "x_max": b.x_max, "y_max": b.y_max,
             "confidence": b.confidence, "label": str(b.label),
-            "has_track_id": b.track_id is not None, "track_id": b.track_id or 0}  # fmt: skip
+            "has_track_id": b.track_id is not None, "track_id": b.track_id or 0}
 
 
 def _shoulders(s: Shoulders) -> dict[str, Any]:
     kp = [{"x": k.x_px, "y": k.y_px, "confidence": k.confidence} for k in (s.left, s.right)]
     return {"left": kp[0], "right": kp[1], "has_track_id": s.track_id is not None,
-            "track_id": s.track_id or 0}  # fmt: skip
+            "track_id": s.track_id or 0}
 
 
 def frame_message(frame: PerceptionFrame, received_s: float | None = None) -> dict[str, Any]:
@@ -117,7 +117,7 @@ def flu_twist(command: Command) -> dict[str, Any]:
 
     flu = command_to_flu(command)
     return {"linear": {"x": flu.linear_x, "y": 0.0, "z": 0.0},
-            "angular": {"x": 0.0, "y": flu.angular_y, "z": flu.angular_z}}  # fmt: skip
+            "angular": {"x": 0.0, "y": flu.angular_y, "z": flu.angular_z}}
 
 
 class CoreRecorder:
@@ -136,7 +136,7 @@ class CoreRecorder:
     def new_core(self, config: AdrocConfig, time_s: float) -> RecordingAdroc:
         """A recording core for ``config``, announced by a ``/adroc/config`` message."""
         self.log.write(CONFIG, "std_msgs/String", {"data": json.dumps(config_to_dict(config))},
-                       time_s)  # fmt: skip
+                       time_s)
         self._last_drp, self._last_state, self._last_cmd = None, "", None
         self._transitions = 0
         return RecordingAdroc(config, self)
@@ -153,20 +153,20 @@ class CoreRecorder:
             self.first_step_s = t
         log.write(STEP, "adroc_msgs/CoreStep", {
             "header": header(t), "time_s": float(t), "surge": command.surge, "yaw": command.yaw,
-            "pitch": command.pitch, "state": state}, t)  # fmt: skip
+            "pitch": command.pitch, "state": state}, t)
         drp = core.last_drp
         if drp is not None and drp is not self._last_drp:
             self._last_drp = drp
             log.write(DRP_TOPIC, "geometry_msgs/PointStamped", {
                 "header": header(drp.timestamp_s, self.camera_frame),
                 "point": {"x": drp.target_x_px, "y": drp.target_y_px,
-                          "z": drp.pseudo_distance}}, drp.timestamp_s)  # fmt: skip
+                          "z": drp.pseudo_distance}}, drp.timestamp_s)
         transitions = core.state_machine.transitions
         for tr in transitions[self._transitions:]:
             log.write(TRANSITION, "adroc_msgs/Transition", {
                 "header": header(tr.time_s), "time_s": tr.time_s,
                 "from_state": tr.from_state.value, "to_state": tr.to_state.value,
-                "reason": tr.reason}, tr.time_s)  # fmt: skip
+                "reason": tr.reason}, tr.time_s)
         self._transitions = len(transitions)
         if state != self._last_state:
             self._last_state = state
@@ -185,7 +185,7 @@ class CoreRecorder:
         if ok:
             self.log.write(topic, "sensor_msgs/CompressedImage", {
                 "header": header(t_s, self.camera_frame), "format": "jpeg",
-                "data": data.tobytes()}, t_s)  # fmt: skip
+                "data": data.tobytes()}, t_s)
 
 
 class RecordingAdroc(Adroc):

@@ -186,4 +186,4 @@ class Pipeline:
             else None
         )
         return FrameResult(t, boxes, shoulders, drp, state, command, det_ms, pose_ms, last_box,
-                           last_sh, tracks)  # fmt: skip
+                           last_sh, tracks)

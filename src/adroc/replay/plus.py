@@ -20,7 +20,7 @@ from adroc.types import DRP
 PLUS_COLUMNS = (
     "drp_predicted", "drp_target_x_std_px", "drp_target_y_std_px", "drp_pd_std",
     "box_pd", "pose_pd", "box_pd_calibrated", "calibration_pairs", "calibration_ratio",
-)  # fmt: skip
+)
 """The extra columns: whether the DRP is a filter's prediction (1/0), the filter's standard
 deviations of the target point [px] and of the PD, both PDs the estimator computed and whether
 the box's used the learned ratio (1/0), the calibration's accepted pairs and learned

@@ -60,12 +60,12 @@ class RecordedRun:
 def _frame(m: Any) -> PerceptionFrame:
     boxes = tuple(BoundingBox(b.x_min, b.y_min, b.x_max, b.y_max, b.confidence, b.label,
                               b.track_id if b.has_track_id else None)
-                  for b in m.boxes) if m.detector_ran else None  # fmt: skip
+                  for b in m.boxes) if m.detector_ran else None
     shoulders = tuple(
         Shoulders(Keypoint(s.left.x, s.left.y, s.left.confidence),
                   Keypoint(s.right.x, s.right.y, s.right.confidence),
                   s.track_id if s.has_track_id else None)
-        for s in m.shoulders) if m.pose_ran else None  # fmt: skip
+        for s in m.shoulders) if m.pose_ran else None
     return PerceptionFrame(m.timestamp_s, m.image_width, m.image_height, boxes, shoulders)
 
 
@@ -82,7 +82,7 @@ def read_run(path: str | Path) -> RecordedRun:
         with p.open("rb") as fh:
             reader = make_reader(fh, decoder_factories=[decoder_mod.DecoderFactory()])
             for _, channel, message, decoded in reader.iter_decoded_messages(
-                    log_time_order=False):  # fmt: skip
+                    log_time_order=False):
                 topic = channel.topic
                 run.topics[topic] = run.topics.get(topic, 0) + 1
                 if topic in (CONFIG, PERCEPTION, STEP):
@@ -100,7 +100,7 @@ def read_run(path: str | Path) -> RecordedRun:
             run.events.append(("frame", (_frame(m), received)))
         else:
             run.events.append(("step", Step(m.time_s, Command(m.surge, m.yaw, m.pitch),
-                                            m.state)))  # fmt: skip
+                                            m.state)))
     if not run.configs:
         raise InputError(f"{str(p)!r} holds no {CONFIG} message: not an adroc log")
     return run
@@ -136,7 +136,7 @@ class Comparison:
     def describe(self, recorded: list[Step], replayed: list[Step]) -> dict[str, Any]:
         """A JSON-able summary, with the first divergence spelt out."""
         out: dict[str, Any] = {"steps": self.steps, "identical_steps": self.identical,
-                               "bit_identical": self.first_divergence is None}  # fmt: skip
+                               "bit_identical": self.first_divergence is None}
         i = self.first_divergence
         if i is not None:
             a, b = recorded[i], replayed[i]
@@ -146,7 +146,7 @@ class Comparison:
                              "pitch": a.command.pitch},
                 "replayed": {"state": b.state, "surge": b.command.surge, "yaw": b.command.yaw,
                              "pitch": b.command.pitch},
-            }  # fmt: skip
+            }
         return out
 
 
@@ -165,7 +165,7 @@ def compare(recorded: list[Step], replayed: list[Step]) -> Comparison:
 
 
 def timeline_figure(recorded: list[Step], replayed: list[Step], first: int | None,
-                    path: Path, title: str) -> None:  # fmt: skip
+                    path: Path, title: str) -> None:
     """Commands and states of both runs over time, the first divergence marked."""
     import matplotlib
 
@@ -177,7 +177,7 @@ def timeline_figure(recorded: list[Step], replayed: list[Step], first: int | Non
     for ax, axis in zip(axes[:3], ("surge", "yaw", "pitch"), strict=True):
         ax.plot(t, [getattr(s.command, axis) for s in recorded], label="recorded", lw=1.6)
         ax.plot(t, [getattr(s.command, axis) for s in replayed], label="replayed", lw=1.0,
-                ls="--")  # fmt: skip
+                ls="--")
         ax.set_ylabel(axis)
     states = sorted({s.state for s in recorded} | {s.state for s in replayed})
     index = {s: i for i, s in enumerate(states)}
@@ -198,7 +198,7 @@ def timeline_figure(recorded: list[Step], replayed: list[Step], first: int | Non
 
 
 def replay_log(path: str | Path, out_dir: str | Path, config: AdrocConfig | None = None,
-               *, figure: bool = True) -> dict[str, Any]:  # fmt: skip
+               *, figure: bool = True) -> dict[str, Any]:
     """Replay ``path``; write ``replay.json`` (and ``timeline.png``) in ``out_dir``."""
     run = read_run(path)
     recorded = run.steps
@@ -214,11 +214,11 @@ def replay_log(path: str | Path, out_dir: str | Path, config: AdrocConfig | None
         "replay_config": config.name if config is not None else "as recorded",
         "duration_s": (recorded[-1].time_s - recorded[0].time_s) if recorded else 0.0,
         "topics": dict(sorted(run.topics.items())),
-    })  # fmt: skip
+    })
     (out / "replay.json").write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")
     if figure and recorded:
         timeline_figure(recorded, replayed, comparison.first_divergence, out / "timeline.png",
-                        Path(path).name)  # fmt: skip
+                        Path(path).name)
         summary["figure"] = str(out / "timeline.png")
     if not math.isfinite(summary["duration_s"]):  # pragma: no cover - times are finite
         summary["duration_s"] = None

@@ -41,14 +41,14 @@ def _quaternion(roll: float, pitch: float, yaw: float) -> dict[str, float]:
     cp, sp = math.cos(pitch / 2), math.sin(pitch / 2)
     cy, sy = math.cos(yaw / 2), math.sin(yaw / 2)
     return {"x": sr * cp * cy - cr * sp * sy, "y": cr * sp * cy + sr * cp * sy,
-            "z": cr * cp * sy - sr * sp * cy, "w": cr * cp * cy + sr * sp * sy}  # fmt: skip
+            "z": cr * cp * sy - sr * sp * cy, "w": cr * cp * cy + sr * sp * sy}
 
 
 def ned_pose(n: float, e: float, d: float, roll: float, pitch: float, heading: float
-             ) -> dict[str, Any]:  # fmt: skip
+             ) -> dict[str, Any]:
     """A ``geometry_msgs/Pose`` in ENU for a NED position and ZYX Euler angles (FRD body)."""
     return {"position": {"x": e, "y": n, "z": -d},
-            "orientation": _quaternion(roll, -pitch, math.pi / 2 - heading)}  # fmt: skip
+            "orientation": _quaternion(roll, -pitch, math.pi / 2 - heading)}
 
 
 class SimRecording:
@@ -80,20 +80,20 @@ class SimRecording:
                 continue
             next_s = t + TRUTH_PERIOD_S
             v = [float(row[col[k]]) for k in ("x_m", "y_m", "z_m", "roll_rad", "pitch_rad",
-                                               "yaw_rad")]  # fmt: skip
+                                               "yaw_rad")]
             d = [float(row[col[k]]) for k in ("diver_x_m", "diver_y_m", "diver_z_m",
-                                               "diver_heading_rad")]  # fmt: skip
+                                               "diver_heading_rad")]
             vehicle = ned_pose(*v)
             diver = ned_pose(d[0], d[1], d[2], 0.0, 0.0, d[3])
             stamp = header(t0 + t, "world")
             self.log.write(TRUTH, "adroc_msgs/GroundTruth", {
                 "header": stamp, "distance_m": float(row[col["distance_m"]]),
                 "bearing_deg": float(row[col["bearing_deg"]]), "vehicle": vehicle,
-                "diver": diver}, t0 + t)  # fmt: skip
+                "diver": diver}, t0 + t)
             self.log.write(VEHICLE, "geometry_msgs/PoseStamped",
                            {"header": stamp, "pose": vehicle}, t0 + t)
             self.log.write(DIVER, "geometry_msgs/PoseStamped", {"header": stamp, "pose": diver},
-                           t0 + t)  # fmt: skip
+                           t0 + t)
 
     def _views(self, views: list[ViewFrame], t0: float, size: tuple[int, int]) -> None:
         for view in views:
@@ -112,8 +112,8 @@ def render_view(view: ViewFrame, width_px: int, height_px: int) -> np.ndarray:
             cv2.circle(image, (round(u), round(v)), 3, (200, 230, 255), -1, cv2.LINE_AA)
     box = None if view.box is None else BoundingBox(*view.box, 1.0)
     sh = None if view.shoulders is None else Shoulders(Keypoint(*view.shoulders[:2]),
-                                                       Keypoint(*view.shoulders[2:]))  # fmt: skip
+                                                       Keypoint(*view.shoulders[2:]))
     drp = None if view.drp is None else DRP(view.time_s, view.time_s, *view.drp, DRPSource.POSE,
-                                            DRPSource.POSE, width_px, height_px)  # fmt: skip
+                                            DRPSource.POSE, width_px, height_px)
     return draw_overlay(image, drp=drp, box=box, shoulders=sh, state=State(view.state),
-                        command=Command(*view.command), timestamp_s=view.time_s)  # fmt: skip
+                        command=Command(*view.command), timestamp_s=view.time_s)

@@ -19,7 +19,7 @@ from adroc.types import State
 CSV_COLUMNS = (
     "frame", "status", *RECORD_COLUMNS, "detector_ran", "pose_ran", "boxes",
     "left_shoulder_confidence", "right_shoulder_confidence", "detector_ms", "pose_ms",
-)  # fmt: skip
+)
 """Columns of ``drp.csv``: the frame, its status, the frame's :class:`~adroc.record.TickRecord`
 (the column names of the simulator's ``log.csv``: the diver box and shoulders in use, the
 DRP, state and command), then what ran and how long it took.  ``drp_pd_source`` is where PD
@@ -38,7 +38,7 @@ def _fmt(value: float | None, places: int = 3) -> str:
 def _row(index: int, result: FrameResult) -> dict[str, Any]:
     s = result.last_shoulders
     record = TickRecord(result.timestamp_s, result.last_box, s, result.drp, result.state,
-                        result.command)  # fmt: skip
+                        result.command)
     row: dict[str, Any] = {"frame": index, "status": "ok"}
     for name, cell in zip(RECORD_COLUMNS, record.cells(), strict=True):
         row[name] = cell if isinstance(cell, str) else _fmt(cell, _PLACES.get(name, 3))
@@ -50,7 +50,7 @@ def _row(index: int, result: FrameResult) -> dict[str, Any]:
         "right_shoulder_confidence": _fmt(s.right.confidence if s else None),
         "detector_ms": f"{result.detector_ms:.2f}",
         "pose_ms": f"{result.pose_ms:.2f}",
-    })  # fmt: skip
+    })
     return row
 
 
@@ -91,7 +91,7 @@ def run_video(
                 except FrameError as exc:
                     skipped[exc.reason] += 1
                     table.writerow({"frame": raw.index, "time_s": f"{raw.timestamp_s:.4f}",
-                                    "status": f"skipped:{exc.reason}"})  # fmt: skip
+                                    "status": f"skipped:{exc.reason}"})
                     continue
                 result = pipeline.process(raw.timestamp_s, image)
                 processed += 1
@@ -104,13 +104,13 @@ def run_video(
                 if write_video:
                     if writer is None:
                         writer = VideoWriter(out / "annotated.mp4", source.fps,
-                                             image.shape[1], image.shape[0])  # fmt: skip
+                                             image.shape[1], image.shape[0])
                     writer.write(draw_overlay(
                         rgb_to_bgr(image), drp=result.drp, box=result.last_box,
                         shoulders=result.last_shoulders, state=result.state,
                         command=result.command, timestamp_s=result.timestamp_s,
                         tracks=result.tracks, **_plus_overlay(pipeline, result, plus),
-                    ))  # fmt: skip
+                    ))
         finally:
             if writer is not None:
                 writer.close()
@@ -146,7 +146,7 @@ def run_video(
 
 
 def _frame_row(index: int, result: FrameResult, pipeline: Pipeline, plus: PlusTally | None
-               ) -> dict[str, Any]:  # fmt: skip
+               ) -> dict[str, Any]:
     """One used frame's row: the shared columns, then the ADROC+ ones when they are on."""
     row = _row(index, result)
     if plus is not None:
@@ -164,7 +164,7 @@ def _summary_extras(pipeline: Pipeline, plus: PlusTally | None) -> dict[str, Any
             {"time_s": round(c.time_s, 4), "from_id": c.from_id, "to_id": c.to_id,
              "reason": c.reason}
             for c in targeting.changes
-        ]  # fmt: skip
+        ]
         extras["target_switches"] = targeting.switches
     if plus is not None:  # ADROC+: the filter's gated measurements, the calibration's ratio
         extras.update(plus.summary())
@@ -172,7 +172,7 @@ def _summary_extras(pipeline: Pipeline, plus: PlusTally | None) -> dict[str, Any
 
 
 def _plus_overlay(pipeline: Pipeline, result: FrameResult, plus: PlusTally | None
-                  ) -> dict[str, Any]:  # fmt: skip
+                  ) -> dict[str, Any]:
     """The overlay's ADROC+ arguments: the calibration's state, what stability waits for."""
     from adroc.viz.plus import CalibrationView, stability_text, stability_waits
 
@@ -184,7 +184,7 @@ def _plus_overlay(pipeline: Pipeline, result: FrameResult, plus: PlusTally | Non
         note = stability_text(stability_waits(result.drp,
                                               pipeline.config.state_machine.stability))
     return {"calibration": None if cal is None else CalibrationView.of(cal),
-            "stability_note": note}  # fmt: skip
+            "stability_note": note}
 
 
 def _mean_ms(total_s: float, runs: int) -> float | None:

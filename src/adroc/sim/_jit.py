@@ -40,7 +40,7 @@ KERNEL_SOURCES = (
     "vehicle/dynamics.py", "vehicle/thrusters.py", "vehicle/kernel.py", "diver/motion.py",
     "perception/state.py", "perception/detector_kernel.py", "perception/kernel.py",
     "env_kernel.py", "_layout.py",
-)  # fmt: skip
+)
 """The files of ``adroc.sim`` whose code (or offsets: ``_layout.py``) compiled kernels contain."""
 
 
@@ -95,14 +95,14 @@ def argument_types(spec: str, namespace: Mapping[str, Any] | None = None) -> tup
     if _numba is None:
         raise RuntimeError("argument_types needs numba")
     out, rest = _parse_types(spec, spec.replace("(", " ( ").replace(")", " ) ").split(),
-                             namespace or {})  # fmt: skip
+                             namespace or {})
     if rest:
         raise ValueError(f"unbalanced ')' in {spec!r}")
     return tuple(out)
 
 
 def _parse_types(spec: str, tokens: list[str], namespace: Mapping[str, Any]
-                 ) -> tuple[list[Any], list[str]]:  # fmt: skip
+                 ) -> tuple[list[Any], list[str]]:
     """The types of ``tokens`` up to an unmatched ``)`` (see :func:`argument_types`), the rest."""
     t = _numba.types
     scalars = {"f": t.float64, "i": t.int64, "b": t.boolean}
@@ -139,7 +139,7 @@ def compiled(fn: F) -> F:
 CORRUPT_CACHE_ERRORS: tuple[type[BaseException], ...] = (
     pickle.UnpicklingError, EOFError, ValueError, TypeError, AttributeError, ImportError,
     IndexError, KeyError,
-)  # fmt: skip
+)
 """What unpickling a damaged cache file raises (ValueError covers UnicodeDecodeError)."""
 
 _reported: set[str] = set()
@@ -152,7 +152,7 @@ def reset_corrupt_cache(directory: Path, exc: BaseException) -> None:
         _reported.add(str(directory))
         print(f"adroc: the compiled-kernel cache {str(directory)!r} could not be read "
               f"({type(exc).__name__}: {str(exc)[:80]}); cleared it, recompiling",
-              file=sys.stderr)  # fmt: skip
+              file=sys.stderr)
 
 
 def _guard_cache_loads(compiled: Any, directory: Path) -> None:

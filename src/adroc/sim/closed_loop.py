@@ -76,7 +76,7 @@ class SimResult:
         return classify_trial(self.transitions, end_time_s=self.end_time_s,
                               distance_at_conclude_m=self.distance_at_conclude_m,
                               ideal_distance_m=self.ideal_distance_m,
-                              max_search_entries=self.scenario.max_search_entries)  # fmt: skip
+                              max_search_entries=self.scenario.max_search_entries)
 
     @property
     def success(self) -> bool:
@@ -219,7 +219,7 @@ Timed = list[tuple[float, PerceptionFrame]]
 
 
 def _warm_up(env: DiverApproachEnv, adroc: Adroc, t: float, frames: Timed
-             ) -> tuple[float, Timed]:  # fmt: skip
+             ) -> tuple[float, Timed]:
     """Run the world with the thrusters off until the scenario's warm-up ends.
 
     The perception is up before ADROC starts: ADROC observes, but is not stepped.
@@ -292,7 +292,7 @@ class _Trace:
         self._answers.append((t, adroc.last_drp, adroc.state, cmd))
 
     def log(self, env: DiverApproachEnv, rows: NDArray[np.float64] | None, adroc: Adroc
-            ) -> None:  # fmt: skip
+            ) -> None:
         """Write one log row for each trajectory row (in time order).
 
         A camera view comes from the world now: the loop stops the world at each
@@ -315,11 +315,11 @@ class _Trace:
             new_drp = last_drp if last_drp is not self._prev_drp else None
             self._prev_drp = last_drp
             cells = TickRecord(t - self._t_start, seen.box, seen.shoulders, new_drp, state,
-                               command).cells()  # fmt: skip
+                               command).cells()
             self.run_log.append((cells[0], *env.truth_row(row), *cells[1:]))
             if t + 1e-9 >= self.next_view_s:
                 self.run_log.view.append(_view_frame(env, t, self._t_start, seen, adroc,
-                                                     command))  # fmt: skip
+                                                     command))
                 assert self._view_every_s is not None
                 self.next_view_s += self._view_every_s
         del arrivals[:i], answers[:j]
@@ -347,7 +347,7 @@ class _Seen:
         """A frame delivered in this tick (a later one in the same tick wins)."""
         if frame.boxes is not None:
             box = select_diver_box(frame.boxes, self._config, frame.image_width_px,
-                                   frame.image_height_px)  # fmt: skip
+                                   frame.image_height_px)
             self.last_box = box
             self.box = box if box is not None else self.box
         if frame.shoulders is not None:
@@ -357,7 +357,7 @@ class _Seen:
 
 
 def _view_frame(env: DiverApproachEnv, t: float, t_start: float, seen: _Seen, adroc: Adroc,
-                cmd: Command) -> ViewFrame:  # fmt: skip
+                cmd: Command) -> ViewFrame:
     d = adroc.last_drp
     drp = None
     if d is not None and t - d.timestamp_s <= adroc.config.state_machine.visible_timeout_s:

@@ -56,7 +56,7 @@ def make_other(s: Scenario, spec: DiverSpec, rng: np.random.Generator) -> Diver:
     diver = Diver((n, e, d), facing, height_m=spec.height_m,
                   shoulder_width_m=spec.shoulder_width_m, scuba=s.scuba,
                   drift=None if spec.motion == "static" else DriftParams(),
-                  script=script)  # fmt: skip
+                  script=script)
     diver.reset(rng)
     return diver
 
@@ -65,7 +65,7 @@ class CrowdEnv(DiverApproachEnv):
     """The one-diver env plus the scenario's other divers (see the module docs)."""
 
     def __init__(self, scenario: Scenario, *, camera: Camera | None = None,
-                 truth_in_info: bool = True) -> None:  # fmt: skip
+                 truth_in_info: bool = True) -> None:
         super().__init__(scenario, camera=camera, truth_in_info=truth_in_info)
         self.others: list[Diver] = []
         self.owners = C.OwnerBook()
@@ -82,7 +82,7 @@ class CrowdEnv(DiverApproachEnv):
         """The target's detections cut to their visible part."""
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None
-              ) -> tuple[Observation, dict[str, Any]]:  # fmt: skip
+              ) -> tuple[Observation, dict[str, Any]]:
         """Start a new episode: the target's as alone, then the others from their own streams."""
         obs, info = super().reset(seed=seed, options=options)
         s = self.scenario
@@ -105,7 +105,7 @@ class CrowdEnv(DiverApproachEnv):
 
     # -- the step loop ------------------------------------------------------------------
     def _run(self, action: Command, until_steps: float, t_stop_s: float, stop_on_frames: bool
-             ) -> tuple[float, list[tuple[float, PerceptionFrame]]]:  # fmt: skip
+             ) -> tuple[float, list[tuple[float, PerceptionFrame]]]:
         if not self.others:
             return super()._run(action, until_steps, t_stop_s, stop_on_frames)
         aux = self.vehicle.kernel_arrays.aux
@@ -163,7 +163,7 @@ class CrowdEnv(DiverApproachEnv):
         self._scenes[t] = self._snapshot(t, det_new, pose_new)
 
     def _snapshot(self, t: float, det_new: bool, pose_new: bool
-                  ) -> tuple[list[C.SeenDiver], list[tuple[int, Any]]]:  # fmt: skip
+                  ) -> tuple[list[C.SeenDiver], list[tuple[int, Any]]]:
         """Every diver as seen at ``t``, the target's box and the others' drawn outputs."""
         assert self.diver is not None and self.perception is not None
         pos, r = self._camera_pose()
@@ -184,13 +184,13 @@ class CrowdEnv(DiverApproachEnv):
                 frac, vis = C.visible_part(seen.box, C._nearer(scene, seen))
                 if frac >= C.MIN_VISIBLE_FRACTION and vis is not None:
                     box = C.draw_box(vis, seen.range_m, float(u[0]), z[:5], prof, water,
-                                     scale, w, h)  # fmt: skip
+                                     scale, w, h)
                     if box is not None:
                         drawn.append((seen.index, box))
             if pose_new and seen.shoulders is not None:
                 if not C.pair_hidden(seen.shoulders, C._nearer(scene, seen)):
                     pair = C.draw_pair(seen.shoulders, seen.range_m, float(u[1]), z[5:],
-                                       prof, water, scale, w, h)  # fmt: skip
+                                       prof, water, scale, w, h)
                     if pair is not None:
                         drawn.append((-seen.index, pair))
         return scene, drawn
@@ -207,12 +207,12 @@ class CrowdEnv(DiverApproachEnv):
             return replace(frame, boxes=self._boxes(t, frame.boxes, target, occluders, drawn))
         if frame.shoulders is not None:
             return replace(frame, shoulders=self._pairs(t, frame.shoulders, target, occluders,
-                                                        drawn))  # fmt: skip
+                                                        drawn))
         return frame
 
     def _boxes(self, t: float, boxes: tuple[BoundingBox, ...], target: C.SeenDiver,
                occluders: list[C.Box], drawn: list[tuple[int, Any]]
-               ) -> tuple[BoundingBox, ...]:  # fmt: skip
+               ) -> tuple[BoundingBox, ...]:
         mine = next((b for i, b in drawn if i == 0), None)
         out: list[tuple[int, BoundingBox]] = []
         for b in boxes:
@@ -240,14 +240,14 @@ class CrowdEnv(DiverApproachEnv):
 
     def _pairs(self, t: float, pairs: tuple[Shoulders, ...], target: C.SeenDiver,
                occluders: list[C.Box], drawn: list[tuple[int, Any]]
-               ) -> tuple[Shoulders, ...]:  # fmt: skip
+               ) -> tuple[Shoulders, ...]:
         out: list[tuple[int, Shoulders]] = []
         if target.shoulders is None or not C.pair_hidden(target.shoulders, occluders):
             out += [(0, p) for p in pairs]
         out += [(-i, p) for i, p in drawn if i < 0]
         assert self.perception is not None
         out.sort(key=lambda op: -math.hypot(op[1].right.x_px - op[1].left.x_px,
-                                            op[1].right.y_px - op[1].left.y_px))  # fmt: skip
+                                            op[1].right.y_px - op[1].left.y_px))
         out = out[: self.perception.profile.pose.max_people]
         for owner, p in out:
             self.owners.add_pair(t, p, owner)
@@ -255,7 +255,7 @@ class CrowdEnv(DiverApproachEnv):
 
 
 def make_env(scenario: Scenario, *, camera: Camera | None = None, truth_in_info: bool = True
-             ) -> DiverApproachEnv:  # fmt: skip
+             ) -> DiverApproachEnv:
     """The env for ``scenario``: a :class:`CrowdEnv` when it has other divers."""
     if scenario.others:
         return CrowdEnv(scenario, camera=camera, truth_in_info=truth_in_info)

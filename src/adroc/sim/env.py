@@ -230,7 +230,7 @@ class DiverApproachEnv:
         return float(self._ctl[WK.C_MD_MIN])
 
     def _run(self, action: Command, until_steps: float, t_stop_s: float, stop_on_frames: bool
-             ) -> tuple[float, list[tuple[float, PerceptionFrame]]]:  # fmt: skip
+             ) -> tuple[float, list[tuple[float, PerceptionFrame]]]:
         v, perception = self.vehicle, self.perception
         assert self.diver is not None and perception is not None
         v.set_command(action)
@@ -271,9 +271,9 @@ class DiverApproachEnv:
         assert diver is not None and perception is not None
         ctl[WK.C_DET_COVERED], ctl[WK.C_POSE_COVERED], _ = perception.coverage
         diver_arrays = DiverArrays(diver.kernel_state, diver.legs_array, diver.normals,
-                                   diver.kernel_columns)  # fmt: skip
+                                   diver.kernel_columns)
         self._kernel_args = (ctl, self.vehicle.kernel_arrays, diver_arrays,
-                             perception.kernel_arrays, self._trajectory)  # fmt: skip
+                             perception.kernel_arrays, self._trajectory)
         return self._kernel_args
 
     def approach_started(self, t_s: float) -> None:
@@ -371,7 +371,7 @@ class DiverApproachEnv:
         diver = row[WK.T_DIVER : WK.T_DIVER + N_DIVER_STATE]
         n, e, d = float(diver[D_POS]), float(diver[D_POS + 1]), float(diver[D_POS + 2])
         return (*row[WK.T_VEHICLE : WK.T_VEHICLE + 12].tolist(), n, e, d,
-                wrap_angle(float(diver[D_PSI])), *self.truth_at(row))  # fmt: skip
+                wrap_angle(float(diver[D_PSI])), *self.truth_at(row))
 
     def distance_m(self) -> float:
         """True camera-to-shoulder-midpoint distance [m] (cheaper than :meth:`truth`)."""

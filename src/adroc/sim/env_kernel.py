@@ -159,7 +159,7 @@ def run_ticks(
 
 @jitable
 def _record(trajectory: FloatArray, ctl: FloatArray, step: float, state: Buffer,
-            diver: DiverArrays) -> None:  # fmt: skip
+            diver: DiverArrays) -> None:
     """Evaluate the diver at the step's time and append the step's row to ``trajectory``."""
     ds = diver.state
     evaluate_motion_compiled(ds, diver.legs, diver.normals)

@@ -123,7 +123,7 @@ class DiverApproachGymEnv(gymnasium.Env):  # type: ignore[misc,name-defined]
         self.observation_space = spaces.Box(OBS_LOW, OBS_HIGH, dtype=np.float32)
         self.world = make_env(self.scenario, truth_in_info=False)  # others too, if any
         self.ideal_distance_m = ideal_distance_m(self.world.camera, self.scenario.shoulder_width_m,
-                                                 self.config.drp.pose_target_ratio)  # fmt: skip
+                                                 self.config.drp.pose_target_ratio)
         self._estimator = DRPEstimator(self.config.drp)
         self._t = self._t0 = 0.0
         self._k = 0
@@ -163,7 +163,7 @@ class DiverApproachGymEnv(gymnasium.Env):  # type: ignore[misc,name-defined]
         error_m = abs(info["distance_m"] - self.ideal_distance_m)
         collided = info["distance_m"] < self.collision_m
         parked = (error_m <= self.tolerance_m and abs(info["bearing_deg"]) <= self.facing_deg
-                  and abs(float(self.world.vehicle.nu[0])) <= self.parked_speed_m_s)  # fmt: skip
+                  and abs(float(self.world.vehicle.nu[0])) <= self.parked_speed_m_s)
         info["outcome"] = "collision" if collided else ("parked" if parked else None)
         reward = self._reward(error_m, parked, collided)
         self._error_m = error_m
@@ -186,7 +186,7 @@ class DiverApproachGymEnv(gymnasium.Env):  # type: ignore[misc,name-defined]
         distance_m, bearing_deg = self.world.truth()
         info = {"time_s": self._t, "elapsed_s": self._t - self._t0, "distance_m": distance_m,
                 "bearing_deg": bearing_deg, "ideal_distance_m": self.ideal_distance_m,
-                "frames": tuple(frames), "drp": drp, "outcome": None}  # fmt: skip
+                "frames": tuple(frames), "drp": drp, "outcome": None}
         return self._vector(drp), info
 
     def _vector(self, drp: DRP | None) -> Obs:
@@ -194,7 +194,7 @@ class DiverApproachGymEnv(gymnasium.Env):  # type: ignore[misc,name-defined]
             return np.array([0.0, 0.0, 0.0, 1.0, 0.0], dtype=np.float32)
         age_s = min(1.0, max(0.0, self._t - drp.observed_at_s))
         raw = [drp.error_yaw, drp.error_pitch, drp.error_forward, age_s,
-               1.0 if drp.pd_source is DRPSource.POSE else 0.0]  # fmt: skip
+               1.0 if drp.pd_source is DRPSource.POSE else 0.0]
         return np.clip(np.array(raw, dtype=np.float32), OBS_LOW, OBS_HIGH)
 
 
@@ -202,7 +202,7 @@ def register_envs() -> None:
     """Register :data:`ENV_ID` with Gymnasium (once; later calls do nothing)."""
     if ENV_ID not in gymnasium.registry:
         gymnasium.register(id=ENV_ID, entry_point="adroc.sim.gym:DiverApproachGymEnv",
-                           disable_env_checker=False)  # fmt: skip
+                           disable_env_checker=False)
 
 
 register_envs()  # importing this module is the registration (``import adroc`` does not)

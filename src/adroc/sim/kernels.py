@@ -68,7 +68,7 @@ ENTRY_POINTS: tuple[EntryPoint, ...] = (
     EntryPoint("world loop", "adroc.sim.env_kernel", "run_ticks_compiled",
                "a1 VehicleArrays(a1 a2 a2 a1 a1 a1 a2) DiverArrays(a1 a2 a2 r3) "
                "PerceptionArrays(a1 a2 a2 a2 a1 a2 a2 a2 a2 a2) a2", 1.1),
-)  # fmt: skip
+)
 """Every kernel the simulator compiles, in compile order (callees before their callers)."""
 
 _MARKER = "compiled.json"
@@ -83,7 +83,7 @@ def bundles() -> dict[str, type]:
     classes: list[type] = [
         vehicle_kernel.VehicleArrays, diver_motion.DiverArrays, perception_state.PerceptionArrays,
         perception_state.CameraPose, perception_state.DiverPose,
-    ]  # fmt: skip
+    ]
     return {c.__name__: c for c in classes}
 
 
@@ -91,7 +91,7 @@ def _stamp() -> dict[str, Any]:
     """What numba's cache index checks: each kernel source's mtime and size, and Python."""
     here = Path(__file__).parent
     files = {name: [st.st_mtime, st.st_size] for name in _jit.KERNEL_SOURCES
-             for st in [os.stat(here / name)]}  # fmt: skip
+             for st in [os.stat(here / name)]}
     return {"python": list(sys.version_info[:2]), "files": files}
 
 
@@ -162,7 +162,7 @@ class _PlainBar:
         if done:
             self.done += entry.weight
             print(f"  {100 * self.done / self.total:3.0f} % {entry.name}", file=sys.stderr,
-                  flush=True)  # fmt: skip
+                  flush=True)
 
     def close(self) -> None:
         pass
@@ -176,7 +176,7 @@ class _TqdmBar:
 
         self._bar = tqdm(total=total, desc=ANNOUNCEMENT, file=sys.stderr, dynamic_ncols=True,
                          bar_format="{desc}: {percentage:3.0f}%|{bar}| {elapsed}{postfix}",
-                         mininterval=0.0)  # fmt: skip
+                         mininterval=0.0)
         self._bar.refresh()
 
     def kernel(self, entry: EntryPoint, done: bool) -> None:

@@ -17,7 +17,7 @@ TRUTH_COLUMNS: tuple[str, ...] = (
     "u_m_s", "v_m_s", "w_m_s", "p_rad_s", "q_rad_s", "r_rad_s",
     "diver_x_m", "diver_y_m", "diver_z_m", "diver_heading_rad",
     "distance_m", "bearing_deg",
-)  # fmt: skip
+)
 """The simulator's truth at a tick: vehicle pose (NED, ZYX Euler) and body velocity, diver
 pose, true camera-to-diver distance and bearing (positive: diver to starboard of the optical
 axis)."""

@@ -37,7 +37,7 @@ _FILES = {
     kind: DataFiles(what=f"{kind} profile", kind=f"{kind} profile", package="adroc",
                     folder=f"sim/profiles/{folder}", suffixes=(".toml",), legacy_key="base")
     for kind, folder in KINDS.items()
-}  # fmt: skip
+}
 """The one builder for data files (:class:`adroc.config.files.DataFiles`), one family a kind."""
 
 
@@ -84,7 +84,7 @@ _T = TypeVar("_T")
 
 def build_flat(cls: type[_T], data: Mapping[str, Any], where: str,
                sections: Mapping[str, type[Any]], strings: tuple[str, ...] = ("name", "description")
-               ) -> _T:  # fmt: skip
+               ) -> _T:
     """Build a dataclass of numbers (and ``strings``) and ``sections`` (dataclasses of numbers).
 
     Unknown, missing or mistyped keys are named with their path (``detector.rate_hz``).

@@ -136,7 +136,7 @@ class Scenario:
         check_in_range(self.diver_speed_m_s, "scenario.diver_speed_m_s", 0.0, 2.0)
         check_non_negative(self.depth_m, "scenario.depth_m")
         check_in_range(self.time_limit_s, "scenario.time_limit_s", 0.0, MAX_TIME_LIMIT_S,
-                       low_open=True)  # fmt: skip
+                       low_open=True)
         check_in_range(self.warmup_s, "scenario.warmup_s", 0.0, MAX_WARMUP_S)
         check_in_range(self.physics_dt_s, "scenario.physics_dt_s", MIN_PHYSICS_DT_S, 0.02)
         if len(self.current_ned_m_s) != 3:
@@ -148,7 +148,7 @@ class Scenario:
         check_in_range(self.push_deg, "scenario.push_deg", -180.0, 180.0)
         check_in_range(self.push_delay_s, "scenario.push_delay_s", 0.0, MAX_TIME_LIMIT_S)
         check_in_range(self.push_duration_s, "scenario.push_duration_s", 0.0, MAX_TIME_LIMIT_S,
-                       low_open=True)  # fmt: skip
+                       low_open=True)
         if self.thruster_failure is not None and (
             isinstance(self.thruster_failure, bool) or not isinstance(self.thruster_failure, int)
             or self.thruster_failure < 0

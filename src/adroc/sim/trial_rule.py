@@ -56,7 +56,7 @@ class TrialOutcome:
 
 
 def end_of_trial(state: State, search_entries_after_approach: int,
-                 max_search_entries: int | None = MAX_SEARCH_ENTRIES) -> str | None:  # fmt: skip
+                 max_search_entries: int | None = MAX_SEARCH_ENTRIES) -> str | None:
     """Whether a running trial ends now, by the same rule :func:`classify_trial` judges with.
 
     ``"concluded"`` in CONCLUDE, ``"search_limit"`` past ``max_search_entries`` SEARCH

@@ -69,7 +69,7 @@ def water_profile_from_dict(data: Mapping[str, Any]) -> WaterProfile:
     if moved:
         raise ConfigError(f"{', '.join(moved)} no longer belong in a water profile: they are "
                           "a perception profile's (adroc/sim/profiles/perception/); name one "
-                          "with perception = \"clear\" or a path")  # fmt: skip
+                          "with perception = \"clear\" or a path")
     return build_flat(WaterProfile, data, "", {}, strings=("name", "description", "perception"))
 
 

@@ -104,7 +104,7 @@ def _draw_states(axes: Sequence[Any], spans: list[tuple[str, float, float]]) -> 
         axes[0].annotate(f"{final[0]} at {final[1]:.1f} s", (final[1], 1.0),
                          xycoords=("data", "axes fraction"), xytext=(-4, -12),
                          textcoords="offset points", ha="right", fontsize=8,
-                         color=_EDGE.get(final[0], "k"))  # fmt: skip
+                         color=_EDGE.get(final[0], "k"))
         return final[0]
     return None
 
@@ -130,7 +130,7 @@ def timeline_figure(
     src = log.text_column("drp_pd_source")
     width, height = float(width_px), float(height_px)
     fig, axes = plt.subplots(4, 1, figsize=(10.3, 8.2), sharex=True,
-                             gridspec_kw={"height_ratios": [1.3, 1, 1, 1]})  # fmt: skip
+                             gridspec_kw={"height_ratios": [1.3, 1, 1, 1]})
     spans = _state_spans(t, states)
     final = _draw_states(axes, spans)
     ax_d = axes[0]
@@ -139,9 +139,9 @@ def timeline_figure(
     if ideal_distance_m is not None:
         band = [ideal_distance_m - tolerance_m, ideal_distance_m + tolerance_m]
         ax_d.axhspan(band[0], band[1], color="#2e7d32", alpha=0.18, lw=0,
-                     label=f"success band: ideal ± {tolerance_m:g} m")  # fmt: skip
+                     label=f"success band: ideal ± {tolerance_m:g} m")
         ax_d.axhline(ideal_distance_m, color="#2e7d32", lw=1, ls="--",
-                     label=f"ideal distance {ideal_distance_m:.2f} m")  # fmt: skip
+                     label=f"ideal distance {ideal_distance_m:.2f} m")
     ax_d.set_ylabel("camera to shoulders [m]")
     ax_d.set_ylim(bottom=0)
     pose = np.array([s == "pose" for s in src])
@@ -161,7 +161,7 @@ def timeline_figure(
     shown = [s for s, t0, t1 in spans if t1 > t0]
     legend_states = [s for s in STATE_COLOURS if s in shown]
     handles = [plt.Rectangle((0, 0), 1, 1, color=STATE_COLOURS[s], alpha=0.6)
-               for s in legend_states]  # fmt: skip
+               for s in legend_states]
     fig.legend(handles, legend_states, loc="upper center", ncol=4, fontsize=8, frameon=False,
                bbox_to_anchor=(0.45, 0.955), title="state", title_fontsize=8)
     if title:
@@ -202,7 +202,7 @@ def trajectory_figure(
         switch = next((i for i, s in enumerate(states) if s == "APPROACH"), None)
         if switch is not None and switch > 0 and states[0] != "APPROACH":
             ax.plot([y[switch]], [x[switch]], "^", color="#d9822b", ms=9,
-                    label="SEARCH → APPROACH")  # fmt: skip
+                    label="SEARCH → APPROACH")
             marks["approach_at_s"] = float(log.column("time_s")[switch])
         ax.plot([y[-1]], [x[-1]], "s", color="tab:blue", ms=6, label=f"end ({states[-1]})")
         marks["end_state"] = states[-1]
@@ -269,7 +269,7 @@ def camera_animation(
     ax.set_ylim(height_px, 0)
     ax.set_axis_off()
     ax.imshow(_static_layer(plt, width_px, height_px, dpi), extent=(0, width_px, height_px, 0),
-              interpolation="nearest", zorder=0)  # fmt: skip
+              interpolation="nearest", zorder=0)
     # Only what changes is drawn per frame; the static layer (key, note) is drawn once.
     bone_lines = [ax.plot([], [], "-", color="#e8e8e8", lw=2)[0] for _ in bones]
     box = plt.Rectangle((0, 0), 0, 0, fill=False, color="yellow", visible=False)
@@ -305,7 +305,7 @@ def camera_animation(
     plt.close(fig)
     if images:
         images[0].save(str(path), save_all=True, append_images=images[1:], loop=0,
-                       duration=round(1000 / fps))  # fmt: skip
+                       duration=round(1000 / fps))
     return {"legend": [label for _, _, label in GIF_LEGEND], "latency_note": LATENCY_NOTE,
             "frames": len(frames), "size_px": [width_px, height_px], "fps": round(fps)}
 
@@ -323,10 +323,10 @@ def _static_layer(plt: Any, width_px: int, height_px: int, dpi: int) -> NDArray[
         spine.set_visible(False)
     ideal = ideal_circle(width_px, height_px)
     ax.add_patch(plt.Circle((ideal.x_px, ideal.y_px), ideal.radius_px, fill=False, ls=":",
-                            color="white", alpha=0.6))  # fmt: skip
+                            color="white", alpha=0.6))
     ax.text(8, height_px - 34, LATENCY_NOTE, color="#cfd8dc", fontsize=6.5, va="bottom")
     key = [plt.Line2D([], [], color=c, ls=ls if ls != "o" else "", marker="o" if ls == "o" else "",
-                      label=label) for c, ls, label in GIF_LEGEND]  # fmt: skip
+                      label=label) for c, ls, label in GIF_LEGEND]
     ax.legend(handles=key, loc="upper right", fontsize=7, framealpha=0.35, facecolor="#0b3d5c",
               labelcolor="white", edgecolor="none")
     fig.canvas.draw()

@@ -67,7 +67,7 @@ def draw_overlay(
     font = max(0.35, w / 1400)
     ideal = ideal_circle(w, h)
     cv2.circle(out, (round(ideal.x_px), round(ideal.y_px)), max(1, round(ideal.radius_px)),
-               _IDEAL, 1, cv2.LINE_AA)  # fmt: skip
+               _IDEAL, 1, cv2.LINE_AA)
     target_id = None
     for tr in tracks:
         if tr.is_target:
@@ -75,16 +75,16 @@ def draw_overlay(
             continue
         b = tr.box
         cv2.rectangle(out, (round(b.x_min), round(b.y_min)), (round(b.x_max), round(b.y_max)),
-                      _TRACK, 1)  # fmt: skip
+                      _TRACK, 1)
         cv2.putText(out, f"#{tr.track_id}", (round(b.x_min), max(12, round(b.y_min) - 4)),
-                    cv2.FONT_HERSHEY_SIMPLEX, font, _TRACK, 1, cv2.LINE_AA)  # fmt: skip
+                    cv2.FONT_HERSHEY_SIMPLEX, font, _TRACK, 1, cv2.LINE_AA)
     if box is not None:
         tag = "" if target_id is None else f" #{target_id}"
         cv2.rectangle(out, (round(box.x_min), round(box.y_min)), (round(box.x_max),
-                      round(box.y_max)), _BOX, thick)  # fmt: skip
+                      round(box.y_max)), _BOX, thick)
         cv2.putText(out, f"{box.label} {box.confidence:.2f}{tag}", (round(box.x_min),
                     max(12, round(box.y_min) - 4)), cv2.FONT_HERSHEY_SIMPLEX, font, _BOX, 1,
-                    cv2.LINE_AA)  # fmt: skip
+                    cv2.LINE_AA)
     if shoulders is not None:
         pts = [(round(k.x_px), round(k.y_px)) for k in (shoulders.left, shoulders.right)]
         cv2.line(out, pts[0], pts[1], _SHOULDER, thick, cv2.LINE_AA)
@@ -108,7 +108,7 @@ def draw_overlay(
     for i, text in enumerate(lines):
         org = (6, 6 + step * (i + 1))
         cv2.putText(out, text, org, cv2.FONT_HERSHEY_SIMPLEX, font, (0, 0, 0), thick + 2,
-                    cv2.LINE_AA)  # fmt: skip
+                    cv2.LINE_AA)
         cv2.putText(out, text, org, cv2.FONT_HERSHEY_SIMPLEX, font, _TEXT, 1, cv2.LINE_AA)
     return out
 
@@ -134,10 +134,10 @@ class VideoWriter:
         self.path = Path(path)
         self.size = (int(width_px), int(height_px))
         self._writer: Any = cv2.VideoWriter(str(self.path), cv2.VideoWriter_fourcc(*"mp4v"),
-                                            float(fps), self.size)  # fmt: skip
+                                            float(fps), self.size)
         if not self._writer.isOpened():
             raise InputError(f"cannot write video {str(self.path)!r} ({width_px}x{height_px} at "
-                             f"{fps:g} fps)")  # fmt: skip
+                             f"{fps:g} fps)")
         self.frames = 0
 
     def write(self, image_bgr: np.ndarray) -> None:

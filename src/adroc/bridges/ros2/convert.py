@@ -74,11 +74,11 @@ def drp_fields(drp: DRP) -> tuple[float, float, float]:
 
 
 _CHANNELS = {"rgb8": 3, "bgr8": 3, "rgba8": 4, "bgra8": 4, "mono8": 1, "mono16": 1,
-             "16UC1": 1, "8UC1": 1, "8UC3": 3}  # fmt: skip
+             "16UC1": 1, "8UC1": 1, "8UC3": 3}
 
 
 def image_to_rgb(encoding: str, height: int, width: int, step: int, data: bytes,
-                 is_bigendian: int = 0) -> Image:  # fmt: skip
+                 is_bigendian: int = 0) -> Image:
     """A ``sensor_msgs/Image`` payload as a contiguous RGB uint8 array.
 
     Raises InputError for an unknown encoding or a payload that does not match
@@ -89,13 +89,13 @@ def image_to_rgb(encoding: str, height: int, width: int, step: int, data: bytes,
     channels = _CHANNELS.get(encoding)
     if channels is None:
         raise InputError(f"image encoding {encoding!r} is not supported "
-                         f"(use one of {', '.join(sorted(_CHANNELS))})")  # fmt: skip
+                         f"(use one of {', '.join(sorted(_CHANNELS))})")
     wide = encoding in ("mono16", "16UC1")
     itemsize = 2 if wide else 1
     row = width * channels * itemsize
     if height < 1 or width < 1 or step < row or len(data) < step * height:
         raise InputError(f"image {width}x{height} {encoding}: step {step} and {len(data)} bytes "
-                         f"do not hold {row} bytes a row")  # fmt: skip
+                         f"do not hold {row} bytes a row")
     dtype = np.dtype(">u2" if is_bigendian else "<u2") if wide else np.dtype(np.uint8)
     buf = np.frombuffer(data, dtype=np.uint8, count=step * height).reshape(height, step)
     pixels = np.ascontiguousarray(buf[:, :row]).view(dtype).reshape(height, width, channels)

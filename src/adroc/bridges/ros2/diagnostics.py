@@ -22,7 +22,7 @@ def _rate(runs: int, first: float | None, last: float | None) -> str:
 
 
 def diagnostic_statuses(driver: CoreDriver, worker: PerceptionWorker, now_s: float
-                        ) -> list[Status]:  # fmt: skip
+                        ) -> list[Status]:
     """The three statuses at node time ``now_s``."""
     with driver.lock:
         mode = driver.mode(now_s)
@@ -35,11 +35,11 @@ def diagnostic_statuses(driver: CoreDriver, worker: PerceptionWorker, now_s: flo
         jumps = driver.time_jumps
     age = "-" if last_image is None else f"{now_s - last_image:.3f}"
     watchdog_values = {"frame_age_s": age, "timeout_s": f"{driver.watchdog_timeout_s:g}",
-                       "trips": str(trips)}  # fmt: skip
+                       "trips": str(trips)}
     if mode == Mode.STALE:
         watchdog: Status = (ERROR, "adroc: watchdog",
                             f"no image for over {driver.watchdog_timeout_s:g} s: commanding zero",
-                            watchdog_values)  # fmt: skip
+                            watchdog_values)
     elif mode == Mode.IDLE:
         watchdog = (OK, "adroc: watchdog", "idle: commanding zero", watchdog_values)
     else:
@@ -53,7 +53,7 @@ def diagnostic_statuses(driver: CoreDriver, worker: PerceptionWorker, now_s: flo
         "detector_rate_hz": _rate(s.detector_runs, s.first_stamp_s, s.last_stamp_s),
         "pose_rate_hz": _rate(s.pose_runs, s.first_stamp_s, s.last_stamp_s),
         "errors": ", ".join(f"{k}: {v}" for k, v in sorted(s.errors.items())) or "none",
-    }  # fmt: skip
+    }
     level = WARN if s.frames_dropped or errors else OK
     message = f"{s.frames_dropped} dropped, {errors} failed" if level else "ok"
     perception: Status = (level, "adroc: perception", message, perception_values)
@@ -63,7 +63,7 @@ def diagnostic_statuses(driver: CoreDriver, worker: PerceptionWorker, now_s: flo
         "rejections": ", ".join(f"{k}: {v}" for k, v in sorted(rejections.items())) or "none",
         "clock_rejections": str(clock_rejections), "watchdog_trips": str(trips),
         "stamp_jumps": str(jumps),
-    }  # fmt: skip
+    }
     core_level = WARN if clock_rejections or jumps else OK
     core: Status = (core_level, "adroc: core", f"state {mode}", core_values)
     return [watchdog, perception, core]

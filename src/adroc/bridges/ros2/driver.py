@@ -60,7 +60,7 @@ class CoreDriver:
     """
 
     def __init__(self, config: AdrocConfig, watchdog_timeout_s: float,
-                 core_factory: Callable[[AdrocConfig], Adroc] = Adroc) -> None:  # fmt: skip
+                 core_factory: Callable[[AdrocConfig], Adroc] = Adroc) -> None:
         self.lock = threading.RLock()
         self._factory = core_factory
         self.config = config

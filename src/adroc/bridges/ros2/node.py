@@ -79,7 +79,7 @@ the frame handed to the core, the controller ticks that ran, the node's state st
 def descriptor(spec: ParamSpec) -> Any:
     """The ``ParameterDescriptor`` of a configuration parameter."""
     d = ParameterDescriptor(name=spec.name, type=_TYPES[spec.kind], description=spec.description,
-                            read_only=spec.read_only)  # fmt: skip
+                            read_only=spec.read_only)
     if spec.choices:
         d.additional_constraints = f"one of: {', '.join(spec.choices)}"
     if spec.range is not None:
@@ -127,7 +127,7 @@ class AdrocNode(Node):
         ro = ParameterDescriptor(read_only=True)
         watchdog = ParameterDescriptor(read_only=True, description=(
             "no image through perception into the core for longer than this [s, node clock]: "
-            "zero command, state STALE, diagnostics ERROR"))  # fmt: skip
+            "zero command, state STALE, diagnostics ERROR"))
         self.watchdog_timeout_s = float(
             self.declare_parameter("watchdog_timeout_s", 0.5, watchdog).value)
         queue_size = int(self.declare_parameter("queue_size", 30, ro).value)
@@ -148,14 +148,14 @@ class AdrocNode(Node):
         self.add_on_set_parameters_callback(self._on_set_parameters)
 
         latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                             durability=DurabilityPolicy.TRANSIENT_LOCAL)  # fmt: skip
+                             durability=DurabilityPolicy.TRANSIENT_LOCAL)
         self.cmd_pub = self.create_publisher(Twist, "cmd_vel", 10)
         self.state_pub = self.create_publisher(String, "~/state", latched)
         self.drp_pub = self.create_publisher(PointStamped, "~/drp", 10)
         self.debug_pub = self.create_publisher(ImageMsg, "~/debug_image", 1)
         self.diag_pub = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
         image_qos = QoSProfile(depth=queue_size, reliability=ReliabilityPolicy.RELIABLE) \
-            if reliable else qos_profile_sensor_data  # fmt: skip
+            if reliable else qos_profile_sensor_data
         if compressed:
             self.create_subscription(CompressedImage, "image", self._on_compressed, image_qos)
         else:
@@ -176,7 +176,7 @@ class AdrocNode(Node):
     def _make_pipeline(self) -> Pipeline:
         b = self._backends
         return Pipeline(self.driver.config, b.detector, b.pose, detector_rate_hz=b.detector_rate_hz,
-                        pose_rate_hz=b.pose_rate_hz)  # fmt: skip
+                        pose_rate_hz=b.pose_rate_hz)
 
     def _srv(self, action: Callable[[], tuple[bool, str]]) -> Callable[[Any, Any], Any]:
         def handle(request: Any, response: Any) -> Any:
@@ -204,7 +204,7 @@ class AdrocNode(Node):
     def _on_image(self, msg: Any) -> None:
         try:
             rgb = convert.image_to_rgb(msg.encoding, msg.height, msg.width, msg.step,
-                                       bytes(msg.data), msg.is_bigendian)  # fmt: skip
+                                       bytes(msg.data), msg.is_bigendian)
         except AdrocError as exc:
             self._conversion_failed(exc)
             return
@@ -228,7 +228,7 @@ class AdrocNode(Node):
 
     # -- perception thread ----------------------------------------------------------------
     def _on_result(self, stamp_s: float, image: Image, result: FrameResult,
-                   arrived_s: float) -> None:  # fmt: skip
+                   arrived_s: float) -> None:
         h, w = image.shape[:2]
         frame = PerceptionFrame(stamp_s, w, h, result.boxes, result.shoulders)
         now = self._now()
@@ -247,14 +247,14 @@ class AdrocNode(Node):
             self._publish_debug(stamp_s, image, result, command, drp)
 
     def _publish_debug(self, stamp_s: float, image: Image, result: FrameResult,
-                       command: Command, drp: DRP | None) -> None:  # fmt: skip
+                       command: Command, drp: DRP | None) -> None:
         from adroc.perception.images import rgb_to_bgr
         from adroc.viz.video import draw_overlay
 
         core = self.driver.adroc
         out = draw_overlay(rgb_to_bgr(image), drp=drp, box=result.last_box,
                            shoulders=result.last_shoulders, state=core.state, command=command,
-                           timestamp_s=stamp_s)  # fmt: skip
+                           timestamp_s=stamp_s)
         msg = ImageMsg()
         msg.header.stamp.sec, msg.header.stamp.nanosec = convert.s_to_stamp(stamp_s)
         msg.header.frame_id = self.camera_frame
@@ -295,7 +295,7 @@ class AdrocNode(Node):
             self.state_pub.publish(String(data=state))
             if state == Mode.STALE:
                 self.get_logger().error(f"no image for over {self.watchdog_timeout_s:g} s: "
-                                        "commanding zero")  # fmt: skip
+                                        "commanding zero")
         return state
 
     def _publish_drp(self) -> None:
@@ -318,7 +318,7 @@ class AdrocNode(Node):
         array.header.stamp = self.get_clock().now().to_msg()
         for level, name, message, values in diagnostic_statuses(self.driver, self.worker, now):
             status = DiagnosticStatus(level=bytes([level]), name=name, message=message,
-                                      hardware_id="adroc")  # fmt: skip
+                                      hardware_id="adroc")
             status.values = [KeyValue(key=k, value=v) for k, v in values.items()]
             array.status.append(status)
         self.diag_pub.publish(array)

@@ -92,7 +92,7 @@ def _field_docs(cls: type) -> dict[str, str]:
     for prev, node in zip(body, body[1:], strict=False):
         if (isinstance(prev, ast.AnnAssign) and isinstance(prev.target, ast.Name)
                 and isinstance(node, ast.Expr) and isinstance(node.value, ast.Constant)
-                and isinstance(node.value.value, str)):  # fmt: skip
+                and isinstance(node.value.value, str)):
             docs[prev.target.id] = " ".join(node.value.value.split())
     return docs
 
@@ -119,7 +119,7 @@ def _walk(cls: type, obj: Any, prefix: str, out: list[ParamSpec]) -> None:
             continue
         if inner is not None and dataclasses.is_dataclass(inner):
             out.append(_spec(f"{name}.enabled", "bool", value is not None,
-                             f"run this section (false: {f.name} = none)"))  # fmt: skip
+                             f"run this section (false: {f.name} = none)"))
             _walk(inner, value if value is not None else inner(), f"{name}.", out)  # type: ignore[arg-type,operator]
             continue
         doc = docs.get(f.name, "")
@@ -136,7 +136,7 @@ def _walk(cls: type, obj: Any, prefix: str, out: list[ParamSpec]) -> None:
 
 
 def _spec(name: str, kind: Kind, value: Any, doc: str, choices: tuple[str, ...] = ()
-          ) -> ParamSpec:  # fmt: skip
+          ) -> ParamSpec:
     read_only = name.startswith(READ_ONLY_PREFIXES) or name.endswith(READ_ONLY_SUFFIXES)
     if kind == "double":
         value = float(value)

@@ -39,7 +39,7 @@ class NodeRecorder:
         return self.recorder.new_core(config, self._last_s)
 
     def on_frame(self, stamp_s: float, image: Image, result: FrameResult,
-                 frame: PerceptionFrame, ticks: list[Tick], state: str) -> None:  # fmt: skip
+                 frame: PerceptionFrame, ticks: list[Tick], state: str) -> None:
         """The node's per-image hook: keep the time, store an image now and then."""
         self._last_s = stamp_s
         if self.images_hz > 0 and stamp_s >= self._next_image_s:

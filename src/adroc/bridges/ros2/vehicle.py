@@ -126,7 +126,7 @@ class NodeProducer:
     """Paced by the node's publications, not by a period."""
 
     def __init__(self, feed: CommandFeed, spinner: Spinner,
-                 state: Callable[[], State | None], *, poll_s: float = 0.1) -> None:  # fmt: skip
+                 state: Callable[[], State | None], *, poll_s: float = 0.1) -> None:
         self.feed, self.spinner, self.state, self.poll_s = feed, spinner, state, poll_s
         self._seen = 0
         self._frames = 0
@@ -154,11 +154,11 @@ class NodeProducer:
     def summary(self) -> dict[str, Any]:
         """Counts of what the node handed to the link."""
         return {"node_commands": self.commands, "node_commands_superseded": self.missed,
-                "node_frames": self._frames}  # fmt: skip
+                "node_frames": self._frames}
 
 
 def fly(node: Any, spin: Callable[[], None], stop_spin: Callable[[], None],
-        changes: dict[str, Any], *, arm: bool) -> tuple[int, dict[str, Any]]:  # fmt: skip
+        changes: dict[str, Any], *, arm: bool) -> tuple[int, dict[str, Any]]:
     """Spin ``node`` and fly its commands over MAVLink until a signal, an error or the node ends.
 
     ``changes`` (the command line's ``vehicle_link.*`` flags) are laid over the node's own
@@ -171,7 +171,7 @@ def fly(node: Any, spin: Callable[[], None], stop_spin: Callable[[], None],
     driver = node.driver
     spinner = Spinner(spin)
     producer = NodeProducer(node.feed, spinner,
-                            lambda: driver.state if driver.running else None)  # fmt: skip
+                            lambda: driver.state if driver.running else None)
     runner = LinkRunner(config, producer, arm=arm)
     spinner.start()
     try:

@@ -52,7 +52,7 @@ class PerceptionWorker:
     """
 
     def __init__(self, make_pipeline: Callable[[], Pipeline], on_result: ResultHandler,
-                 queue_size: int) -> None:  # fmt: skip
+                 queue_size: int) -> None:
         self._make = make_pipeline
         self._on_result = on_result
         self._queue: collections.deque[tuple[float, Image, float]] = collections.deque()

@@ -24,7 +24,7 @@ KEYPOINT_NAMES: tuple[str, ...] = (
     "head", "neck", "left_shoulder", "right_shoulder", "left_elbow", "right_elbow",
     "left_wrist", "right_wrist", "left_hip", "right_hip", "left_knee", "right_knee",
     "left_ankle", "right_ankle", "left_fin_tip", "right_fin_tip",
-)  # fmt: skip
+)
 """Row order of :meth:`Diver.keypoints_ned` (and the first rows of the silhouette)."""
 KEYPOINT_INDEX = MappingProxyType({name: i for i, name in enumerate(KEYPOINT_NAMES)})
 LEFT_SHOULDER = KEYPOINT_INDEX["left_shoulder"]
@@ -140,7 +140,7 @@ def _body(height_m: float, shoulder_width_m: float, scuba: bool) -> _Body:
     stack = np.stack([
         np.concatenate([t.T, np.repeat(t.T[:, :1], width - t.shape[0], axis=1)], axis=1)
         for t in (templates[name] for name in POSTURES)
-    ])  # fmt: skip
+    ])
     for a in (*templates.values(), stack):
         a.setflags(write=False)
     return templates, stack, radius, names

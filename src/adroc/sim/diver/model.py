@@ -61,7 +61,7 @@ from adroc.sim.diver.motion import (
 
 __all__ = [
     "POSTURES", "Diver", "DriftParams", "Hover", "Posture", "Segment", "SwimTo", "TurnTo",
-]  # fmt: skip
+]
 
 FloatArray = NDArray[np.float64]
 
@@ -76,7 +76,7 @@ def _leg_rows(legs: Sequence[Leg]) -> FloatArray:
     return np.array(
         [(leg.t0, leg.t1, *leg.p0, *leg.p1, leg.psi0, leg.psi1,
           float(POSTURES.index(leg.posture))) for leg in legs]
-    ).reshape(len(legs), 11)  # fmt: skip
+    ).reshape(len(legs), 11)
 
 
 def _placement(ds: FloatArray) -> FloatArray:
@@ -93,7 +93,7 @@ def _placement(ds: FloatArray) -> FloatArray:
             sn * c, sn * s, 0.0, -sn * s, sn * c, 0.0, 0.0, 0.0, sn,
             n, e, d,
         ]
-    ).reshape(10, 3)  # fmt: skip
+    ).reshape(10, 3)
 
 
 class Diver:

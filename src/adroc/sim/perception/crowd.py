@@ -67,7 +67,7 @@ class SeenDiver:
 
 
 def project(camera: Camera, diver: Diver, index: int, pos: FloatArray, r: FloatArray
-            ) -> SeenDiver:  # fmt: skip
+            ) -> SeenDiver:
     """Where ``diver`` (already updated to the image's time) appears from this camera pose."""
     sil = diver.silhouette_ned()
     uv, depth = camera.project(sil, pos, r)
@@ -92,7 +92,7 @@ def project(camera: Camera, diver: Diver, index: int, pos: FloatArray, r: FloatA
 
 def _nearer(scene: list[SeenDiver], who: SeenDiver) -> list[Box]:
     return [o.box for o in scene if o.index != who.index and o.box is not None
-            and o.depth_m < who.depth_m]  # fmt: skip
+            and o.depth_m < who.depth_m]
 
 
 def _inside(u: float, v: float, boxes: list[Box]) -> bool:
@@ -106,7 +106,7 @@ def visible_part(box: Box, occluders: list[Box]) -> tuple[float, Box | None]:
     of the visible cells (None when nothing is visible).
     """
     hits = [o for o in occluders if o[0] < box[2] and o[2] > box[0] and o[1] < box[3]
-            and o[3] > box[1]]  # fmt: skip
+            and o[3] > box[1]]
     if not hits:
         return 1.0, box
     x0, y0, x1, y1 = box
@@ -125,7 +125,7 @@ def visible_part(box: Box, occluders: list[Box]) -> tuple[float, Box | None]:
     return fraction, (
         max(x0, float(us[cols[0]]) - 0.5 * du), max(y0, float(vs[rows[0]]) - 0.5 * dv),
         min(x1, float(us[cols[-1]]) + 0.5 * du), min(y1, float(vs[rows[-1]]) + 0.5 * dv),
-    )  # fmt: skip
+    )
 
 
 def pair_hidden(pair: Box, occluders: list[Box]) -> bool:
@@ -139,7 +139,7 @@ def _contrast(water: WaterProfile, range_m: float) -> float:
 
 def draw_box(box: Box, range_m: float, u: float, z: FloatArray, profile: PerceptionProfile,
              water: WaterProfile, scale: float, w: float, h: float
-             ) -> BoundingBox | None:  # fmt: skip
+             ) -> BoundingBox | None:
     """An other diver's detection of its visible ``box``, from one uniform and 5 normals.
 
     The model of :mod:`adroc.sim.perception.detector_kernel`: found with probability
@@ -164,7 +164,7 @@ def draw_box(box: Box, range_m: float, u: float, z: FloatArray, profile: Percept
 
 def draw_pair(pair: Box, range_m: float, u: float, z: FloatArray, profile: PerceptionProfile,
               water: WaterProfile, scale: float, w: float, h: float
-              ) -> Shoulders | None:  # fmt: skip
+              ) -> Shoulders | None:
     """An other diver's shoulders from one uniform and 6 normals.
 
     The pose kernel's model, without its outliers and swaps.
@@ -187,7 +187,7 @@ def draw_pair(pair: Box, range_m: float, u: float, z: FloatArray, profile: Perce
 
 
 def target_box(ps: FloatArray, det_u: FloatArray, det_n: FloatArray, w: float, h: float
-               ) -> tuple[float, float, float, float] | None:  # fmt: skip
+               ) -> tuple[float, float, float, float] | None:
     """The target's noisy box in the detector's latest record, or None if it was not found.
 
     Recomputed from the record's noise-free box and the random numbers the detector kernel
@@ -264,4 +264,4 @@ class OwnerBook:
 __all__ = [
     "FALSE_POSITIVE", "MIN_VISIBLE_FRACTION", "OwnerBook", "SeenDiver", "draw_box", "draw_pair",
     "pair_hidden", "project", "target_box", "visible_part",
-]  # fmt: skip
+]

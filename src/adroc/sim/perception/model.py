@@ -60,7 +60,7 @@ _QUEUE_ROWS = 64
 def _lag_constants(params: ModuleParams, lag: LagParams) -> tuple[float, ...]:
     spike_span = lag.spike_max_s - lag.spike_min_s
     return (params.latency_s, params.latency_jitter_s, lag.latency_min_s, lag.spike_probability,
-            lag.spike_min_s, spike_span, params.drop_probability)  # fmt: skip
+            lag.spike_min_s, spike_span, params.drop_probability)
 
 
 class SimPerception:
@@ -79,7 +79,7 @@ class SimPerception:
     """
 
     def __init__(self, camera: Camera, water: WaterProfile, profile: PerceptionProfile,
-                 rng: np.random.Generator) -> None:  # fmt: skip
+                 rng: np.random.Generator) -> None:
         self.camera = camera
         self.water = water
         self.profile = profile
@@ -97,18 +97,18 @@ class SimPerception:
             d.max_probability, d.size_50_px * k, d.size_scale_px * k, math.log(d.contrast_50),
             d.log_contrast_scale, d.corner_sigma_px * k, d.corner_sigma_fraction,
             d.confidence_low, d.confidence_high - d.confidence_low, d.confidence_sigma,
-        )  # fmt: skip
+        )
         ps[S.POSE_K : S.POSE_K + 14] = (
             p.max_probability, p.shoulder_width_50_px * k, p.shoulder_width_scale_px * k,
             math.log(p.contrast_50), p.log_contrast_scale, p.joint_sigma_px * k,
             p.joint_sigma_fraction, p.confidence_low, p.confidence_high - p.confidence_low,
             p.confidence_sigma, p.outlier_probability, p.outlier_sigma_fraction,
             p.outlier_confidence_factor, p.swap_probability,
-        )  # fmt: skip
+        )
         ps[S.FP_K : S.FP_K + 4] = (
             d.false_positive_size_min_px * k, d.false_positive_size_max_px * k,
             0.5 * d.confidence_low, d.false_positive_confidence_max,
-        )  # fmt: skip
+        )
         ps[S.P_NO_FP] = math.exp(-d.false_positives_per_frame)
         ps[S.FP_MEAN] = d.false_positives_per_frame
         f, cx, cy = camera.focal_length_px, camera.cx_px, camera.cy_px
@@ -175,7 +175,7 @@ class SimPerception:
     def prepare(self, t_s: float) -> None:
         """Give the kernel what it needs for one more capture at ``t_s`` [s]."""
         while code := S.shortage(self.kernel_arrays, self._det_stream.frames,
-                                 self._pose_stream.frames, len(self.fp_uniforms), t_s):  # fmt: skip
+                                 self._pose_stream.frames, len(self.fp_uniforms), t_s):
             self.supply(code, t_s)
 
     def supply(self, code: int, t_s: float) -> None:
@@ -190,7 +190,7 @@ class SimPerception:
             spent = max(0, int(self.state[S.FP_U]))  # blocks before the current one
             self.state[S.FP_U] -= spent
             self.fp_uniforms = np.concatenate([self.fp_uniforms[spent:],
-                                               self._fp_rng.random((4, S.BLOCK))])  # fmt: skip
+                                               self._fp_rng.random((4, S.BLOCK))])
         elif code == S.SHORT_STALLS:
             self._extend_stalls(t_s + 60.0)
         elif code == S.SHORT_DET_QUEUE:
@@ -220,7 +220,7 @@ class SimPerception:
     def kernel_arrays(self) -> S.PerceptionArrays:
         """The arrays the kernels take (replaced when they grow: ask again after :meth:`supply`)."""
         return S.PerceptionArrays(self.state, self.stall_schedule, self.det_queue,
-                                  self.pose_queue, self.outbox, *self.streams)  # fmt: skip
+                                  self.pose_queue, self.outbox, *self.streams)
 
     @property
     def coverage(self) -> tuple[int, int, int]:
@@ -240,7 +240,7 @@ class SimPerception:
                 r[S.R_CAPTURE], None if r[S.R_READY] != r[S.R_READY] else r[S.R_READY],
                 _boxes(r, S.R_DET_BOXES, n),
                 _truth(r), r[S.R_DET_P], r[S.R_DET_CONTRAST], r[S.R_DET_RANGE],
-            )  # fmt: skip
+            )
             self._det_cache = (seq, record)
         return self._det_cache[1]
 
@@ -257,7 +257,7 @@ class SimPerception:
                 _pairs(r, S.R_POSE_PAIR, int(r[S.R_POSE_COUNT])),
                 _truth(r), r[S.R_POSE_WIDTH], r[S.R_POSE_P], r[S.R_POSE_CONTRAST],
                 r[S.R_POSE_RANGE],
-            )  # fmt: skip
+            )
             self._pose_cache = (seq, record)
         return self._pose_cache[1]
 
@@ -314,7 +314,7 @@ class SimPerception:
         r = r.ravel()
         seen = S.DiverPose(n, e, d, psi, int(ds[D_POSTURE]), float(cm), float(sn),
                            0.5 * diver.shoulder_width_m, diver.bounding_radius_m,
-                           diver.kernel_columns)  # fmt: skip
+                           diver.kernel_columns)
         _capture(self.kernel_arrays, float(t_s), S.CameraPose(c0, c1, c2, r), seen)
 
     def poll(self, t_s: float) -> list[PerceptionFrame]:
@@ -378,4 +378,4 @@ def _pairs(v: list[float], at: int, n: int) -> tuple[Shoulders, ...]:
     if not n:
         return ()
     return (Shoulders(Keypoint(v[at], v[at + 1], v[at + 2]),
-                      Keypoint(v[at + 3], v[at + 4], v[at + 5])),)  # fmt: skip
+                      Keypoint(v[at + 3], v[at + 4], v[at + 5])),)

@@ -161,7 +161,7 @@ SCRATCH = _PS.field("SCRATCH", _SCRATCH.size)
 N_STATE = _PS.size
 
 LAYOUTS = (_BOX, _PAIR, _MODULE, _LAG, _STREAM, _Q_ROW, _OUT, _RECORD, _DET_RECORD,
-           _POSE_RECORD, _SCRATCH, _PS)  # fmt: skip
+           _POSE_RECORD, _SCRATCH, _PS)
 """Every layout declared here (each checked against this module's names at import)."""
 for _layout in LAYOUTS:
     _layout.check(globals())
@@ -285,7 +285,7 @@ def ready_time(
 def _move_to_outbox(
     ps: FloatArray, q: FloatArray, head_at: int, module: int, width: int, outbox: FloatArray,
     t: float,
-) -> None:  # fmt: skip
+) -> None:
     """Move the head frame of queue ``q`` (``width`` numbers per item) to the outbox at ``t``."""
     head = int(ps[head_at])
     row = q[head]
@@ -334,7 +334,7 @@ def mark_arrivals(pa: PerceptionArrays, t: float) -> None:
 def enqueue(
     ps: FloatArray, q: FloatArray, head_at: int, ready: float, t: float, n: int, width: int,
     values: FloatArray, at: int,
-) -> None:  # fmt: skip
+) -> None:
     """Queue a frame captured at ``t`` that is ready at ``ready``; updates the next arrival.
 
     The frame holds ``n`` items of ``width`` numbers, copied from ``values[at:]``.
@@ -351,7 +351,7 @@ def enqueue(
 
 @jitable
 def shortage(pa: PerceptionArrays, det_covered: int, pose_covered: int, n_fp_blocks: int,
-             t: float) -> int:  # fmt: skip
+             t: float) -> int:
     """What the arrays lack for one more capture at ``t`` (a SHORT_* code), 0 if nothing.
 
     ``det_covered`` and ``pose_covered`` are the frames the random blocks drawn so far

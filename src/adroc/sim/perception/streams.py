@@ -58,11 +58,11 @@ class PairStream:
         have_n = self._dropped[1] + len(self.normals)
         need_u, need_n = -(-frames // f_u), -(-frames // f_n)
         order = sorted([(b * f_u, 0) for b in range(have_u, need_u)]
-                       + [(b * f_n, 1) for b in range(have_n, need_n)])  # fmt: skip
+                       + [(b * f_n, 1) for b in range(have_n, need_n)])
         new: tuple[list[FloatArray], list[FloatArray]] = ([], [])
         for _, kind in order:
             new[kind].append(self._rng.random(S.BLOCK) if kind == 0
-                             else self._rng.standard_normal(S.BLOCK))  # fmt: skip
+                             else self._rng.standard_normal(S.BLOCK))
         if new[0]:
             self.uniforms = np.concatenate([self.uniforms, np.array(new[0])])
         if new[1]:

@@ -95,7 +95,7 @@ class ActuationParams:
             raise ConfigError(f"actuation.model must be 'ideal' or 'ardusub', got {self.model!r}")
         if self.mode not in ("stabilize", "manual"):
             raise ConfigError(f"actuation.mode must be 'stabilize' or 'manual', got "
-                              f"{self.mode!r}")  # fmt: skip
+                              f"{self.mode!r}")
         check_positive(self.max_forward_n, "actuation.max_forward_n")
         check_positive(self.max_reverse_n, "actuation.max_reverse_n")
         check_in_range(self.esc_deadband_us, "actuation.esc_deadband_us", 0.0, 200.0)
@@ -106,7 +106,7 @@ class ActuationParams:
         for key in ("rate_yaw_ki", "rate_yaw_imax", "latency_s", "link_rate_hz", "link_phase_s"):
             check_non_negative(getattr(self, key), f"actuation.{key}")
         check_in_range(self.max_heading_error_deg, "actuation.max_heading_error_deg", 0.0, 180.0,
-                       low_open=True)  # fmt: skip
+                       low_open=True)
 
 
 def actuation_params(table: Mapping[str, Any] | None) -> ActuationParams:
@@ -116,7 +116,7 @@ def actuation_params(table: Mapping[str, Any] | None) -> ActuationParams:
     for key, value in data.items():
         if key not in known:
             raise ConfigError(f"unknown key actuation.{key} (value {value!r}); "
-                              f"known: {', '.join(sorted(known))}")  # fmt: skip
+                              f"known: {', '.join(sorted(known))}")
     for key, value in data.items():
         if key not in ("model", "mode", "thruster") and (
             isinstance(value, bool) or not isinstance(value, int | float)
@@ -163,7 +163,7 @@ class ArduSubChain:
     """
 
     def __init__(self, mixing: list[tuple[float, float, float]], params: ActuationParams,
-                 dt_s: float) -> None:  # fmt: skip
+                 dt_s: float) -> None:
         self.mixing = [tuple(float(v) for v in row) for row in mixing]
         self.params = params
         self.dt_s = check_positive(dt_s, "dt_s")
@@ -183,7 +183,7 @@ class ArduSubChain:
             self.heading_target_rad = None
             return max(-1.0, min(1.0, offset / PWM_RANGE_US * p.acro_yaw_p / ACRO_YAW_P_DEFAULT))
         target_rate = math.radians(dead_zoned(offset, p.yaw_dead_zone_us) * STICK_ANGLE_DEG
-                                   * p.acro_yaw_p)  # fmt: skip
+                                   * p.acro_yaw_p)
         if self.heading_target_rad is None:
             self.heading_target_rad = yaw_rad
         limit = math.radians(p.max_heading_error_deg)
@@ -195,11 +195,11 @@ class ArduSubChain:
         rate_error = rate_demand - r_rad_s
         self.integral = max(-p.rate_yaw_imax, min(p.rate_yaw_imax,
                                                   self.integral + p.rate_yaw_ki * rate_error
-                                                  * self.dt_s))  # fmt: skip
+                                                  * self.dt_s))
         return max(-1.0, min(1.0, p.rate_yaw_kp * rate_error + self.integral))
 
     def thrust_n(self, forward: float, yaw: float, throttle: float, mode: ArduSubMode,
-                 yaw_rad: float, r_rad_s: float) -> list[float]:  # fmt: skip
+                 yaw_rad: float, r_rad_s: float) -> list[float]:
         """Thrust setpoint of each thruster [N] for the pilot axes (each in [-1, 1])."""
         self.yaw_out = y = self.yaw_output(yaw, mode, yaw_rad, r_rad_s)
         f = rc_us(forward) / PWM_RANGE_US
@@ -224,7 +224,7 @@ class ActuatedVehicle:
         self.vehicle = vehicle
         self.params = params
         self.chain = ArduSubChain([t.mixing for t in vehicle.profile.thrusters], params,
-                                  vehicle.dt_s)  # fmt: skip
+                                  vehicle.dt_s)
         self._queue: deque[tuple[float, Any]] = deque()
         self._current: Any = None
         self._sent: Any = None
@@ -251,7 +251,7 @@ class ActuatedVehicle:
             thrust = [0.0] * len(v.profile.thrusters)
         else:
             thrust = self.chain.thrust_n(cmd.surge, cmd.yaw, cmd.pitch, self.params.mode,
-                                         float(state[5]), float(state[11]))  # fmt: skip
+                                         float(state[5]), float(state[11]))
         v.set_thrust_setpoints_n(thrust)
 
 

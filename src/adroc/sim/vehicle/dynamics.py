@@ -150,7 +150,7 @@ def rotation_rows(roll_rad: float, pitch_rad: float, yaw_rad: float) -> tuple[fl
         cp * ct, cp * st * sf - sp * cf, cp * st * cf + sp * sf,
         sp * ct, sp * st * sf + cp * cf, sp * st * cf - cp * sf,
         -st, ct * sf, ct * cf,
-    )  # fmt: skip
+    )
 
 
 def rotation_body_to_ned(roll_rad: float, pitch_rad: float, yaw_rad: float) -> FloatArray:

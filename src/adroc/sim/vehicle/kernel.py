@@ -72,7 +72,7 @@ def push_torque(aux: Buffer, dt: float) -> float:
 
 @jitable
 def vehicle_step(va: VehicleArrays, cur_n: float, cur_e: float, cur_d: float, dt: float
-                 ) -> None:  # fmt: skip
+                 ) -> None:
     """Advance one ``dt`` [s] in the current (NED [m/s]): the push's torque, then the dynamics.
 
     The dynamics are :func:`.dynamics.step_kernel` on the arrays of ``va``.
@@ -81,7 +81,7 @@ def vehicle_step(va: VehicleArrays, cur_n: float, cur_e: float, cur_d: float, dt
     if aux[A_PUSH] != 0.0:
         va.ext[5] = push_torque(aux, dt)
     if step_kernel(va.state, va.thr, va.alloc, va.ext, cur_n, cur_e, cur_d, dt, va.params,
-                   va.work):  # fmt: skip
+                   va.work):
         aux[A_PITCH_LIMITED] = 1.0
     aux[A_STEPS] += 1.0
 

@@ -58,10 +58,10 @@ class Vehicle:
         self._aux = aux
         self._mix_rows = np.array([t.mixing for t in profile.thrusters], dtype=float)
         self._limits = np.array([[t.max_forward_n, t.max_reverse_n, 0.0]
-                                 for t in profile.thrusters])  # fmt: skip
+                                 for t in profile.thrusters])
         self._clip = profile.mixer_saturation == "clip"
         self._arrays = VK.VehicleArrays(self._state, self._thr, self._alloc, self._ext, self._aux,
-                                        self._params, self._work)  # fmt: skip
+                                        self._params, self._work)
         self.reset([0.0] * 6)
 
     def reset(self, eta: Vector, nu: Vector | None = None) -> None:
@@ -100,7 +100,7 @@ class Vehicle:
     def _apply_command(self) -> None:
         c = self._command
         set_thrust_compiled(self._thr, self._mix_rows, self._limits, c.surge, c.yaw, c.pitch,
-                         self._clip)  # fmt: skip
+                         self._clip)
 
     def set_thrust_setpoints_n(self, thrust_n: Sequence[float]) -> None:
         """Set each thruster's thrust setpoint [N] directly, bypassing the mixer.

@@ -36,11 +36,11 @@ _PROFILE_KEYS = {
     "name", "mass_kg", "inertia_kg_m2", "cg_m", "cb_m", "weight_n", "buoyancy_n", "added_mass",
     "linear_damping", "quadratic_damping", "camera_position_m", "camera_rpy_deg",
     "mixer_saturation", "thrusters", "actuation",
-}  # fmt: skip
+}
 _THRUSTER_KEYS = {
     "name", "position_m", "direction", "max_forward_n", "max_reverse_n", "time_constant_s",
     "mixing", "failed",
-}  # fmt: skip
+}
 
 
 @dataclass(frozen=True)
@@ -125,7 +125,7 @@ class VehicleProfile:
             linear_damping=self.linear_damping, quadratic_damping=self.quadratic_damping,
             weight_n=self.weight_n, buoyancy_n=self.buoyancy_n,
             cg_m=self.cg_m, cb_m=self.cb_m,
-        )  # fmt: skip
+        )
 
 
 def vehicle_profile_from_dict(data: Mapping[str, Any]) -> VehicleProfile:

@@ -171,7 +171,7 @@ class Mixer:
 def mix(
     rows: Sequence[Sequence[float]] | FloatArray, surge: float, yaw: float, pitch: float,
     clip: bool, out: Buffer,
-) -> None:  # fmt: skip
+) -> None:
     """``out``: each thruster's normalised setpoint for a command, saturated (see :class:`Mixer`).
 
     ``rows`` holds each thruster's mixing (surge, yaw, pitch) weights.
@@ -190,7 +190,7 @@ def mix(
 
 @jitable
 def set_thrust(thr: Rows, rows: Rows, limits: Rows, surge: float, yaw: float, pitch: float,
-               clip: bool) -> None:  # fmt: skip
+               clip: bool) -> None:
     """``thr[1]``: each thruster's thrust setpoint [N] for a command (0 for a failed one).
 
     ``limits`` rows are (forward thrust [N], reverse thrust [N], 1.0 if failed).
