@@ -13,7 +13,7 @@ from adroc.bench.report import Row, at_least, at_most, format_table, rounded
 from adroc.cli import main
 
 CORE_JSON_KEYS = {"benchmark", "tick_us", "ticks", "repeats", "statistic", "target_tick_us",
-                  "machine"}
+                  "machine", "tick_us_adroc_plus"}
 SIM_JSON_KEYS = {"benchmark", "realtime_factor", "realtime_factor_median", "realtime_factor_cpu",
                  "simulated_s", "wall_s", "realtime_factor_with_log", "repeats", "numba",
                  "statistic", "target_realtime_factor", "machine",

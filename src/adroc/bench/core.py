@@ -23,6 +23,27 @@ def _frames(n: int, rate_hz: float) -> list[PerceptionFrame]:
     return frames
 
 
+HELD_IN_APPROACH = {
+    "state_machine.stability.tolerance_pd": 1e-9,
+    "state_machine.stability.tolerance_x": 1e-9,
+}
+"""Stability tolerances no DRP meets, so the state machine stays in APPROACH."""
+
+
+def _fastest_s(preset: str, frames: list[PerceptionFrame], repeats: int) -> float:
+    """Wall time of the fastest of ``repeats`` runs of the frames through a fresh runner."""
+    cfg = load_preset(preset).replace(**HELD_IN_APPROACH)
+    best = float("inf")
+    for _ in range(repeats):
+        adroc = Adroc(cfg)
+        start = time.perf_counter()
+        for f in frames:
+            adroc.observe(f)
+            adroc.step(f.timestamp_s)
+        best = min(best, time.perf_counter() - start)
+    return best
+
+
 def run(args: argparse.Namespace) -> dict[str, Any]:
     """Mean wall time of one tick at the highest component rate, in microseconds.
 
@@ -30,28 +51,16 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
     ``step`` at 20 Hz, so every step runs a DRP estimate and, on alternate
     steps, the state machine and the controller; the state machine is held in
     APPROACH (stability tolerance made unreachable) so every part does its work.
+    Timed for ``paper`` and for ``adroc-plus`` (the Kalman filter, the online
+    calibration and the ADROC+ controller and search on).
     """
-    cfg = load_preset("paper").replace(
-        **{
-            "state_machine.stability.tolerance_pd": 1e-9,
-            "state_machine.stability.tolerance_x": 1e-9,
-        }
-    )
     n = 2_000 if getattr(args, "quick", False) else 20_000
     frames = _frames(n, 20.0)
-    best = float("inf")
     repeats = 2 if getattr(args, "quick", False) else 5
-    for _ in range(repeats):
-        adroc = Adroc(cfg)
-        start = time.perf_counter()
-        for f in frames:
-            adroc.observe(f)
-            adroc.step(f.timestamp_s)
-        elapsed = time.perf_counter() - start
-        best = min(best, elapsed)
     return {
         "benchmark": "core",
-        "tick_us": best / n * 1e6,
+        "tick_us": _fastest_s("paper", frames, repeats) / n * 1e6,
+        "tick_us_adroc_plus": _fastest_s("adroc-plus", frames, repeats) / n * 1e6,
         "ticks": n,
         "repeats": repeats,
         "statistic": "mean over ticks of the fastest repeat",
@@ -63,6 +72,8 @@ def rows(result: dict[str, Any]) -> list[Row]:
     """The human view of :func:`run`'s result."""
     return [
         at_most("one tick (DRP + state machine + controller)", result["tick_us"],
+                result["target_tick_us"], "µs"),
+        at_most("same, preset adroc-plus", result["tick_us_adroc_plus"],
                 result["target_tick_us"], "µs"),
         Row("ticks timed in each repeat", result["ticks"]),
         Row("repeats (the fastest counts)", result["repeats"]),
