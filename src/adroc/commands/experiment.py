@@ -35,7 +35,7 @@ def register(sub: Any) -> None:
     p.add_argument("name", choices=list(EXPERIMENTS), help="which experiment: " + "; ".join(
         f"{e.name}: {e.help}" for e in EXPERIMENTS.values()))
     p.add_argument("--preset", default=DEFAULT_PRESET,
-                   help="ADROC preset (paper, released-code, ...)")
+                   help="ADROC preset (paper, released-code, adroc-plus, ...)")
     p.add_argument("--config", type=Path, default=None, help="ADROC configuration file")
     p.add_argument("--out", type=out_path, required=True, help="output folder")
     p.add_argument("--seed", type=int_in_range(0, 2**63 - 1), default=0,
