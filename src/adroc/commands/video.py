@@ -63,7 +63,8 @@ def register(sub: Any) -> None:
                    help="run detector and pose concurrently when both are due (two cores)")
     p.add_argument("--replay", action="store_true",
                    help="also run the state machine and controller; show their commands")
-    p.add_argument("--preset", default=None, help="ADROC preset (paper, released-code, adroc-plus, ...)")
+    p.add_argument("--preset", default=None,
+                   help="ADROC preset (paper, released-code, adroc-plus, ...)")
     p.add_argument("--config", default=None,
                    help="configuration file (TOML/YAML); its [perception.detector] and "
                    "[perception.pose] tables choose the backends, flags override single keys")
