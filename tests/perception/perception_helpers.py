@@ -133,3 +133,34 @@ def grace_hopper() -> np.ndarray:
         data = np.frombuffer(fh.read(), np.uint8)
     bgr = cv2.imdecode(data, cv2.IMREAD_COLOR)
     return np.ascontiguousarray(cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB))
+
+
+class FixedBoxes:
+    """A detector that returns the same boxes for every image."""
+
+    name = "fake"
+
+    def __init__(self, boxes):
+        self.boxes = tuple(boxes)
+
+    def setup(self) -> None: ...
+    def shutdown(self) -> None: ...
+
+    def detect(self, image):
+        return self.boxes
+
+
+class HintRecordingPose:
+    """A pose estimator that finds no one and records the crop hint (box) it was given."""
+
+    name = "fake"
+
+    def __init__(self) -> None:
+        self.hints = []
+
+    def setup(self) -> None: ...
+    def shutdown(self) -> None: ...
+
+    def estimate(self, image, box=None):
+        self.hints.append(box)
+        return ()

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from perception_helpers import FixedBoxes, HintRecordingPose
 
 from adroc.config import load_preset
 from adroc.replay.pipeline import Pipeline
@@ -16,33 +17,6 @@ USED = BoundingBox(500.0, 100.0, 700.0, 300.0, 0.6, "diver")  # partly outside: 
 INVERTED = BoundingBox(300.0, 50.0, 100.0, 400.0, 0.99, "diver")  # invalid: counted once
 
 
-class Boxes:
-    name = "fake"
-
-    def __init__(self, boxes):
-        self.boxes = boxes
-
-    def setup(self) -> None: ...
-    def shutdown(self) -> None: ...
-
-    def detect(self, image):
-        return self.boxes
-
-
-class Pose:
-    name = "fake"
-
-    def __init__(self) -> None:
-        self.hints = []
-
-    def setup(self) -> None: ...
-    def shutdown(self) -> None: ...
-
-    def estimate(self, image, box=None):
-        self.hints.append(box)
-        return ()
-
-
 def _config():
     return load_preset("paper").replace(
         **{"drp.label_match": "exact", "drp.min_box_confidence": 0.5}
@@ -51,8 +25,8 @@ def _config():
 
 @pytest.mark.parametrize("replay", [False, True])
 def test_last_box_is_the_estimators_box_under_exact_labels_and_a_confidence_floor(replay):
-    pose = Pose()
-    pipe = Pipeline(_config(), Boxes((LOW, OTHER, INVERTED, USED)), pose, replay=replay,
+    pose = HintRecordingPose()
+    pipe = Pipeline(_config(), FixedBoxes((LOW, OTHER, INVERTED, USED)), pose, replay=replay,
                     detector_rate_hz=30.0, pose_rate_hz=30.0)
     image = np.zeros((H, W, 3), np.uint8)
     results = [pipe.process(k / 30.0, image) for k in range(4)]
@@ -72,7 +46,7 @@ def test_last_box_is_the_estimators_box_under_exact_labels_and_a_confidence_floo
 
 
 def test_no_last_box_when_the_estimator_rejects_every_box():
-    pipe = Pipeline(_config(), Boxes((LOW, OTHER)), None)
+    pipe = Pipeline(_config(), FixedBoxes((LOW, OTHER)), None)
     r = pipe.process(0.0, np.zeros((H, W, 3), np.uint8))
     assert r.boxes == (LOW, OTHER)
     assert r.last_box is None and r.drp is None

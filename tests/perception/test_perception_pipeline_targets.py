@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from perception_helpers import FixedBoxes, HintRecordingPose
 
 from adroc.config import load_preset
 from adroc.replay.pipeline import Pipeline
@@ -12,37 +13,14 @@ from adroc.types import BoundingBox
 W, H = 640, 480
 NEAR = BoundingBox(100.0, 100.0, 260.0, 420.0, 0.6, "diver")  # wider: the closer diver
 FAR = BoundingBox(400.0, 150.0, 480.0, 310.0, 0.95, "diver")  # what "single" would take
-
-
-class Boxes:
-    name = "fake"
-
-    def setup(self) -> None: ...
-    def shutdown(self) -> None: ...
-
-    def detect(self, image):
-        return (FAR, NEAR)
-
-
-class Pose:
-    name = "fake"
-
-    def __init__(self) -> None:
-        self.hints = []
-
-    def setup(self) -> None: ...
-    def shutdown(self) -> None: ...
-
-    def estimate(self, image, box=None):
-        self.hints.append(box)
-        return ()
+BOTH = (FAR, NEAR)
 
 
 @pytest.mark.parametrize("replay", [False, True])
 def test_the_closest_policy_draws_and_crops_on_the_near_diver_and_lists_both_tracks(replay):
     config = load_preset("paper").replace(**{"targeting.policy": "closest"})
-    pose = Pose()
-    pipe = Pipeline(config, Boxes(), pose, replay=replay, detector_rate_hz=30.0,
+    pose = HintRecordingPose()
+    pipe = Pipeline(config, FixedBoxes(BOTH), pose, replay=replay, detector_rate_hz=30.0,
                     pose_rate_hz=30.0)
     image = np.zeros((H, W, 3), np.uint8)
     results = [pipe.process(k / 30.0, image) for k in range(8)]
@@ -54,7 +32,8 @@ def test_the_closest_policy_draws_and_crops_on_the_near_diver_and_lists_both_tra
     assert last.drp is not None and last.drp.track_id == 2
     assert pose.hints[-1] == last.last_box  # the pose is cropped on the target, not on FAR
     # "single" (the default) takes the most confident box instead, untracked.
-    single = Pipeline(load_preset("paper"), Boxes(), None, replay=replay, detector_rate_hz=30.0)
+    single = Pipeline(load_preset("paper"), FixedBoxes(BOTH), None, replay=replay,
+                      detector_rate_hz=30.0)
     r = [single.process(k / 30.0, image) for k in range(3)][-1]
     assert r.last_box == FAR and r.tracks == ()
 
@@ -85,7 +64,7 @@ def test_a_video_run_reports_the_target_and_its_changes(tmp_path):
     frames = [RawFrame(k, k / 30.0, image) for k in range(8)]
     source = FrameSource("constructed", 30.0, iter(frames))
     config = load_preset("paper").replace(**{"targeting.policy": "largest"})
-    pipe = Pipeline(config, Boxes(), None, replay=True, detector_rate_hz=30.0)
+    pipe = Pipeline(config, FixedBoxes(BOTH), None, replay=True, detector_rate_hz=30.0)
     summary = run_video(source, pipe, tmp_path)
     assert summary["target_changes"] == [
         {"time_s": round(2 / 30.0, 4), "from_id": None, "to_id": 2, "reason": "acquired"}
@@ -93,5 +72,6 @@ def test_a_video_run_reports_the_target_and_its_changes(tmp_path):
     assert summary["target_switches"] == 0
     assert (tmp_path / "annotated.mp4").stat().st_size > 0
     one = FrameSource("constructed", 30.0, iter(frames[:1]))
-    plain = run_video(one, Pipeline(load_preset("paper"), Boxes(), None), tmp_path / "plain")
+    plain = run_video(one, Pipeline(load_preset("paper"), FixedBoxes(BOTH), None),
+                      tmp_path / "plain")
     assert "target_changes" not in plain
