@@ -118,8 +118,8 @@ def test_the_camera_view_has_a_colour_key_a_latency_note_and_the_cameras_size(tm
 
 
 def test_a_cell_at_100_percent_draws_without_error(tmp_path):
-    # At 100 % the Wilson upper bound is 1 - 1e-16; matplotlib refused the tiny negative bar
-    # (found running the adroc-plus preset: a traceback instead of success.png).
+    # At 100 % the Wilson upper bound was once 1 - 1e-16, and matplotlib refused the tiny
+    # negative bar (found running the adroc-plus preset: a traceback instead of success.png).
     rows = [dict(r, success="1", failure="") for r in _rows("pool-paper")]
     summary = summarize(rows)
     assert summary["overall"]["success_rate"] == 1.0

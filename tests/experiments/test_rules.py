@@ -76,3 +76,12 @@ def test_wilson_interval_matches_the_textbook_values():
     assert wilson_interval(0, 10)[0] == 0.0
     assert wilson_interval(10, 10)[1] == pytest.approx(1.0)
     assert wilson_interval(0, 0) == (0.0, 1.0)
+
+
+def test_every_rate_lies_inside_its_own_wilson_interval_to_the_last_bit():
+    # At 100 % the rounded bound was 1 - 1e-16, below the rate (a traceback in the figures).
+    for n in range(1, 400):
+        assert wilson_interval(n, n)[1] == 1.0 and wilson_interval(0, n)[0] == 0.0
+        for s in range(n + 1):
+            lo, hi = wilson_interval(s, n)
+            assert lo <= s / n <= hi

@@ -57,10 +57,8 @@ def success_figure(summary: dict[str, Any], path: Path, *, label: str = "simulat
             p_lo, p_hi, p_n = paper_interval(section, key)
             ax.bar(x - 0.2, p_rate, 0.4, color=PAPER_COLOUR,
                    yerr=[[p_rate - p_lo], [p_hi - p_rate]], capsize=3)
-            # Clamped: at 100 % the Wilson bound is 1 - 1e-16, and matplotlib refuses any
-            # negative error bar.
-            ax.bar(x + 0.2, rate, 0.4, color=SIM_COLOUR,
-                   yerr=[[max(0.0, rate - lo)], [max(0.0, hi - rate)]], capsize=3)
+            ax.bar(x + 0.2, rate, 0.4, color=SIM_COLOUR, yerr=[[rate - lo], [hi - rate]],
+                   capsize=3)
             bars.append({"key": key, "paper": [p_rate, p_lo, p_hi, p_n],
                          "ours": [rate, lo, hi, n]})
         drawn["groups"][section] = bars

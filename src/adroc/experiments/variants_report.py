@@ -66,9 +66,7 @@ def parts_figure(summary: dict[str, Any], path: Path, *, title: str) -> dict[str
     fig, ax = plt.subplots(figsize=(max(6.0, 1.2 * len(names) + 2.0), 4.2))
     xs = range(len(bars))
     rates = [b["rate"] for b in bars]
-    # Clamped at 0: at 100 % the Wilson bound is 1 - 1e-16, and matplotlib refuses negatives.
-    err = [[max(0.0, b["rate"] - b["ci95"][0]) for b in bars],
-           [max(0.0, b["ci95"][1] - b["rate"]) for b in bars]]
+    err = [[b["rate"] - b["ci95"][0] for b in bars], [b["ci95"][1] - b["rate"] for b in bars]]
     ax.bar(xs, rates, 0.6, color="tab:blue", yerr=err, capsize=4)
     for x, b in zip(xs, bars, strict=True):
         ax.text(x, 0.02, f"{100 * b['rate']:.0f} %", ha="center", color="white", fontsize=9)
