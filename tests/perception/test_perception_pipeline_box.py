@@ -50,3 +50,14 @@ def test_no_last_box_when_the_estimator_rejects_every_box():
     r = pipe.process(0.0, np.zeros((H, W, 3), np.uint8))
     assert r.boxes == (LOW, OTHER)
     assert r.last_box is None and r.drp is None
+
+
+@pytest.mark.parametrize("inclusive", [True, False])
+def test_what_is_drawn_ages_by_the_estimators_own_rule(inclusive):
+    # An observation exactly observation_timeout_s old: used (and drawn) only when inclusive
+    # (released-code: not); the overlay followed the inclusive rule whatever the preset said.
+    config = load_preset("paper").replace(**{"drp.timeout_inclusive": inclusive})
+    pipe = Pipeline(config, FixedBoxes(()), None)
+    timeout_s = config.drp.observation_timeout_s
+    assert pipe._fresh((0.0, USED), timeout_s) is inclusive
+    assert pipe._fresh((0.0, USED), timeout_s / 2)

@@ -122,7 +122,9 @@ class Pipeline:
 
     def _fresh(self, item: tuple[float, object] | None, t: float) -> bool:
         """The estimator's age rule, so what is drawn is what the estimator may use."""
-        return item is not None and is_fresh(item[0], t, self.config.drp.observation_timeout_s)
+        drp = self.config.drp
+        return item is not None and is_fresh(item[0], t, drp.observation_timeout_s,
+                                             drp.timeout_inclusive)
 
     def _took_detector(
         self, boxes: tuple[BoundingBox, ...], elapsed: float, t: float, w: int, h: int
@@ -171,8 +173,7 @@ class Pipeline:
         state = self.adroc.state if self.replay else None
         command = step_command if self.replay else None
         drp = self.adroc.last_drp  # Adroc's own DRP, made on its schedule, while in use
-        if drp is not None and not is_fresh(drp.observed_at_s, t,
-                                            self.config.drp.observation_timeout_s):
+        if drp is not None and not self._fresh((drp.observed_at_s, drp), t):
             drp = None
         tracks: tuple[TrackView, ...] = ()
         if self.estimator.targeting is not None:  # the target's own box, drawn and cropped on
