@@ -16,6 +16,7 @@ from adroc._validate import check_fields, check_in_range, check_int_in_range
 from adroc.errors import ConfigError
 
 TargetPolicy = Literal["single", "closest", "largest", "most_confident", "first_seen", "id"]
+GateAge = Literal["match", "box"]
 
 
 @dataclass(frozen=True)
@@ -42,7 +43,15 @@ class TargetingConfig:
     """A box may match a track only if its centre is within this many box sizes (square root
     of the mean area) of the track's predicted centre."""
     gate_growth_per_s: float = 1.0
-    """The distance gate widens by this many box sizes per second the track goes unmatched."""
+    """The distance gate widens by this many box sizes per second the track goes unmatched
+    (from when, ``gate_age_from`` says)."""
+    gate_age_from: GateAge = "match"
+    """What the gates' age counts from. 'match': the track's last match, by a box or by
+    shoulders (a pair of shoulders resets it though it does not move the track's box).
+    'box': the box the track's prediction runs from, and the shoulders' gate (the predicted
+    box) widens with it too, by ``gate_growth_per_s`` box sizes a second, so a track whose
+    detector frames were held up, kept alive by its shoulders meanwhile, still matches its
+    diver's next box and shoulders after the diver has moved in the image."""
     gate_scale: float = 2.0
     """A box may match a track only if its size (square root of its area) is within this
     factor of the track's."""

@@ -6,7 +6,9 @@ the cost of a box for a track is ``(1 - IoU) + centre distance + |ln size ratio|
 the track's constant-velocity prediction, the distance in box sizes (the square root of
 the mean of the two areas), the size the square root of the area.  Pairs outside the
 gates (distance beyond ``gate_distance`` plus ``gate_growth_per_s`` per second unmatched,
-size ratio beyond ``gate_scale``) never match.  Unmatched boxes of at least
+size ratio beyond ``gate_scale``) never match.  With ``gate_age_from = "box"`` "unmatched"
+counts from the track's last box, not from its last shoulders (which keep it alive but do
+not move its box), and the shoulders' gate widens the same way.  Unmatched boxes of at least
 ``birth_confidence`` start tentative tracks; a tentative track is confirmed (and given
 its id, 1, 2, ... never reused) after ``min_hits`` such matches and dropped at its first
 miss, so a false positive that does not persist never becomes a diver.  A confirmed track
@@ -111,6 +113,7 @@ class DiverTracker:
     def __init__(self, config: TargetingConfig) -> None:
         self._config = config
         self._horizon_s = config.track_timeout_s
+        self._age_from_box = config.gate_age_from == "box"
         self.tracks: list[Track] = []
         """Live tracks, tentative and confirmed, in order of creation."""
         self._serials = 0
@@ -131,11 +134,16 @@ class DiverTracker:
         size = math.sqrt(0.5 * (area + box_area))
         bx, by = box.center_px
         distance = math.hypot(bx - cx, by - cy) / size
-        gate = cfg.gate_distance + cfg.gate_growth_per_s * max(t - track.last_seen_s, 0.0)
+        gate = cfg.gate_distance + cfg.gate_growth_per_s * self._gate_age_s(track, t)
         scale = 0.5 * (math.log(box_area) - math.log(area))  # the ratio itself may underflow
         if not distance <= gate or not abs(scale) <= math.log(cfg.gate_scale):
             return _INFEASIBLE
         return (1.0 - _iou(p, box)) + distance + abs(scale)
+
+    def _gate_age_s(self, track: Track, t: float) -> float:
+        """How long the track's gates have been widening at ``t`` (``gate_age_from``) [s]."""
+        since = track.box_s if self._age_from_box else track.last_seen_s
+        return max(t - since, 0.0)
 
     def update_boxes(self, t: float, boxes: Sequence[BoundingBox]) -> dict[int, int]:
         """Match one detector output (valid diver boxes) taken at ``t`` [s].
@@ -208,7 +216,11 @@ class DiverTracker:
         if not (w > 0.0 and h > 0.0):
             return _INFEASIBLE
         dx, dy = (midpoint[0] - cx) / w, (midpoint[1] - cy) / h
-        if not (abs(dx) <= 0.5 and abs(dy) <= 0.5):
+        half_w = half_h = 0.5  # inside the predicted box ...
+        if self._age_from_box:  # ... widened on each side by the distance gate's growth
+            grow_px = self._config.gate_growth_per_s * self._gate_age_s(track, t) * math.sqrt(w * h)
+            half_w, half_h = 0.5 + grow_px / w, 0.5 + grow_px / h
+        if not (abs(dx) <= half_w and abs(dy) <= half_h):
             return _INFEASIBLE  # the midpoint is outside the box
         return dx * dx + dy * dy
 
