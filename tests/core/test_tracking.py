@@ -14,6 +14,7 @@ from adroc.config import AdrocConfig, DRPConfig, TargetingConfig
 from adroc.core.adroc import Adroc
 from adroc.core.assignment import linear_sum_assignment
 from adroc.core.drp import DRPEstimator
+from adroc.core.targeting import DiverTargeting
 from adroc.core.tracking import DiverTracker
 from adroc.errors import ConfigError
 from adroc.types import BoundingBox, DRPSource, Keypoint, PerceptionFrame, Shoulders
@@ -282,6 +283,8 @@ def test_the_targeting_section_checks_its_values():
         TargetingConfig(min_hits=0)
     with pytest.raises(ConfigError, match="targeting.gate_scale"):
         TargetingConfig(gate_scale=1.0)
+    with pytest.raises(ConfigError, match="targeting.gate_age_from must be one of"):
+        TargetingConfig(gate_age_from="shoulders")  # type: ignore[arg-type]
     cfg = AdrocConfig().replace(**{"targeting.policy": "id", "targeting.target_id": 3})
     assert cfg.targeting == TargetingConfig(policy="id", target_id=3)
 
@@ -391,3 +394,60 @@ def test_a_target_switch_restarts_the_filter_and_the_controller():
     # After the switch the filtered target is the new diver's, not a blend of the two.
     assert adroc.last_drp is not None and adroc.last_drp.track_id == 2
     assert abs(adroc.last_drp.target_x_px - far.centre(adroc.last_drp.observed_at_s)[0]) < 20
+
+
+# -- a detector hold-up (lag spikes): the gates' age ---------------------------------------
+
+_HELD_FROM_S, _HELD_TO_S = 1.0, 1.6  # detector outputs in between never reach the tracker
+
+
+def _held_up_scene(gate_age_from: str) -> tuple[DiverTargeting, list[bool]]:
+    """One wide diver box (240 x 120 px) that the camera's turn carries 120 px to the right
+    while the detector's outputs are held up (then rejected as late); the pose outputs of
+    the same diver keep arriving, inside its old box. Returns the targeting and, for each
+    detector output handed in, whether the target's box came back."""
+    targeting = DiverTargeting(TargetingConfig(policy="closest", gate_age_from=gate_age_from),
+                               DRPConfig())
+
+    def x(t: float) -> float:
+        return 300.0 + 200.0 * min(max(t - _HELD_FROM_S, 0.0), _HELD_TO_S - _HELD_FROM_S)
+
+    events = [(k / 15.0, "box") for k in range(68)
+              if not _HELD_FROM_S < k / 15.0 < _HELD_TO_S - 1e-9]
+    events += [(0.05 + k / 10.0, "pose") for k in range(45)]
+    got = []
+    for t, kind in sorted(events):
+        if kind == "box":
+            box = BoundingBox(x(t) - 120.0, 180.0, x(t) + 120.0, 300.0, 0.9, "diver")
+            got.append(targeting.on_boxes(t, [box], W) is not None)
+        else:
+            targeting.on_poses(t, [(x(t), 210.0)], [60.0])
+    return targeting, got
+
+
+def test_a_target_kept_alive_by_its_shoulders_through_a_detector_hold_up_keeps_its_box():
+    # The shoulders keep the track alive (and, counting from its last match, its gate
+    # shut at 0.5 box sizes) though its box is 0.6 s old and the diver 0.71 box sizes on.
+    targeting, got = _held_up_scene("box")
+    assert all(got[3:])  # every box once confirmed, the first after the hold-up too
+    assert [c.reason for c in targeting.changes] == ["acquired"]
+    assert targeting.target_id == 1 and targeting.switches == 0
+    # Ageing the gate from the last shoulders instead: the diver's next box starts a new
+    # track, the target goes without its boxes until its track times out, then switches.
+    old, got_old = _held_up_scene("match")
+    assert [(c.reason, c.to_id) for c in old.changes] == [("acquired", 1), ("target_lost", 2)]
+    switched = sum(k / 15.0 < old.changes[1].time_s for k in range(68)) - 8  # 8 held up
+    assert not any(got_old[16:switched]) and all(got_old[switched:])
+    assert 1.5 < old.changes[1].time_s - _HELD_TO_S < 2.1 and old.switches == 1
+
+
+def test_under_gate_age_from_box_the_shoulders_gate_widens_with_the_boxs_age():
+    box = BoundingBox(260.0, 100.0, 340.0, 420.0, 0.9, "diver")  # 80 x 320 px: size 160 px
+    for age_from, widened in (("box", True), ("match", False)):
+        tracker = DiverTracker(TargetingConfig(policy="closest", min_hits=1,
+                                               gate_age_from=age_from))  # type: ignore[arg-type]
+        tracker.update_boxes(0.0, [box])
+        # 10 px outside the box's side; 0.25 s on, the gate has widened by 40 px a side.
+        assert tracker.update_poses(0.0, [(350.0, 150.0)], [40.0]) == {}
+        assert bool(tracker.update_poses(0.25, [(350.0, 150.0)], [40.0])) is widened
+        assert tracker.update_poses(0.25, [(390.0, 150.0)], [40.0]) == {}  # 50 px: outside

@@ -52,6 +52,13 @@ class TargetingConfig:
     box) widens with it too, by ``gate_growth_per_s`` box sizes a second, so a track whose
     detector frames were held up, kept alive by its shoulders meanwhile, still matches its
     diver's next box and shoulders after the diver has moved in the image."""
+    rematch_shoulders_s: float = 0.0
+    """A confirmed track that no box matched in a detector output takes, after the
+    assignment, an unmatched box holding the midpoint of the track's own shoulders when
+    those were seen within this long [s] (0: never). The shoulders say where the diver
+    is when its box changed beyond the gates (arms opened, the box cut by the border, a
+    stall the camera turned through), so the diver keeps its track instead of starting a
+    new one that takes its shoulders while the old one lives on as a ghost."""
     gate_scale: float = 2.0
     """A box may match a track only if its size (square root of its area) is within this
     factor of the track's."""
@@ -73,3 +80,4 @@ class TargetingConfig:
         check_in_range(self.gate_growth_per_s, "targeting.gate_growth_per_s", 0.0, 100.0)
         check_in_range(self.gate_scale, "targeting.gate_scale", 1.0, 100.0, low_open=True)
         check_in_range(self.velocity_gain, "targeting.velocity_gain", 0.0, 1.0)
+        check_in_range(self.rematch_shoulders_s, "targeting.rematch_shoulders_s", 0.0, 3600.0)

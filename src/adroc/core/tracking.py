@@ -60,6 +60,8 @@ class Track:
     boxes_matched: int = 0
     shoulder_width_px: float | None = None
     shoulders_s: float = -math.inf
+    shoulder_mid_px: tuple[float, float] | None = None
+    """Midpoint of the last shoulders given to this track [px] (seen at ``shoulders_s``)."""
 
     @property
     def confirmed(self) -> bool:
@@ -158,6 +160,8 @@ class DiverTracker:
             if cost[i][j] < _INFEASIBLE:
                 matched[tracks[i].serial] = j
                 self._match(tracks[i], boxes[j], t)
+        if self._config.rematch_shoulders_s > 0.0:
+            self._rematch_by_shoulders(t, boxes, matched)
         taken = set(matched.values())
         self.tracks = [tr for tr in tracks if tr.confirmed or tr.serial in matched]
         for j, b in enumerate(boxes):
@@ -168,6 +172,33 @@ class DiverTracker:
                 matched[self._serials] = j
                 self._confirm_if_due(self.tracks[-1])
         return matched
+
+    def _rematch_by_shoulders(
+        self, t: float, boxes: Sequence[BoundingBox], matched: dict[int, int]
+    ) -> None:
+        """Unmatched confirmed tracks take unmatched boxes that hold their recent shoulders.
+
+        Oldest track first; of several such boxes, the one whose centre is nearest the
+        shoulders' midpoint (``rematch_shoulders_s``).
+        """
+        taken = set(matched.values())
+        for tr in self.tracks:
+            mid = tr.shoulder_mid_px
+            if (not tr.confirmed or tr.serial in matched or mid is None
+                    or t - tr.shoulders_s > self._config.rematch_shoulders_s):
+                continue
+            best, best_d = -1, math.inf
+            for j, b in enumerate(boxes):
+                if j in taken or not (b.x_min <= mid[0] <= b.x_max and b.y_min <= mid[1] <= b.y_max):
+                    continue
+                bx, by = b.center_px
+                d = math.hypot(bx - mid[0], by - mid[1])
+                if d < best_d:
+                    best, best_d = j, d
+            if best >= 0:
+                matched[tr.serial] = best
+                taken.add(best)
+                self._match(tr, boxes[best], t)
 
     def _match(self, track: Track, box: BoundingBox, t: float) -> None:
         dt = t - track.box_s
@@ -209,6 +240,7 @@ class DiverTracker:
                 given[tr.serial] = j
                 tr.last_seen_s = max(tr.last_seen_s, t)
                 tr.shoulder_width_px, tr.shoulders_s = widths_px[j], t
+                tr.shoulder_mid_px = midpoints[j]
         return given
 
     def _pose_cost(self, track: Track, midpoint: tuple[float, float], t: float) -> float:
