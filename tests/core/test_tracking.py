@@ -285,6 +285,8 @@ def test_the_targeting_section_checks_its_values():
         TargetingConfig(gate_scale=1.0)
     with pytest.raises(ConfigError, match="targeting.gate_age_from must be one of"):
         TargetingConfig(gate_age_from="shoulders")  # type: ignore[arg-type]
+    with pytest.raises(ConfigError, match="targeting.rematch_shoulders_s"):
+        TargetingConfig(rematch_shoulders_s=-1.0)
     cfg = AdrocConfig().replace(**{"targeting.policy": "id", "targeting.target_id": 3})
     assert cfg.targeting == TargetingConfig(policy="id", target_id=3)
 
@@ -451,3 +453,30 @@ def test_under_gate_age_from_box_the_shoulders_gate_widens_with_the_boxs_age():
         assert tracker.update_poses(0.0, [(350.0, 150.0)], [40.0]) == {}
         assert bool(tracker.update_poses(0.25, [(350.0, 150.0)], [40.0])) is widened
         assert tracker.update_poses(0.25, [(390.0, 150.0)], [40.0]) == {}  # 50 px: outside
+
+
+def _opened_arms(rematch_s: float) -> tuple[DiverTracker, dict[int, int]]:
+    """A confirmed track (80 x 320 px box, shoulders at its top) whose diver's box comes
+    back 4 times as wide after a 0.5 s stall: beyond the size gate of 2."""
+    tracker = DiverTracker(TargetingConfig(policy="closest", rematch_shoulders_s=rematch_s))
+    for k in range(4):
+        t = k / 15.0
+        tracker.update_boxes(t, [BoundingBox(280.0, 100.0, 360.0, 420.0, 0.9, "diver")])
+        tracker.update_poses(t, [(320.0, 160.0)], [60.0])
+    wide = BoundingBox(160.0, 100.0, 480.0, 420.0, 0.9, "diver")
+    far = BoundingBox(500.0, 100.0, 600.0, 400.0, 0.9, "diver")  # holds no shoulders
+    return tracker, tracker.update_boxes(0.7, [far, wide])
+
+
+def test_a_confirmed_track_whose_box_jumped_the_gates_takes_the_box_holding_its_shoulders():
+    tracker, matched = _opened_arms(1.0)
+    (track,) = tracker.confirmed()
+    assert matched[track.serial] == 1 and track.box.width_px == 320.0
+    assert len(tracker.tracks) == 2  # the other box starts its own (tentative) track
+    # Without it, the wide box starts a new track and the old one goes unmatched ...
+    tracker, matched = _opened_arms(0.0)
+    (track,) = tracker.confirmed()
+    assert track.serial not in matched and len(tracker.tracks) == 3
+    # ... as it does when its shoulders are older than rematch_shoulders_s (0.5 s here).
+    tracker, matched = _opened_arms(0.4)
+    assert tracker.confirmed()[0].serial not in matched
