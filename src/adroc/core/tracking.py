@@ -8,7 +8,9 @@ the mean of the two areas), the size the square root of the area.  Pairs outside
 gates (distance beyond ``gate_distance`` plus ``gate_growth_per_s`` per second unmatched,
 size ratio beyond ``gate_scale``) never match.  With ``gate_age_from = "box"`` "unmatched"
 counts from the track's last box, not from its last shoulders (which keep it alive but do
-not move its box), and the shoulders' gate widens the same way.  Unmatched boxes of at least
+not move its box), and the shoulders' gate widens the same way.  With
+``rematch_shoulders_s`` a confirmed track left unmatched takes an unmatched box holding
+its recent shoulders (its diver's box changed beyond the gates).  Unmatched boxes of at least
 ``birth_confidence`` start tentative tracks; a tentative track is confirmed (and given
 its id, 1, 2, ... never reused) after ``min_hits`` such matches and dropped at its first
 miss, so a false positive that does not persist never becomes a diver.  A confirmed track
@@ -189,7 +191,8 @@ class DiverTracker:
                 continue
             best, best_d = -1, math.inf
             for j, b in enumerate(boxes):
-                if j in taken or not (b.x_min <= mid[0] <= b.x_max and b.y_min <= mid[1] <= b.y_max):
+                holds = b.x_min <= mid[0] <= b.x_max and b.y_min <= mid[1] <= b.y_max
+                if j in taken or not holds:
                     continue
                 bx, by = b.center_px
                 d = math.hypot(bx - mid[0], by - mid[1])
