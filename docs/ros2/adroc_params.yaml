@@ -182,6 +182,8 @@ adroc:
       track_timeout_s: 2.0
       gate_distance: 0.5
       gate_growth_per_s: 1.0
+      gate_age_from: match
+      rematch_shoulders_s: 0.0
       gate_scale: 2.0
       velocity_gain: 0.5
     filter:

@@ -134,7 +134,9 @@ def test_paper_writes_the_same_table_and_summary_keys_as_main(tmp_path):
 def _plus_run(tmp_path, write_video=False):
     """adroc-plus (predicting up to 0.5 s) over 3 s: a pose outlier at frame 30, a dropout at
     frames 40-49 (0.33 s), a box twice the shoulders' width."""
-    config = load_preset("adroc-plus").replace(**{"filter.max_predict_s": 0.5})
+    # Untracked: with adroc-plus's tracker the first DRP waits for a confirmed track (3 hits).
+    config = load_preset("adroc-plus").replace(**{"filter.max_predict_s": 0.5,
+                                                  "targeting.policy": "single"})
     pipe = Pipeline(config, Det(silent=range(40, 50)), Pose(silent=range(40, 50), wide={30}),
                     replay=True)
     summary = run_video(_frames(90), pipe, tmp_path, write_video=write_video)
@@ -239,7 +241,8 @@ def test_an_adroc_plus_replay_gives_the_overlay_the_calibration_and_the_stabilit
     from adroc.viz.plus import CalibrationView
     from adroc.viz.video import draw_overlay
 
-    pipe = Pipeline(load_preset("adroc-plus"), Det(), Pose(), replay=True)
+    untracked = load_preset("adroc-plus").replace(**{"targeting.policy": "single"})  # as above
+    pipe = Pipeline(untracked, Det(), Pose(), replay=True)
     image = np.zeros((H, W, 3), np.uint8)
     results = [pipe.process(k / 30.0, image) for k in range(20)]
     extra = _plus_overlay(pipe, results[-1], PlusTally(pipe.adroc))
@@ -283,7 +286,11 @@ def test_adroc_video_with_blazepose_and_a_darknet_box_shows_adroc_plus(tmp_path,
     assert tuple(paper[1][0]) == CSV_COLUMNS and "filter_gated" not in paper[0]
     assert tuple(plus[1][0]) == (*CSV_COLUMNS, *PLUS_COLUMNS)
     rows = plus[1]
-    assert all(r["drp_pd_std"] and r["calibration_pairs"].isdigit() for r in rows)
+    # The first DRP waits for the tracker to confirm the diver (3 detector hits); then every
+    # frame has one.
+    first = next(i for i, r in enumerate(rows) if r["drp_pd_std"])
+    assert first < 10  # of 45 frames
+    assert all(r["drp_pd_std"] and r["calibration_pairs"].isdigit() for r in rows[first:])
     # BlazePose's shoulders and the 200 px box pair up at every pose frame the box is fresh.
     assert int(rows[-1]["calibration_pairs"]) >= 10
     assert plus[0]["calibration"]["rejections"].keys() <= {"pair_gated", "pair_out_of_bounds"}
