@@ -7,6 +7,7 @@ from typing import Literal
 TargetPointMode = Literal["mean", "pose_only"]
 StabilityPolicyName = Literal["mean_error", "window", "filtered"]
 FilterKind = Literal["none", "kalman"]
+PoseForeshortening = Literal["fuse", "nearer"]
 LabelMatch = Literal["contains", "exact", "any"]
 MissPolicy = Literal["clear", "hold"]
 AgeFrom = Literal["capture", "arrival"]

@@ -11,7 +11,7 @@ from adroc._validate import (
     check_int_in_range,
     check_positive,
 )
-from adroc.config.common import FilterKind
+from adroc.config.common import FilterKind, PoseForeshortening
 from adroc.errors import ConfigError
 
 
@@ -60,6 +60,14 @@ class FilterConfig:
     restart_after_s: float = 1.0
     """An observation more than this long after the previous one restarts the filter
     from it [s]: after a long gap the old rates and covariance say nothing."""
+    pose_foreshortening: PoseForeshortening = "fuse"
+    """'fuse': every pose PD is fused (the default).  'nearer': a diver turned by theta
+    shows shoulders foreshortened by cos(theta), so the pose PD reads too far and never
+    too near; a pose PD that the *calibrated* box PD of the same DRP exceeds by more than
+    ``foreshortening_margin`` is not fused (counted as ``pose_pd_foreshortened``), and
+    the filter follows the box."""
+    foreshortening_margin: float = 0.15
+    """'nearer': the pose PD is foreshortened when box PD > pose PD x (1 + this)."""
 
     def __post_init__(self) -> None:
         check_fields(self, "filter")
@@ -74,6 +82,7 @@ class FilterConfig:
         check_int_in_range(self.max_rejections, "filter.max_rejections", 1, 10_000)
         check_in_range(self.max_predict_s, "filter.max_predict_s", 0.0, 10.0)
         check_in_range(self.restart_after_s, "filter.restart_after_s", 0.0, 60.0, low_open=True)
+        check_in_range(self.foreshortening_margin, "filter.foreshortening_margin", 0.0, 10.0)
 
 
 @dataclass(frozen=True)
@@ -85,7 +94,7 @@ class CalibrationConfig:
     min_pairs: int = 15
     """Paired frames needed before the learned ratio is used."""
     window: int = 60
-    """The ratio is the median of the last this many accepted pairs."""
+    """The ratio is the median (see ``quantile``) of the last this many accepted pairs."""
     max_pair_dt_s: float = 0.05
     """A box and a pose pair up when stamped at most this far apart [s]."""
     min_ratio: float = 0.8
@@ -93,6 +102,15 @@ class CalibrationConfig:
     max_ratio: float = 4.0
     gate: float = 0.25
     """Once calibrated, a pair further than this fraction from the median is rejected."""
+    quantile: float = 0.5
+    """The ratio is this quantile of the window's pairs (0.5: the median, the default;
+    linear between order statistics otherwise).  A diver turned by theta shows shoulders
+    foreshortened by cos(theta) and a box that shrinks less, so turned pairs only ever
+    raise the box/shoulder ratio: a low quantile (e.g. 0.2) estimates the frontal ratio."""
+    one_sided_gate: bool = False
+    """Once calibrated, reject only pairs *above* the estimate by more than ``gate`` (a
+    turned diver's), and accept any lower one (a more frontal view); with the symmetric
+    gate a ratio first learned on a turned diver rejects the frontal pairs for good."""
     reset_on_lost: bool = True
     """Forget the learned ratio when the diver is lost (SEARCH entered): the next diver
     found may be another one.  A clock fault always forgets it."""
@@ -113,4 +131,5 @@ class CalibrationConfig:
                 f"got {self.max_ratio!r}"
             )
         check_positive(self.gate, "calibration.gate")
+        check_in_range(self.quantile, "calibration.quantile", 0.0, 1.0)
 # --- /plus-filter ---

@@ -124,15 +124,30 @@ def focal_length_px(horizontal_fov_rad: float, image_width_px: float) -> float:
     return 0.5 * image_width_px / math.tan(0.5 * horizontal_fov_rad)
 
 
+def _quantile(ordered: list[float], q: float) -> float:
+    """The ``q`` quantile of sorted values: the median at 0.5, else linear between neighbours."""
+    n = len(ordered)
+    if q == 0.5:  # the median, computed as it always was (bit-identical results)
+        mid = n // 2
+        return ordered[mid] if n % 2 else 0.5 * (ordered[mid - 1] + ordered[mid])
+    pos = q * (n - 1)
+    lo = int(pos)
+    if lo >= n - 1:
+        return ordered[-1]
+    frac = pos - lo
+    return ordered[lo] + frac * (ordered[lo + 1] - ordered[lo])
+
+
 class OnlineBoxCalibration:
     """Learns this diver's box-to-shoulder width ratio online (``calibration.online``).
 
     The paper suggests tuning the box's target ratio per diver (§V-D); this does it
     while the robot sees both the box and the shoulders.  Each pair (box width over
     shoulder width, both as fractions of their image's width) is checked against
-    ``[min_ratio, max_ratio]`` and, once calibrated, against the running median
-    (``gate``); the ratio is the median of the last ``window`` accepted pairs, used
-    once ``min_pairs`` have been accepted.  The box PD then uses
+    ``[min_ratio, max_ratio]`` and, once calibrated, against the running estimate
+    (``gate``, both ways or with ``one_sided_gate`` only above it); the ratio is the
+    median (or the ``quantile``) of the last ``window`` accepted pairs, used once
+    ``min_pairs`` have been accepted.  The box PD then uses
     ``pose_target_ratio * ratio`` as its target ratio, so it agrees with the pose PD.
 
     Parameters
@@ -194,16 +209,15 @@ class OnlineBoxCalibration:
         if not c.min_ratio <= r <= c.max_ratio:
             self.rejections.add("pair_out_of_bounds")
             return False
-        if self._ratio is not None and abs(r / self._ratio - 1.0) > c.gate:
-            self.rejections.add("pair_gated")
-            return False
+        if self._ratio is not None:
+            excess = r / self._ratio - 1.0
+            if excess > c.gate or (not c.one_sided_gate and -excess > c.gate):
+                self.rejections.add("pair_gated")
+                return False
         self._pairs.append(r)
         self._accepted += 1
         if self._accepted >= c.min_pairs:
-            ordered = sorted(self._pairs)
-            n = len(ordered)
-            mid = n // 2
-            self._ratio = ordered[mid] if n % 2 else 0.5 * (ordered[mid - 1] + ordered[mid])
+            self._ratio = _quantile(sorted(self._pairs), c.quantile)
         return True
 
     def box_target_ratio(self, pose_target_ratio: float) -> float | None:

@@ -122,6 +122,8 @@ class KalmanDRPFilter:
         self.config = config
         self._gate1 = chi2_quantile(config.gate_probability, 1)
         self._gate2 = chi2_quantile(config.gate_probability, 2)
+        self._nearer = config.pose_foreshortening == "nearer"
+        self._foreshortened_above = 1.0 + config.foreshortening_margin
         self.rejections = RejectionCounter()
         """Measurements gated as outliers, by kind, and restarts after a run of them."""
         self.x: Axis | None = None
@@ -204,6 +206,10 @@ class KalmanDRPFilter:
         if comps.pose_pd is not None and comps.pose_observed_at_s is not None \
                 and comps.pose_observed_at_s > self._pose_s:
             self._pose_s = comps.pose_observed_at_s
+            if self._nearer and comps.box_calibrated and comps.box_pd is not None \
+                    and comps.box_pd > comps.pose_pd * self._foreshortened_above:
+                self.rejections.add("pose_pd_foreshortened")  # a turned diver's shoulders
+                return
             self._fuse_pd(comps.pose_pd, c.pose_pd_noise, DRPSource.POSE)
 
     def _fuse_pd(self, z: float, noise: float, source: DRPSource) -> None:
