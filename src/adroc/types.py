@@ -150,6 +150,9 @@ class PDComponents:
     pose_observed_at_s: float | None
     box_calibrated: bool = False
     """Whether ``box_pd`` used a box/shoulder ratio learned online for this diver."""
+    pose_foreshortening: float = 1.0
+    """The factor ``pose_pd`` was multiplied by for a turned diver's foreshortened shoulders
+    (``calibration.head_foreshortening``; 1: not corrected)."""
 
 
 @dataclass(frozen=True, slots=True)

@@ -111,6 +111,39 @@ class CalibrationConfig:
     """Once calibrated, reject only pairs *above* the estimate by more than ``gate`` (a
     turned diver's), and accept any lower one (a more frontal view); with the symmetric
     gate a ratio first learned on a turned diver rejects the frontal pairs for good."""
+    head_foreshortening: bool = False
+    """Correct the pose PD of a turned diver (needs ``online``).  A turn about the vertical
+    axis foreshortens the shoulders by cos(theta) but leaves vertical lengths alone, so the
+    *head height* (the box's top edge to the shoulder line, an upright diver assumed) over
+    the shoulder width rises by 1/cos(theta).  Its frontal value is learned online (the
+    ``head_quantile`` of the pairs, gated one-sidedly: a turn only raises it); when a pair
+    shows it more than ``foreshortening_margin`` above that, the pose PD is multiplied by
+    the excess, i.e. taken from the head height instead of the shoulders.  A box whose top
+    edge is at the image border gives no head height."""
+    head_min_pairs: int = 15
+    """Paired frames before the frontal head/shoulder ratio is used (at most ``window``)."""
+    head_quantile: float = 0.5
+    """The frontal head/shoulder ratio is this quantile of the window's pairs (the turned
+    pairs are mostly gated out, so the median; a low quantile follows the head height's
+    noise, which is largest at range: measured 0.72 there against 0.83 at 1.6 m)."""
+    head_min_ratio: float = 0.2
+    """Head/shoulder ratios outside [head_min_ratio, head_max_ratio] are rejected
+    (Drillis & Contini: head height 0.182 of stature, about 0.8 of the shoulder width)."""
+    head_max_ratio: float = 3.0
+    head_min_shoulder_fraction: float = 0.1
+    """The frontal head/shoulder ratio is learnt only from pairs whose shoulders span at
+    least this fraction of the image width (0.1: 64 px, 0.35 m shoulders at about 2.8 m;
+    0: every pair).  Further off, the box's corner noise, a fraction of the whole diver's
+    height, swamps the head height (its 20 % quantile measured 0.74 at 4 m against 0.83 at
+    1.6 m), and a frontal ratio learnt there corrects frontal divers: early conclusions in
+    the pool protocol (docs/adroc-plus.md)."""
+    foreshortening_margin: float = 0.15
+    """The pose PD is corrected only when a pair's head/shoulder ratio exceeds the frontal
+    one by more than this fraction (the ratio's noise: a frontal diver stays uncorrected)."""
+    foreshortening_pairs: int = 5
+    """The correction judges the median of the last this many pairs' ratios."""
+    foreshortening_hold_s: float = 0.5
+    """A pair's correction applies to poses stamped up to this long after it [s]."""
     reset_on_lost: bool = True
     """Forget the learned ratio when the diver is lost (SEARCH entered): the next diver
     found may be another one.  A clock fault always forgets it."""
@@ -132,4 +165,24 @@ class CalibrationConfig:
             )
         check_positive(self.gate, "calibration.gate")
         check_in_range(self.quantile, "calibration.quantile", 0.0, 1.0)
+        check_int_in_range(self.head_min_pairs, "calibration.head_min_pairs", 1, self.window)
+        check_in_range(self.head_quantile, "calibration.head_quantile", 0.0, 1.0)
+        check_positive(self.head_min_ratio, "calibration.head_min_ratio")
+        if not check_finite(self.head_max_ratio, "calibration.head_max_ratio") \
+                > self.head_min_ratio:
+            raise ConfigError(
+                f"calibration.head_max_ratio must be > head_min_ratio ({self.head_min_ratio}), "
+                f"got {self.head_max_ratio!r}"
+            )
+        check_in_range(self.foreshortening_margin, "calibration.foreshortening_margin",
+                       0.0, 10.0)
+        check_in_range(self.head_min_shoulder_fraction,
+                       "calibration.head_min_shoulder_fraction", 0.0, 1.0)
+        check_int_in_range(self.foreshortening_pairs, "calibration.foreshortening_pairs",
+                           1, 1000)
+        check_in_range(self.foreshortening_hold_s, "calibration.foreshortening_hold_s",
+                       0.0, 10.0)
+        if self.head_foreshortening and not self.online:
+            raise ConfigError("calibration.head_foreshortening needs calibration.online = true, "
+                              "got online = false")
 # --- /plus-filter ---

@@ -60,6 +60,10 @@ class StabilityConfig:
     require_calibrated_box: bool = False
     """Every policy: a DRP whose PD came from an uncalibrated box (see ``calibration``)
     clears the history (restarts the window), so no conclusion rests on it."""
+    require_frontal: bool = False
+    """Every policy: a DRP whose pose PD was corrected for a turned diver
+    (``calibration.head_foreshortening``) clears the history, so no conclusion rests on
+    a turned diver's PD."""
     # --- /plus-filter ---
 
     def __post_init__(self) -> None:

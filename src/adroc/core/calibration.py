@@ -138,6 +138,55 @@ def _quantile(ordered: list[float], q: float) -> float:
     return ordered[lo] + frac * (ordered[lo + 1] - ordered[lo])
 
 
+class RunningRatio:
+    """A ratio learned from paired frames: a quantile of the last ``window`` accepted ones.
+
+    A ratio outside ``[low, high]`` is rejected (``<prefix>pair_out_of_bounds``); once
+    ``min_pairs`` have been accepted the estimate exists, and a ratio further than
+    ``gate`` (a fraction) from it is rejected (``<prefix>pair_gated``), or with
+    ``one_sided`` only one above it.
+    """
+
+    def __init__(self, *, min_pairs: int, window: int, quantile: float, low: float,
+                 high: float, gate: float, one_sided: bool, rejections: RejectionCounter,
+                 prefix: str = "") -> None:
+        self._min_pairs, self._quantile = min_pairs, quantile
+        self._low, self._high, self._gate, self._one_sided = low, high, gate, one_sided
+        self._pairs: deque[float] = deque(maxlen=window)
+        self._accepted = 0
+        self.value: float | None = None
+        """The estimate, or None until ``min_pairs`` ratios were accepted."""
+        self._rejections = rejections
+        self._out, self._gated = f"{prefix}pair_out_of_bounds", f"{prefix}pair_gated"
+
+    def reset(self) -> None:
+        """Forget every ratio."""
+        self._pairs.clear()
+        self._accepted = 0
+        self.value = None
+
+    @property
+    def accepted(self) -> int:
+        """Ratios accepted since the last reset."""
+        return self._accepted
+
+    def add(self, r: float) -> bool:
+        """Take one ratio (finite); return whether it was accepted."""
+        if not self._low <= r <= self._high:
+            self._rejections.add(self._out)
+            return False
+        if self.value is not None:
+            excess = r / self.value - 1.0
+            if excess > self._gate or (not self._one_sided and -excess > self._gate):
+                self._rejections.add(self._gated)
+                return False
+        self._pairs.append(r)
+        self._accepted += 1
+        if self._accepted >= self._min_pairs:
+            self.value = _quantile(sorted(self._pairs), self._quantile)
+        return True
+
+
 class OnlineBoxCalibration:
     """Learns this diver's box-to-shoulder width ratio online (``calibration.online``).
 
@@ -158,30 +207,31 @@ class OnlineBoxCalibration:
 
     def __init__(self, config: CalibrationConfig) -> None:
         self.config = config
-        self._pairs: deque[float] = deque(maxlen=config.window)
-        self._accepted = 0
-        self._ratio: float | None = None
-        self._paired_box_s = -math.inf
-        self._paired_pose_s = -math.inf
         self.rejections = RejectionCounter()
         """Pairs rejected: ``pair_out_of_bounds``, ``pair_gated``."""
+        c = config
+        self._ratio = RunningRatio(
+            min_pairs=c.min_pairs, window=c.window, quantile=c.quantile, low=c.min_ratio,
+            high=c.max_ratio, gate=c.gate, one_sided=c.one_sided_gate,
+            rejections=self.rejections,
+        )
+        self._paired_box_s = -math.inf
+        self._paired_pose_s = -math.inf
 
     def reset(self) -> None:
         """Forget this diver (counters are kept)."""
-        self._pairs.clear()
-        self._accepted = 0
-        self._ratio = None
+        self._ratio.reset()
         self._paired_box_s = self._paired_pose_s = -math.inf
 
     @property
     def ratio(self) -> float | None:
         """The learned box/shoulder width ratio, or None until ``min_pairs`` pairs."""
-        return self._ratio
+        return self._ratio.value
 
     @property
     def pairs(self) -> int:
         """Pairs accepted since the last reset."""
-        return self._accepted
+        return self._ratio.accepted
 
     def offer(
         self, box_s: float, box_fraction: float, pose_s: float, shoulder_fraction: float
@@ -204,22 +254,9 @@ class OnlineBoxCalibration:
         if not (shoulder_fraction > 0.0 and math.isfinite(box_fraction)):
             self.rejections.add("pair_out_of_bounds")
             return False
-        r = box_fraction / shoulder_fraction
-        c = self.config
-        if not c.min_ratio <= r <= c.max_ratio:
-            self.rejections.add("pair_out_of_bounds")
-            return False
-        if self._ratio is not None:
-            excess = r / self._ratio - 1.0
-            if excess > c.gate or (not c.one_sided_gate and -excess > c.gate):
-                self.rejections.add("pair_gated")
-                return False
-        self._pairs.append(r)
-        self._accepted += 1
-        if self._accepted >= c.min_pairs:
-            self._ratio = _quantile(sorted(self._pairs), c.quantile)
-        return True
+        return self._ratio.add(box_fraction / shoulder_fraction)
 
     def box_target_ratio(self, pose_target_ratio: float) -> float | None:
         """The box's effective target ratio for this diver, or None until calibrated."""
-        return None if self._ratio is None else pose_target_ratio * self._ratio
+        r = self._ratio.value
+        return None if r is None else pose_target_ratio * r

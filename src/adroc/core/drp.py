@@ -33,6 +33,7 @@ from adroc.core.drp_input import MAX_ABS_TIME_S as MAX_ABS_TIME_S
 from adroc.core.drp_input import as_time as as_time
 from adroc.core.drp_input import diver_boxes, image_size, is_empty, usable_shoulders
 from adroc.core.drp_input import select_diver_box as select_diver_box
+from adroc.core.foreshortening import HeadForeshortening
 from adroc.core.targeting import DiverTargeting
 from adroc.types import (
     DRP,
@@ -184,8 +185,14 @@ class DRPEstimator:
         self.frames_accepted = 0
         self.calibration: OnlineBoxCalibration | None = None
         """The online box calibration (``calibration.online``), else None."""
+        self.foreshortening: HeadForeshortening | None = None
+        """The turned diver's pose PD correction (``calibration.head_foreshortening``)."""
         if calibration is not None and calibration.online:
             self.calibration = OnlineBoxCalibration(calibration)
+            if calibration.head_foreshortening:
+                self.foreshortening = HeadForeshortening(
+                    calibration, self.calibration.rejections)
+        self._top_margin = config.edge_margin_fraction
         self.with_components = True
         """Attach both PDs to each DRP (``DRP.components``); a runner whose consumers do
         not read them may switch this off (a few hundred nanoseconds an estimate)."""
@@ -228,6 +235,8 @@ class DRPEstimator:
         """Forget the learned box ratio (a new diver, or a clock fault)."""
         if self.calibration is not None:
             self.calibration.reset()
+        if self.foreshortening is not None:
+            self.foreshortening.reset()
 
     # -- input ---------------------------------------------------------------------------
     def observe(
@@ -411,6 +420,9 @@ class DRPEstimator:
         if pose is not None:
             w, h = pose.image_width_px, pose.image_height_px
             pd = pseudo_distance(pose.width_px, w, cfg.pose_target_ratio)  # eq. 1
+            if self.foreshortening is not None:
+                factor = self._foreshortening(box, pose)
+                pd *= factor
             pose_pd: float | None = pd
             pd_source = DRPSource.POSE
             if box is not None and self._mean_target:
@@ -443,8 +455,24 @@ class DRPEstimator:
         comps = PDComponents(
             box_pd, None if box is None else box.timestamp_s,
             pose_pd, None if pose is None else pose.timestamp_s, calibrated,
+            1.0 if pose is None or self.foreshortening is None else factor,
         )
         return DRP(t, observed, tx, ty, pd, target_source, pd_source, w, h, track, comps)
+
+    def _foreshortening(self, box: _BoxObservation | None, pose: _PoseObservation) -> float:
+        """The pose PD's factor for a turned diver; the box's head height offered first.
+
+        The head height runs from the box's top edge (not at the image's top border) down
+        to the shoulder line.
+        """
+        fs = self.foreshortening
+        assert fs is not None  # called only with head_foreshortening
+        if box is not None and box.box.y_min > self._top_margin * box.image_height_px:
+            w, h = pose.image_width_px, pose.image_height_px
+            top_px = box.box.y_min * h / box.image_height_px
+            fs.offer(box.timestamp_s, (pose.mid_y_px - top_px) / w,
+                     pose.timestamp_s, pose.width_px / w)
+        return fs.factor(pose.timestamp_s)
 
     def _cut(self, box: _BoxObservation) -> bool:
         """Whether the box is cut by the image's left or right border or spans its height."""

@@ -46,10 +46,16 @@ def _errors(drp: DRP) -> tuple[float, float, float]:
 
 
 def uncalibrated_box(drp: DRP, config: StabilityConfig) -> bool:
-    """Whether ``require_calibrated_box`` forbids judging ``drp``: a PD from an uncalibrated box."""
+    """Whether the configuration forbids judging ``drp``.
+
+    ``require_calibrated_box``: a PD from an uncalibrated box; ``require_frontal``: a
+    pose PD corrected for a turned diver.
+    """
+    comps = drp.components
+    if config.require_frontal and comps is not None and comps.pose_foreshortening > 1.0:
+        return True
     if not config.require_calibrated_box or drp.pd_source is not DRPSource.BOX:
         return False
-    comps = drp.components
     return not (comps is not None and comps.box_calibrated)
 
 
@@ -63,7 +69,7 @@ class MeanErrorPolicy:
         self._y: deque[float] = deque(maxlen=config.samples)
         self._pd: deque[float] = deque(maxlen=config.samples)
         self._min_samples = config.samples if config.min_samples is None else config.min_samples
-        self._refuse_box = config.require_calibrated_box
+        self._refuse_box = config.require_calibrated_box or config.require_frontal
 
     def add(self, drp: DRP) -> None:
         """Record one DRP's errors (an uncalibrated box's, when refused, clears the history)."""
