@@ -121,7 +121,8 @@ class CalibrationConfig:
     the excess, i.e. taken from the head height instead of the shoulders.  A box whose top
     edge is at the image border gives no head height."""
     head_min_pairs: int = 15
-    """Paired frames before the frontal head/shoulder ratio is used (at most ``window``)."""
+    """Paired frames before the frontal head/shoulder ratio is used (with
+    ``head_foreshortening``, at most ``window``)."""
     head_quantile: float = 0.5
     """The frontal head/shoulder ratio is this quantile of the window's pairs (the turned
     pairs are mostly gated out, so the median; a low quantile follows the head height's
@@ -165,7 +166,10 @@ class CalibrationConfig:
             )
         check_positive(self.gate, "calibration.gate")
         check_in_range(self.quantile, "calibration.quantile", 0.0, 1.0)
-        check_int_in_range(self.head_min_pairs, "calibration.head_min_pairs", 1, self.window)
+        check_int_in_range(self.head_min_pairs, "calibration.head_min_pairs", 1, 100_000)
+        if self.head_foreshortening and self.head_min_pairs > self.window:
+            raise ConfigError(f"calibration.head_min_pairs must be <= window ({self.window}), "
+                              f"got {self.head_min_pairs}")
         check_in_range(self.head_quantile, "calibration.head_quantile", 0.0, 1.0)
         check_positive(self.head_min_ratio, "calibration.head_min_ratio")
         if not check_finite(self.head_max_ratio, "calibration.head_max_ratio") \

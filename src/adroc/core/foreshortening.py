@@ -78,13 +78,14 @@ class HeadForeshortening:
         if not (abs(box_s - pose_s) <= self.config.max_pair_dt_s
                 and box_s > self._paired_box_s and pose_s > self._paired_pose_s):
             return
-        self._paired_box_s, self._paired_pose_s = box_s, pose_s
-        if not (shoulder_fraction > 0.0 and math.isfinite(head_fraction)):
+        if not (shoulder_fraction > 0.0 and 0.0 < head_fraction < math.inf):
+            self._paired_box_s, self._paired_pose_s = box_s, pose_s
             return
         k = head_fraction / shoulder_fraction
         k0 = self._ratio.value
-        if pose_s - self._factor_pose_s > self.config.foreshortening_hold_s:
+        if pose_s - self._paired_pose_s > self.config.foreshortening_hold_s:
             self._recent.clear()  # the recent pairs are too old to say how the diver stands
+        self._paired_box_s, self._paired_pose_s = box_s, pose_s
         self._recent.append(k)
         if k0 is not None:
             ordered = sorted(self._recent)
