@@ -107,6 +107,7 @@ adroc:
         max_std_y: 0.04
         max_std_pd: 0.05
         require_calibrated_box: false
+        require_frontal: false
       search:
         behaviour: pulsed_yaw
         yaw: 0.2
@@ -199,6 +200,8 @@ adroc:
       max_rejections: 5
       max_predict_s: 0.0
       restart_after_s: 1.0
+      pose_foreshortening: fuse
+      foreshortening_margin: 0.15
     calibration:
       online: false
       min_pairs: 15
@@ -207,4 +210,15 @@ adroc:
       min_ratio: 0.8
       max_ratio: 4.0
       gate: 0.25
+      quantile: 0.5
+      one_sided_gate: false
+      head_foreshortening: false
+      head_min_pairs: 15
+      head_quantile: 0.5
+      head_min_ratio: 0.2
+      head_max_ratio: 3.0
+      head_min_shoulder_fraction: 0.1
+      foreshortening_margin: 0.15
+      foreshortening_pairs: 5
+      foreshortening_hold_s: 0.5
       reset_on_lost: true
