@@ -217,7 +217,7 @@ adroc:
       head_quantile: 0.5
       head_min_ratio: 0.2
       head_max_ratio: 3.0
-      head_min_shoulder_fraction: 0.1
+      head_min_shoulder_fraction: 0.0
       foreshortening_margin: 0.15
       foreshortening_pairs: 5
       foreshortening_hold_s: 0.5

@@ -131,13 +131,13 @@ class CalibrationConfig:
     """Head/shoulder ratios outside [head_min_ratio, head_max_ratio] are rejected
     (Drillis & Contini: head height 0.182 of stature, about 0.8 of the shoulder width)."""
     head_max_ratio: float = 3.0
-    head_min_shoulder_fraction: float = 0.1
+    head_min_shoulder_fraction: float = 0.0
     """The frontal head/shoulder ratio is learnt only from pairs whose shoulders span at
-    least this fraction of the image width (0.1: 64 px, 0.35 m shoulders at about 2.8 m;
-    0: every pair).  Further off, the box's corner noise, a fraction of the whole diver's
-    height, swamps the head height (its 20 % quantile measured 0.74 at 4 m against 0.83 at
-    1.6 m), and a frontal ratio learnt there corrects frontal divers: early conclusions in
-    the pool protocol (docs/adroc-plus.md)."""
+    least this fraction of the image width (0: every pair).  Far off, the box's corner
+    noise (a fraction of the whole diver's height) swamps the head height: its 20 %
+    quantile measured 0.74 at 4 m against 0.83 at 1.6 m.  Yet on the development seeds
+    learning from every pair, judged on the median of 5 pairs, did best (0.1: turn 1.8
+    points lower on both seeds; docs/adroc-plus.md)."""
     foreshortening_margin: float = 0.15
     """The pose PD is corrected only when a pair's head/shoulder ratio exceeds the frontal
     one by more than this fraction (the ratio's noise: a frontal diver stays uncorrected)."""

@@ -13,9 +13,10 @@ that are NaN, at (0, 0), under the confidence threshold, outside the image or
 coincident are treated as missing; whole frames with a bad timestamp or image size,
 or stamped before a frame already applied, are rejected and counted.
 
-Size: about 460 lines, over the house's 400, on purpose. The module is one concept (the
+Size: about 500 lines, over the house's 400, on purpose. The module is one concept (the
 frame queue, the choice of box and pose, eqs. 1-4), and the ADROC+ options (a tracked
-target, the online calibration, the cut-box rule) are branches inside those same steps;
+target, the online calibration, the cut-box rule, the turned diver's head-height
+correction of :mod:`adroc.core.foreshortening`) are branches inside those same steps;
 split, each half would need the other's private observations.
 """
 

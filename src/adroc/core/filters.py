@@ -12,7 +12,9 @@ returns the DRP the state machine and the controller see (or None).
   per axis), so three 2-state filters are exactly the block-diagonal 6-state filter.
   It fuses the box PD and the pose PD, each with its own noise, gates each measurement
   with a chi-square test, predicts through dropouts for at most ``max_predict_s`` and
-  reports its standard deviations on every DRP it emits.
+  reports its standard deviations on every DRP it emits.  With ``pose_foreshortening =
+  "nearer"`` it does not fuse a pose PD that the same DRP's calibrated box PD exceeds by
+  ``foreshortening_margin`` (a turned diver's foreshortened shoulders read too far).
 """
 
 from __future__ import annotations

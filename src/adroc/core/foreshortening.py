@@ -11,14 +11,14 @@ already cut by the image's bottom edge.  So the ratio
     k = head height / shoulder width
 
 is ``k0 / cos(theta)``, with ``k0`` the diver's frontal ratio.  ``k0`` is learned
-online (``calibration.head_foreshortening``) as a low quantile of the paired frames'
-ratios, gated one-sidedly (a turn only ever raises k), from near pairs only (shoulders at
-least ``head_min_shoulder_fraction`` of the image wide: the box's corner noise grows with
-its side, the whole diver at range); a pair whose ratio exceeds it
-by more than ``foreshortening_margin`` (the median of the last ``foreshortening_pairs``
-pairs' ratios, against single-frame noise) gives the pose PD's correction factor
-``k / k0``, i.e. the PD the head height gives, for the poses stamped up to
-``foreshortening_hold_s`` after it.
+online (``calibration.head_foreshortening``) as the ``head_quantile`` (the median) of
+the paired frames' ratios, gated one-sidedly: a turn only ever raises k (with
+``head_min_shoulder_fraction``, only from pairs whose shoulders are that wide, since
+the box's corner noise grows with its side).  When the median of the last
+``foreshortening_pairs`` pairs' ratios (against single-frame noise) exceeds ``k0`` by
+more than ``foreshortening_margin``, the pose PD is multiplied by ``k / k0``, i.e. it
+becomes the PD the head height gives, for the poses stamped up to
+``foreshortening_hold_s`` after the pair.
 """
 
 from __future__ import annotations
@@ -95,7 +95,7 @@ class HeadForeshortening:
             self._factor = excess if excess > self._above else 1.0
             self._factor_pose_s = pose_s
         if shoulder_fraction >= self.config.head_min_shoulder_fraction:
-            self._ratio.add(k)  # learnt only near: the head height's noise is the box's
+            self._ratio.add(k)  # head_min_shoulder_fraction: optionally learnt only near
 
     def factor(self, pose_s: float) -> float:
         """The factor (>= 1) for the pose PD of a pose stamped ``pose_s`` [s]; 1: frontal."""
