@@ -50,6 +50,23 @@ def test_trial_rows_obey_the_rules(reduced):
             assert float(r["time_s"]) >= 120.0 - 1e-6
         assert float(r["time_s"]) >= float(r["time_lower_bound_s"]) * 0.5
         assert float(r["min_distance_m"]) > 0
+        if r["final_state"] == "CONCLUDE":  # the 5 s after CONCLUDE are in the row
+            assert 0 < float(r["min_distance_after_conclude_m"]) <= float(r["min_distance_m"])
+            assert float(r["distance_after_conclude_m"]) > 0
+            assert float(r["speed_after_conclude_m_s"]) >= 0
+        else:
+            assert r["min_distance_after_conclude_m"] == r["distance_after_conclude_m"] == ""
+
+
+def test_the_table_counts_the_time_after_conclude(reduced):
+    _, out, _ = reduced
+    rows = list(csv.DictReader((out / "trials.csv").open()))
+    s = json.loads((out / "summary.json").read_text())["overall"]
+    near = sum(min(float(r["min_distance_m"]), float(r["min_distance_after_conclude_m"] or "inf"))
+               < 0.5 for r in rows)
+    assert s["trials_closer_than_0_5_m_after_conclude"] == near
+    assert s["concluded"] == sum(r["final_state"] == "CONCLUDE" for r in rows)
+    assert "Counting the 5 s after CONCLUDE" in (out / "table.md").read_text()
 
 
 def test_summary_has_the_papers_groups(reduced):

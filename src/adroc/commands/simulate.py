@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 from pathlib import Path
 from typing import Any, get_args
@@ -13,6 +14,9 @@ from adroc._paths import prepare_out_dir
 from adroc.config import DEFAULT_PRESET
 from adroc.sim.scenario import DIVER_MOTIONS, Scenario
 from adroc.sim.vehicle.actuation import ActuationModel
+
+_ONLY_IF_SET = ("others", "after_conclude_s")
+"""Scenario fields summary.json names only when set: a run without them reads as before."""
 
 
 def register(sub: Any) -> None:
@@ -55,6 +59,9 @@ def register(sub: Any) -> None:
                    help="command to thrust: the linear map, or ArduSub's chain (default: the "
                    "profile's actuation.model, ideal)")
     p.add_argument("--time-limit", type=float, default=s.time_limit_s, help="time limit [s]")
+    p.add_argument("--after-conclude", type=float, default=s.after_conclude_s, metavar="S",
+                   help="run on this long after CONCLUDE [s] (at most 10), to see where the "
+                        "vehicle comes to rest; the trial rule still reads CONCLUDE")
     p.add_argument("--preset", default=DEFAULT_PRESET, help="ADROC preset")
     p.add_argument("--config", type=Path, default=None, help="ADROC configuration file")
     p.add_argument("--seed", type=int_in_range(0, 2**63 - 1), default=0, help="random seed")
@@ -94,7 +101,7 @@ def run(args: argparse.Namespace) -> int:
         push_deg=args.push, current_ned_m_s=tuple(args.current), vehicle=args.vehicle,
         thruster_failure=args.fail_thruster, thruster_failure_time_s=args.fail_time,
         actuation=args.actuation,
-        time_limit_s=args.time_limit,
+        time_limit_s=args.time_limit, after_conclude_s=args.after_conclude,
     )
     out: Path = prepare_out_dir(args.out)  # before the work, so a bad --out costs nothing
     animate = not (args.no_animation or args.no_figures)
@@ -135,8 +142,10 @@ def run(args: argparse.Namespace) -> int:
         "seed": args.seed,
         "preset": config.name,
         "scenario": {k: getattr(scenario, k) for k in scenario.__dataclass_fields__
-                     if k != "others" or scenario.others},  # multi-sim: one diver as before
+                     if k not in _ONLY_IF_SET or getattr(scenario, k)},
     }
+    if result.after_conclude is not None:
+        summary["after_conclude"] = dataclasses.asdict(result.after_conclude)
     write_atomic(out / "summary.json", json.dumps(rounded_for_json(summary), indent=2) + "\n")
     assert result.log is not None
     try:
@@ -162,6 +171,10 @@ def run(args: argparse.Namespace) -> int:
           f"camera-to-shoulders distance {result.start_distance_m:.2f} m at the start, "
           f"{result.final_distance_m:.2f} m at the end (ideal {result.ideal_distance_m:.2f} m), "
           f"{result.search_entries} SEARCH entries after the first APPROACH")
+    after = result.after_conclude
+    if after is not None:
+        print(f"{after.duration_s:.1f} s after CONCLUDE: {after.final_distance_m:.2f} m from the "
+              f"diver at {after.final_speed_m_s:.2f} m/s (closest {after.min_distance_m:.2f} m)")
     print(f"outputs in {out}")
     if args.foxglove:
         from adroc.replay.foxglove_view import serve_run

@@ -6,7 +6,8 @@ import math
 from collections.abc import Callable, Iterable, Sequence
 from typing import Any
 
-from adroc.experiments.rules import FAILURE_TYPES
+from adroc.experiments.rules import DEFAULT_TOLERANCE_M, FAILURE_TYPES
+from adroc.experiments.trials import AFTER_CONCLUDE_S
 
 # Table II of the paper (success rate, mean time in s), §V-C.
 PAPER_TABLE: dict[str, dict[str, tuple[float, float]]] = {
@@ -88,6 +89,32 @@ def aggregate(rows: Sequence[dict[str, Any]]) -> dict[str, Any]:
         ),
         "trials_closer_than_0_5_m": sum(_num(r.get("min_distance_m")) < CLOSE_PASS_M
                                         for r in rows),
+        **_after_conclude(rows),
+    }
+
+
+def _after_conclude(rows: Sequence[dict[str, Any]]) -> dict[str, Any]:
+    """Closest approach and rest position counting the run after CONCLUDE (if recorded).
+
+    ``closest_approach_after_conclude_m``: the closest approach of every trial up to the
+    end of its run after CONCLUDE (trials without a CONCLUDE: up to their end);
+    ``rest_within_tolerance``: concluded trials whose distance at the end of that run is
+    within the trial rule's tolerance of the ideal distance.
+    """
+    if not rows or "min_distance_after_conclude_m" not in rows[0]:
+        return {}
+    closest = [min(_num(r["min_distance_m"]), _num(r["min_distance_after_conclude_m"]))
+               if r["min_distance_after_conclude_m"] != "" else _num(r["min_distance_m"])
+               for r in rows]
+    rest = [abs(_num(r["distance_after_conclude_m"]) - _num(r["ideal_distance_m"]))
+            for r in rows if r["distance_after_conclude_m"] != ""]
+    return {
+        "closest_approach_after_conclude_m": min(closest),
+        "trials_closer_than_0_5_m_after_conclude": sum(c < CLOSE_PASS_M for c in closest),
+        "concluded": len(rest),
+        "rest_within_tolerance": sum(e <= DEFAULT_TOLERANCE_M for e in rest),
+        "mean_speed_after_conclude_m_s": _mean(_num(r["speed_after_conclude_m_s"])
+                                               for r in rows),
     }
 
 
@@ -121,6 +148,19 @@ def summarize(rows: Sequence[dict[str, Any]]) -> dict[str, Any]:
         "failures": failures,
         "early_conclusion_shoulder_widths_m": sorted(early_widths),
     }
+
+
+def after_conclude_sentence(o: dict[str, Any]) -> str:
+    """What the runs after CONCLUDE showed, in one sentence (an aggregate's keys)."""
+    speed = o["mean_speed_after_conclude_m_s"]
+    return (f"Counting the {AFTER_CONCLUDE_S:g} s after CONCLUDE (the rule reads the distance "
+            f"at CONCLUDE; the vehicle may still be moving): closest approach "
+            f"{o['closest_approach_after_conclude_m']:.2f} m, "
+            f"{o['trials_closer_than_0_5_m_after_conclude']} of {o['n']} trials within "
+            f"{CLOSE_PASS_M} m of the diver; {o['rest_within_tolerance']} of the "
+            f"{o['concluded']} concluded trials end that time within {DEFAULT_TOLERANCE_M} m "
+            f"of the ideal distance"
+            + ("" if speed is None else f", at {speed:.2f} m/s on average") + ".")
 
 
 def _pct(x: float | None) -> str:
@@ -167,6 +207,8 @@ def table_markdown(summary: dict[str, Any], *, title: str, seeds: str) -> str:
         lines += ["", f"Closest approach over all trials: {o['closest_approach_m']:.2f} m; "
                   f"{o['trials_closer_than_0_5_m']} of {o['n']} trials came within "
                   f"{CLOSE_PASS_M} m of the diver (ADROC has no collision avoidance)."]
+    if o.get("closest_approach_after_conclude_m") is not None:
+        lines += ["", after_conclude_sentence(o)]
     lines += ["", "| failure type | paper | ours |", "|---|---|---|"]
     for f in FAILURE_TYPES:
         lines.append(f"| {f} | {PAPER_FAILURES.get(f, '—')} | {summary['failures'][f]} |")

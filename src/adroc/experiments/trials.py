@@ -25,17 +25,28 @@ from adroc.sim.vehicle.profile import (
     steady_yaw_rate_rad_s,
 )
 
+AFTER_CONCLUDE_COLUMNS: tuple[str, ...] = (
+    "min_distance_after_conclude_m", "distance_after_conclude_m", "speed_after_conclude_m_s",
+)
+"""Where the vehicle went in the :data:`AFTER_CONCLUDE_S` after CONCLUDE."""
+
 TRIAL_COLUMNS: tuple[str, ...] = (
     "key", "experiment", "diver", "shoulder_width_m", "pool", "distance_m", "angle_deg",
     "repeat", "scuba", "push_deg", "seed", "success", "failure", "time_s",
     "time_lower_bound_s", "time_ratio_to_bound", "search_entries", "final_distance_m",
     "distance_at_conclude_m", "ideal_distance_m", "min_distance_m", "final_state", "end_reason",
+    *AFTER_CONCLUDE_COLUMNS,
 )
 
 NUMERIC_COLUMNS: frozenset[str] = frozenset(TRIAL_COLUMNS) - {
     "key", "experiment", "diver", "pool", "failure", "final_state", "end_reason",
 }
 """Columns whose cells are numbers (or empty, e.g. distance_at_conclude_m with no conclusion)."""
+
+AFTER_CONCLUDE_S = 5.0
+"""Every trial runs on this long after CONCLUDE [s] (the rule still reads the distance at
+CONCLUDE): the ``*_after_conclude_*`` columns say where the vehicle went next, e.g. how near
+the diver it coasted (:class:`adroc.sim.closed_loop.AfterConclude`)."""
 
 PUSH_DELAY_S = 1.0
 """The push comes this long after the first APPROACH [s], early enough to land in every trial
@@ -80,6 +91,7 @@ def _base_scenario(spec: TrialSpec, vehicle: str, actuation: str | None) -> Scen
         vehicle=vehicle,
         actuation=actuation,
         time_limit_s=TIME_LIMIT_S,
+        after_conclude_s=AFTER_CONCLUDE_S,
         max_search_entries=MAX_SEARCH_ENTRIES,
     )
 
@@ -127,7 +139,18 @@ def result_row(spec: TrialSpec, seed: int, result: SimResult, cap: float) -> dic
         "min_distance_m": result.min_distance_m,
         "final_state": result.final_state.value,
         "end_reason": result.end_reason,
+        **after_conclude_cells(result),
     }
+
+
+def after_conclude_cells(result: SimResult) -> dict[str, Any]:
+    """The ``*_after_conclude_*`` cells of a row (empty without a CONCLUDE)."""
+    after = result.after_conclude
+    if after is None:
+        return dict.fromkeys(AFTER_CONCLUDE_COLUMNS, "")
+    return {"min_distance_after_conclude_m": after.min_distance_m,
+            "distance_after_conclude_m": after.final_distance_m,
+            "speed_after_conclude_m_s": after.final_speed_m_s}
 
 
 def run_trial(spec: TrialSpec, seed: int, *, config: AdrocConfig, vehicle: str = "loco",

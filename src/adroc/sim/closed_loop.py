@@ -36,6 +36,26 @@ from adroc.sim.vehicle.actuation import actuated
 from adroc.types import DRP, BoundingBox, Command, PerceptionFrame, Shoulders, State, Transition
 
 
+@dataclass(frozen=True, slots=True)
+class AfterConclude:
+    """Where the vehicle went in the ``scenario.after_conclude_s`` after CONCLUDE.
+
+    The trial rule reads the distance at the instant of CONCLUDE; a vehicle that
+    concludes while still moving coasts on (under zero thrust) or is braked (with
+    ``conclude_behaviour = "hold"``).  This is what a diver would see next.
+    """
+
+    duration_s: float
+    """How long the run went on after CONCLUDE [s]."""
+    min_distance_m: float
+    """Closest camera-to-diver distance from the start to the end of that time
+    (checked at 10 Hz), so never more than :attr:`SimResult.min_distance_m` [m]."""
+    final_distance_m: float
+    """Camera-to-diver distance at the end of that time [m]."""
+    final_speed_m_s: float
+    """The vehicle's horizontal speed over ground at the end of that time [m/s]."""
+
+
 @dataclass(slots=True)
 class SimResult:
     """The outcome of one closed-loop run."""
@@ -54,7 +74,8 @@ class SimResult:
     image_size_px: tuple[int, int]
     """The camera's (width, height) [px], for drawing the log."""
     min_distance_m: float
-    """Closest camera-to-diver distance during the run (checked at 10 Hz) [m]."""
+    """Closest camera-to-diver distance up to the end of the trial (CONCLUDE, the search limit
+    or the time limit; checked at 10 Hz) [m]."""
     log: RunLog | None
     rejections: dict[str, int]
     """Perception inputs the DRP estimator refused, by reason (see the README's "Outputs")."""
@@ -64,6 +85,8 @@ class SimResult:
     The scenario's ``distance_m`` separates the vehicle's and the diver's centres; the
     camera sits ahead of the vehicle's centre (LoCO: 0.29 m), so this is up to that much
     shorter, depending on the start angle."""
+    after_conclude: AfterConclude | None = None
+    """The run after CONCLUDE (``scenario.after_conclude_s`` > 0 and a CONCLUDE), else None."""
 
     @property
     def outcome(self) -> TrialOutcome:
@@ -154,6 +177,8 @@ def run_adroc(
     cmd = Command.zero()
     env.track_closest_approach(every_steps=5)  # 10 Hz
     t_end = env.end_time_s
+    after: _After | None = None  # the run after CONCLUDE, if the scenario asks for one
+    min_distance_m = math.inf
     max_searches = scenario.max_search_entries
     rows = env.snapshot()[None, :] if trace is not None else None  # the world at the first tick
     while True:
@@ -170,12 +195,18 @@ def run_adroc(
         if trace is not None:
             trace.answered(t, adroc, cmd)
             trace.log(env, rows, adroc)
-        ended = end_of_trial(state, sm.search_entries_after_approach, max_searches)
+        ended = None if after is not None else end_of_trial(
+            state, sm.search_entries_after_approach, max_searches)
         if ended is not None:
-            if ended == "concluded":
-                conclude_distance = env.truth()[0]
             reason = ended
-            break
+            if ended != "concluded":
+                break
+            conclude_distance = env.truth()[0]
+            min_distance_m = min(env.closest_approach_m, env.distance_m())
+            if scenario.after_conclude_s <= 0.0:
+                break
+            after = _After(t, t + scenario.after_conclude_s, env.truth()[0])
+            t_end = after.end_s  # past the time limit if need be: the diver's script is longer
         if chain is not None:  # the ArduSub chain: step by step (the slower path)
             chain.apply(cmd, t)
             t, arrived = env.advance(Command.zero())
@@ -191,6 +222,9 @@ def run_adroc(
             if trace is not None:  # the steps before the last one (it is not a tick)
                 trace.log(env, None if rows is None else rows[:-1], adroc)
             break
+    closest_m = min(env.closest_approach_m, env.distance_m())
+    if after is None:
+        min_distance_m = closest_m
     rl = None if trace is None else trace.run_log
     assert env.diver is not None
     return SimResult(
@@ -198,20 +232,37 @@ def run_adroc(
         seed=seed,
         transitions=[Transition(tr.time_s - t_start, tr.from_state, tr.to_state, tr.reason)
                      for tr in sm.transitions],
-        end_time_s=t - t_start,
+        end_time_s=(t if after is None else after.start_s) - t_start,
         end_reason=reason,
         final_state=sm.state,
-        final_distance_m=env.truth()[0],
+        final_distance_m=env.truth()[0] if after is None else after.distance_m,
         distance_at_conclude_m=conclude_distance,
         ideal_distance_m=ideal_distance_m(env.camera, scenario.shoulder_width_m,
                                           config.drp.pose_target_ratio),
         search_entries=sm.search_entries_after_approach,
         image_size_px=(env.camera.width_px, env.camera.height_px),
-        min_distance_m=min(env.closest_approach_m, env.distance_m()),
+        min_distance_m=min_distance_m,
         log=rl,
         rejections=dict(adroc.estimator.rejections.counts),
         start_distance_m=start_distance_m,
+        after_conclude=None if after is None else after.result(env, t, closest_m),
     )
+
+
+@dataclass(frozen=True, slots=True)
+class _After:
+    """The run after CONCLUDE: when it began and when it ends [s]."""
+
+    start_s: float
+    end_s: float
+    distance_m: float
+    """The true distance at CONCLUDE [m] (the result's final distance)."""
+
+    def result(self, env: DiverApproachEnv, t: float, closest_m: float) -> AfterConclude:
+        u, v = env.vehicle.nu[:2]
+        return AfterConclude(duration_s=t - self.start_s, min_distance_m=closest_m,
+                             final_distance_m=env.truth()[0],
+                             final_speed_m_s=math.hypot(float(u), float(v)))
 
 
 Timed = list[tuple[float, PerceptionFrame]]

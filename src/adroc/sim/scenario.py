@@ -22,6 +22,8 @@ MAX_TIME_LIMIT_S = 3600.0
 approach (33 s); per-episode buffers (the diver's planned legs) grow with it."""
 MAX_WARMUP_S = 60.0
 """Longest perception warm-up before ADROC starts [s]."""
+MAX_AFTER_CONCLUDE_S = 10.0
+"""Longest run after CONCLUDE [s]: the diver's scripts are planned 10 s past the time limit."""
 MIN_PHYSICS_DT_S = 1e-4
 """Shortest physics step [s] (10 kHz); smaller steps only cost time (the default is 0.02 s)."""
 
@@ -112,6 +114,11 @@ class Scenario:
     thruster_failure: int | None = None
     """Index of a thruster that fails at ``thruster_failure_time_s``."""
     thruster_failure_time_s: float = 0.0
+    after_conclude_s: float = 0.0
+    """Run on this long after CONCLUDE [s], ADROC still in the loop (its CONCLUDE behaviour:
+    zero thrust, or station keeping with ``conclude_behaviour = "hold"``), to see where the
+    vehicle comes to rest and how near the diver it coasts.  0: stop at CONCLUDE (the trial
+    rule reads the distance at that instant; :class:`adroc.sim.closed_loop.AfterConclude`)."""
     max_search_entries: int | None = MAX_SEARCH_ENTRIES
     """Stop once SEARCH has been entered more than this many times after the first APPROACH
     (the paper's trial rule); None runs to CONCLUDE or the time limit."""
@@ -138,6 +145,8 @@ class Scenario:
         check_in_range(self.time_limit_s, "scenario.time_limit_s", 0.0, MAX_TIME_LIMIT_S,
                        low_open=True)
         check_in_range(self.warmup_s, "scenario.warmup_s", 0.0, MAX_WARMUP_S)
+        check_in_range(self.after_conclude_s, "scenario.after_conclude_s", 0.0,
+                       MAX_AFTER_CONCLUDE_S)
         check_in_range(self.physics_dt_s, "scenario.physics_dt_s", MIN_PHYSICS_DT_S, 0.02)
         if len(self.current_ned_m_s) != 3:
             raise ConfigError(
