@@ -84,12 +84,34 @@ def aggregate(rows: Sequence[dict[str, Any]]) -> dict[str, Any]:
         "mean_time_s": _mean(_num(r["time_s"]) for r in rows),
         "mean_time_success_s": _mean(_num(r["time_s"]) for r in rows if _truthy(r["success"])),
         "mean_time_ratio_to_bound": _mean(_num(r["time_ratio_to_bound"]) for r in rows),
+        **_dynamic_ratio(rows),
         "closest_approach_m": min(
             (_num(r["min_distance_m"]) for r in rows if "min_distance_m" in r), default=None
         ),
         "trials_closer_than_0_5_m": sum(_num(r.get("min_distance_m")) < CLOSE_PASS_M
                                         for r in rows),
         **_after_conclude(rows),
+    }
+
+
+def _dynamic_ratio(rows: Sequence[dict[str, Any]]) -> dict[str, Any]:
+    """Mean time over the dynamic bound (:mod:`adroc.experiments.bounds`), if recorded.
+
+    Over all trials and over the successes, and the successes' total time over their
+    total dynamic bound.
+    """
+    if not rows or "time_ratio_to_dynamic_bound" not in rows[0]:
+        return {}
+    won = [r for r in rows if _truthy(r["success"])]
+    bound = sum(_num(r["time_dynamic_bound_s"]) for r in won)
+    return {
+        "mean_time_ratio_to_dynamic_bound": _mean(_num(r["time_ratio_to_dynamic_bound"])
+                                                  for r in rows),
+        "mean_time_ratio_to_dynamic_bound_success": _mean(
+            _num(r["time_ratio_to_dynamic_bound"]) for r in won),
+        "mean_time_ratio_to_bound_success": _mean(_num(r["time_ratio_to_bound"]) for r in won),
+        "total_time_over_dynamic_bound_success": (
+            sum(_num(r["time_s"]) for r in won) / bound if bound > 0 else None),
     }
 
 
@@ -179,8 +201,8 @@ def table_markdown(summary: dict[str, Any], *, title: str, seeds: str) -> str:
         f"Seeds: {seeds}. Intervals are Wilson 95 % intervals on our success rates.",
         "",
         "| group | paper success | ours success (95 % CI) | n | paper time | ours time "
-        "| ours time / lower bound |",
-        "|---|---|---|---|---|---|---|",
+        "| ours time / lower bound | ours time / dynamic bound |",
+        "|---|---|---|---|---|---|---|---|",
     ]
     sections = [
         ("by_pool", [("clear", "Exp. 1 (clear pool)"), ("cloudy", "Exp. 2 (cloudy pool)")]),
@@ -193,20 +215,30 @@ def table_markdown(summary: dict[str, Any], *, title: str, seeds: str) -> str:
             ours = summary["overall"] if section == "overall" else summary[section].get(key)
             paper_sr, paper_t = PAPER_TABLE[section][key]
             if ours is None:
-                lines.append(f"| {label} | {_pct(paper_sr)} | — | 0 | {paper_t:.0f} s | — | — |")
+                lines.append(f"| {label} | {_pct(paper_sr)} | — | 0 | {paper_t:.0f} s | — | — "
+                             "| — |")
                 continue
             lo, hi = ours["ci95"]
-            ratio = ours["mean_time_ratio_to_bound"]
+            ratios = (ours["mean_time_ratio_to_bound"],
+                      ours.get("mean_time_ratio_to_dynamic_bound"))
             lines.append(
                 f"| {label} | {_pct(paper_sr)} | {_pct(ours['success_rate'])} "
                 f"({100 * lo:.0f}–{100 * hi:.0f} %) | {ours['n']} | {paper_t:.0f} s "
-                f"| {_sec(ours['mean_time_s'])} | {'—' if ratio is None else f'{ratio:.1f}×'} |"
+                f"| {_sec(ours['mean_time_s'])} | "
+                + " | ".join("—" if r is None else f"{r:.1f}×" for r in ratios) + " |"
             )
     o = summary["overall"]
     if o.get("closest_approach_m") is not None:
         lines += ["", f"Closest approach over all trials: {o['closest_approach_m']:.2f} m; "
                   f"{o['trials_closer_than_0_5_m']} of {o['n']} trials came within "
                   f"{CLOSE_PASS_M} m of the diver (ADROC has no collision avoidance)."]
+    if o.get("mean_time_ratio_to_dynamic_bound_success") is not None:
+        lines += ["", "Time over the bounds, successes only: "
+                  f"{o['mean_time_ratio_to_bound_success']:.2f}× the lower bound and "
+                  f"{o['mean_time_ratio_to_dynamic_bound_success']:.2f}× the dynamic bound "
+                  "(the same turn-then-travel path flown time-optimally through the vehicle's own "
+                  "dynamics, experiments/bounds.py), per trial on average; total time over total "
+                  f"dynamic bound {o['total_time_over_dynamic_bound_success']:.2f}×."]
     if o.get("closest_approach_after_conclude_m") is not None:
         lines += ["", after_conclude_sentence(o)]
     lines += ["", "| failure type | paper | ours |", "|---|---|---|"]

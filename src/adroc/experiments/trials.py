@@ -9,6 +9,7 @@ from functools import lru_cache
 from typing import Any
 
 from adroc.config import AdrocConfig
+from adroc.experiments.bounds import approach_time_dynamic_bound_s
 from adroc.experiments.protocol import TrialSpec
 from adroc.experiments.rules import (
     DEFAULT_TOLERANCE_M,
@@ -35,7 +36,7 @@ TRIAL_COLUMNS: tuple[str, ...] = (
     "repeat", "scuba", "push_deg", "seed", "success", "failure", "time_s",
     "time_lower_bound_s", "time_ratio_to_bound", "search_entries", "final_distance_m",
     "distance_at_conclude_m", "ideal_distance_m", "min_distance_m", "final_state", "end_reason",
-    *AFTER_CONCLUDE_COLUMNS,
+    *AFTER_CONCLUDE_COLUMNS, "time_dynamic_bound_s", "time_ratio_to_dynamic_bound",
 )
 
 NUMERIC_COLUMNS: frozenset[str] = frozenset(TRIAL_COLUMNS) - {
@@ -113,6 +114,10 @@ def result_row(spec: TrialSpec, seed: int, result: SimResult, cap: float) -> dic
         yaw_rate_rad_s=rate,
         surge_speed_m_s=speed,
     )
+    dynamic = approach_time_dynamic_bound_s(
+        vehicle=result.scenario.vehicle, cap=cap, initial_distance_m=spec.distance_m,
+        ideal_distance_m=result.ideal_distance_m, turn_angle_rad=math.radians(spec.angle_deg),
+    )
     return {
         "key": spec.key,
         "experiment": spec.experiment,
@@ -140,6 +145,8 @@ def result_row(spec: TrialSpec, seed: int, result: SimResult, cap: float) -> dic
         "final_state": result.final_state.value,
         "end_reason": result.end_reason,
         **after_conclude_cells(result),
+        "time_dynamic_bound_s": dynamic,
+        "time_ratio_to_dynamic_bound": outcome.time_s / dynamic if dynamic > 0 else math.nan,
     }
 
 

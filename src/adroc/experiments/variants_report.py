@@ -7,7 +7,8 @@ from pathlib import Path
 from typing import Any
 
 from adroc.experiments.rules import FAILURE_TYPES
-from adroc.experiments.summary import summarize
+from adroc.experiments.summary import CLOSE_PASS_M, summarize
+from adroc.experiments.trials import AFTER_CONCLUDE_S
 from adroc.experiments.variants import Part
 
 
@@ -29,14 +30,19 @@ def _ci(agg: dict[str, Any]) -> str:
 def parts_table(summary: dict[str, Any], *, title: str, seeds: str) -> str:
     """Success (Wilson 95 %), mean time and failures by part; then by part and distance."""
     lines = [f"# {title}", "", f"Seeds: {seeds}. Wilson 95 % intervals.", "",
-             "| part | what changes | success (95 % CI) | n | mean time | closest approach |",
-             "|---|---|---|---|---|---|"]
+             "| part | what changes | success (95 % CI) | n | mean time | closest approach "
+             f"| with the {AFTER_CONCLUDE_S:g} s after CONCLUDE (trials < {CLOSE_PASS_M} m) |",
+             "|---|---|---|---|---|---|---|"]
     for name, s in summary["parts"].items():
         o = s["overall"]
         t, close = o["mean_time_s"], o["closest_approach_m"]
+        after = o.get("closest_approach_after_conclude_m")
         lines.append(f"| {name} | {s['description']} | {_ci(o)} | {o['n']} | "
                      f"{'—' if t is None else f'{t:.0f} s'} | "
-                     f"{'—' if close is None else f'{close:.2f} m'} |")
+                     f"{'—' if close is None else f'{close:.2f} m'} | "
+                     + ("—" if after is None else
+                        f"{after:.2f} m ({o['trials_closer_than_0_5_m_after_conclude']})")
+                     + " |")
     lines += ["", "| part | " + " | ".join(f.replace("_", " ") for f in FAILURE_TYPES) + " |",
               "|---|" + "---|" * len(FAILURE_TYPES)]
     for name, s in summary["parts"].items():
