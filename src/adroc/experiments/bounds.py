@@ -7,7 +7,7 @@ travel straight) but flies each leg time-optimally through the simulated vehicle
 own dynamics: the full capped command until the switch, then the full reverse
 command until the vehicle is at rest, the switch chosen so that it stops exactly at
 the goal (bang-bang, the time-optimal control of a one-axis system with bounded
-thrust).  It is what a perfect controller with perfect, instant perception could do
+thrust: docs/sources.md#time-bounds).  It is what a perfect controller with perfect, instant perception could do
 on that path, so the time it leaves to ADROC is the cost of its perception and its
 decisions, not of the hull.
 

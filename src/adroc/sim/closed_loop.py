@@ -42,7 +42,8 @@ class AfterConclude:
 
     The trial rule reads the distance at the instant of CONCLUDE; a vehicle that
     concludes while still moving coasts on (under zero thrust) or is braked (with
-    ``conclude_behaviour = "hold"``).  This is what a diver would see next.
+    ``conclude_behaviour = "hold"``).  This is what a diver would see next.  (The simulated
+    LoCO has quadratic drag only, so it coasts far: docs/sources.md#time-bounds.)
     """
 
     duration_s: float
