@@ -79,3 +79,19 @@ def test_simulate_reports_the_time_after_conclude(tmp_path, capsys):
     assert "3.0 s after CONCLUDE" in capsys.readouterr().out
     assert main(["simulate", "--after-conclude", "11", "--out", str(tmp_path / "x")]) != 0
     assert "scenario.after_conclude_s must be in [0.0, 10.0]" in capsys.readouterr().err
+
+
+def test_closest_approach_to_every_diver_before_and_after_conclude():
+    from adroc.sim.crowd_env import CrowdEnv
+    from adroc.sim.scenario import DiverSpec
+
+    scene = dataclasses.replace(TRIAL, after_conclude_s=3.0, others=(
+        DiverSpec(bearing_deg=20.0, range_m=8.0, motion="static"),))
+    r = run_adroc(scene, HOLD, seed=1, log=False, env=CrowdEnv(scene, truth_in_info=False))
+    assert len(r.min_distance_each_m) == 2 and r.min_distance_each_m[0] == r.min_distance_m
+    assert r.after_conclude is not None
+    after = r.after_conclude.min_distance_each_m
+    assert len(after) == 2
+    assert all(a <= b for a, b in zip(after, r.min_distance_each_m, strict=True))
+    alone = run_adroc(TRIAL, PAPER, seed=1, log=False)
+    assert alone.min_distance_each_m == (alone.min_distance_m,)

@@ -7,9 +7,9 @@ travel straight) but flies each leg time-optimally through the simulated vehicle
 own dynamics: the full capped command until the switch, then the full reverse
 command until the vehicle is at rest, the switch chosen so that it stops exactly at
 the goal (bang-bang, the time-optimal control of a one-axis system with bounded
-thrust: docs/sources.md#time-bounds).  It is what a perfect controller with perfect, instant perception could do
-on that path, so the time it leaves to ADROC is the cost of its perception and its
-decisions, not of the hull.
+thrust: docs/sources.md#time-bounds).  It is what a perfect controller with perfect,
+instant perception could do on that path, so the time it leaves to ADROC is the cost of
+its perception and its decisions, not of the hull.
 
 The legs are flown with the ideal actuation (the linear map), from rest, level; the
 table of each leg is computed once per vehicle and cap (about a second) and cached.

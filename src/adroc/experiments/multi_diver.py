@@ -33,6 +33,7 @@ import numpy as np
 from adroc.config import AdrocConfig
 from adroc.core.adroc import Adroc
 from adroc.experiments.rules import DEFAULT_TOLERANCE_M, MAX_SEARCH_ENTRIES, classify_trial
+from adroc.experiments.trials import AFTER_CONCLUDE_S
 from adroc.sim.closed_loop import run_adroc
 from adroc.sim.crowd_env import CrowdEnv
 from adroc.sim.scenario import DiverSpec, Scenario
@@ -55,6 +56,7 @@ TRIAL_COLUMNS: tuple[str, ...] = (
     "right_target", "target_switches", "target_changes", "min_distance_target_m",
     "min_distance_any_m", "target_boxes", "target_boxes_hidden", "target_boxes_clipped",
     "other_boxes", "false_positive_boxes", "end_reason",
+    "min_distance_target_after_conclude_m", "min_distance_any_after_conclude_m",
 )
 NUMERIC_COLUMNS: frozenset[str] = frozenset(TRIAL_COLUMNS) - {
     "key", "layout", "pool", "policy", "failure", "end_reason"}
@@ -134,7 +136,7 @@ def scenario_for(spec: MultiDiverSpec, vehicle: str = "loco", actuation: str | N
     return Scenario(distance_m=spec.distance_m, angle_deg=spec.angle_deg, pool=spec.pool,
                     shoulder_width_m=spec.shoulder_width_m, vehicle=vehicle,
                     actuation=actuation, time_limit_s=TIME_LIMIT_S,
-                    max_search_entries=MAX_SEARCH_ENTRIES,
+                    max_search_entries=MAX_SEARCH_ENTRIES, after_conclude_s=AFTER_CONCLUDE_S,
                     others=others_for(spec.layout, spec.distance_m, spec.angle_deg))
 
 
@@ -180,9 +182,8 @@ def run_multi_diver_trial(spec: MultiDiverSpec, seed: int, *, config: AdrocConfi
         outcome = on_target(outcome, conclude_owner)
     success, failure = outcome.success, outcome.failure or ""
     box_owners = list(owners.boxes.values())
-    each = env.closest_approach_each_m
-    env_now = [env.distance_m(), *(env.other_distance_m(i) for i in range(len(env.others)))]
-    mins = [min(a, b) for a, b in zip(each, env_now, strict=True)]
+    mins = result.min_distance_each_m
+    after = () if result.after_conclude is None else result.after_conclude.min_distance_each_m
     return {
         "key": spec.key, "layout": spec.layout, "divers": 1 + len(scenario.others),
         "pool": spec.pool, "distance_m": spec.distance_m, "angle_deg": spec.angle_deg,
@@ -203,6 +204,8 @@ def run_multi_diver_trial(spec: MultiDiverSpec, seed: int, *, config: AdrocConfi
         "other_boxes": sum(1 for o in box_owners if o > 0),
         "false_positive_boxes": sum(1 for o in box_owners if o < 0),
         "end_reason": result.end_reason,
+        "min_distance_target_after_conclude_m": after[0] if after else "",
+        "min_distance_any_after_conclude_m": min(after) if after else "",
     }
 
 

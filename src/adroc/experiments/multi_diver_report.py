@@ -28,6 +28,7 @@ from adroc.experiments.multi_diver import (
 from adroc.experiments.rules import DEFAULT_TOLERANCE_M
 from adroc.experiments.runner import run_trials
 from adroc.experiments.summary import rounded_for_json, wilson_interval
+from adroc.experiments.trials import AFTER_CONCLUDE_S
 from adroc.sim.kernels import prepare_kernels
 from adroc.sim.trial_rule import TIME_LIMIT_S
 from adroc.sim.vehicle.profile import load_vehicle_profile
@@ -97,6 +98,8 @@ def aggregate_multi(rows: Sequence[dict[str, str]]) -> dict[str, Any]:
     shares = [float(r["right_target"]) for r in rows if r["right_target"] != ""]
     concluded = [r for r in rows if r["conclude_owner"] != ""]
     any_min = [float(r["min_distance_any_m"]) for r in rows]
+    with_after = [min(float(r["min_distance_any_m"]),
+                      float(r.get("min_distance_any_after_conclude_m") or "inf")) for r in rows]
     times = [float(r["time_s"]) for r in rows if int(r["success"])]
     return {
         "n": n, "successes": k, "success_rate": k / n if n else 0.0,
@@ -110,6 +113,9 @@ def aggregate_multi(rows: Sequence[dict[str, str]]) -> dict[str, Any]:
         "failures": {f: sum(1 for r in rows if r["failure"] == f) for f in FAILURES},
         "min_distance_any_m": min(any_min) if any_min else None,
         "closer_than_safety": sum(1 for d in any_min if d < SAFETY_DISTANCE_M),
+        "min_distance_any_after_conclude_m": min(with_after) if with_after else None,
+        "closer_than_safety_after_conclude": sum(1 for d in with_after
+                                                 if d < SAFETY_DISTANCE_M),
         "mean_time_s": sum(times) / len(times) if times else None,
     }
 
@@ -123,6 +129,11 @@ def summarize_multi(rows: Sequence[dict[str, str]]) -> dict[str, Any]:
     return {"overall": aggregate_multi(rows), "by_layout": by("layout", LAYOUTS),
             "by_distance": by("distance_m", distances),
             "by_pool": by("pool", sorted({r["pool"] for r in rows}))}
+
+
+def _after(a: dict[str, Any]) -> str:
+    d = a.get("min_distance_any_after_conclude_m")
+    return "—" if d is None else f"{d:.2f} m ({a['closer_than_safety_after_conclude']})"
 
 
 def _pct(x: float | None) -> str:
@@ -139,12 +150,13 @@ def table_markdown(summary: dict[str, Any]) -> str:
         f"max_people = {m.get('max_people')}, experiment seed {m.get('seed')}. Right target: "
         "the mean share of APPROACH DRP ticks whose box in use is the target's. Closest "
         f"approach: to any diver, true camera-to-shoulders distance; safety target "
-        f"{SAFETY_DISTANCE_M} m.",
+        f"{SAFETY_DISTANCE_M} m; 'with after': counting the {AFTER_CONCLUDE_S:g} s after "
+        "CONCLUDE as well.",
         "",
         "| part | success (95 % CI) | n | right target | concluded on target | switches "
         "(trials) | wrong target | search | early | no concl. | closest approach | "
-        f"< {SAFETY_DISTANCE_M} m |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|",
+        f"< {SAFETY_DISTANCE_M} m | with after (< {SAFETY_DISTANCE_M} m) |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     parts = [("all", summary["overall"])]
     parts += [(k, v) for k, v in summary["by_layout"].items() if v["n"]]
@@ -160,7 +172,7 @@ def table_markdown(summary: dict[str, Any]) -> str:
             f"{a['concluded']} | {a['switches']} ({a['trials_with_switch']}) | "
             f"{f['wrong_target']} | {f['search']} | {f['early_conclusion']} | "
             f"{f['no_conclusion']} | {'—' if dmin is None else f'{dmin:.2f} m'} | "
-            f"{a['closer_than_safety']} |"
+            f"{a['closer_than_safety']} | {_after(a)} |"
         )
     return "\n".join(lines) + "\n"
 

@@ -55,6 +55,8 @@ class AfterConclude:
     """Camera-to-diver distance at the end of that time [m]."""
     final_speed_m_s: float
     """The vehicle's horizontal speed over ground at the end of that time [m/s]."""
+    min_distance_each_m: tuple[float, ...] = ()
+    """As ``min_distance_m``, to every diver (the target first) [m]."""
 
 
 @dataclass(slots=True)
@@ -88,6 +90,8 @@ class SimResult:
     shorter, depending on the start angle."""
     after_conclude: AfterConclude | None = None
     """The run after CONCLUDE (``scenario.after_conclude_s`` > 0 and a CONCLUDE), else None."""
+    min_distance_each_m: tuple[float, ...] = ()
+    """As ``min_distance_m``, to every diver in the scene (the target first) [m]."""
 
     @property
     def outcome(self) -> TrialOutcome:
@@ -180,6 +184,7 @@ def run_adroc(
     t_end = env.end_time_s
     after: _After | None = None  # the run after CONCLUDE, if the scenario asks for one
     min_distance_m = math.inf
+    each_m: tuple[float, ...] = ()
     max_searches = scenario.max_search_entries
     rows = env.snapshot()[None, :] if trace is not None else None  # the world at the first tick
     while True:
@@ -204,6 +209,7 @@ def run_adroc(
                 break
             conclude_distance = env.truth()[0]
             min_distance_m = min(env.closest_approach_m, env.distance_m())
+            each_m = env.closest_each_m()
             if scenario.after_conclude_s <= 0.0:
                 break
             after = _After(t, t + scenario.after_conclude_s, env.truth()[0])
@@ -225,7 +231,7 @@ def run_adroc(
             break
     closest_m = min(env.closest_approach_m, env.distance_m())
     if after is None:
-        min_distance_m = closest_m
+        min_distance_m, each_m = closest_m, env.closest_each_m()
     rl = None if trace is None else trace.run_log
     assert env.diver is not None
     return SimResult(
@@ -247,6 +253,7 @@ def run_adroc(
         rejections=dict(adroc.estimator.rejections.counts),
         start_distance_m=start_distance_m,
         after_conclude=None if after is None else after.result(env, t, closest_m),
+        min_distance_each_m=each_m,
     )
 
 
@@ -263,7 +270,8 @@ class _After:
         u, v = env.vehicle.nu[:2]
         return AfterConclude(duration_s=t - self.start_s, min_distance_m=closest_m,
                              final_distance_m=env.truth()[0],
-                             final_speed_m_s=math.hypot(float(u), float(v)))
+                             final_speed_m_s=math.hypot(float(u), float(v)),
+                             min_distance_each_m=env.closest_each_m())
 
 
 Timed = list[tuple[float, PerceptionFrame]]

@@ -136,6 +136,11 @@ class CrowdEnv(DiverApproachEnv):
         """
         return list(self._scenes[capture_s][0])
 
+    def closest_each_m(self) -> tuple[float, ...]:
+        """As the one-diver env's, for every diver (the target first) [m]."""
+        now = (self.distance_m(), *(self.other_distance_m(i) for i in range(len(self.others))))
+        return tuple(min(a, b) for a, b in zip(self.closest_approach_each_m, now, strict=True))
+
     def other_distance_m(self, i: int) -> float:
         """True camera-to-shoulder-midpoint distance to ``others[i]`` [m]."""
         diver = self.others[i]

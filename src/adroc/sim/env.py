@@ -229,6 +229,10 @@ class DiverApproachEnv:
         """Smallest distance seen by :meth:`track_closest_approach` (inf before it) [m]."""
         return float(self._ctl[WK.C_MD_MIN])
 
+    def closest_each_m(self) -> tuple[float, ...]:
+        """Closest approach to every diver so far, the present included (the target first) [m]."""
+        return (min(self.closest_approach_m, self.distance_m()),)
+
     def _run(self, action: Command, until_steps: float, t_stop_s: float, stop_on_frames: bool
              ) -> tuple[float, list[tuple[float, PerceptionFrame]]]:
         v, perception = self.vehicle, self.perception
