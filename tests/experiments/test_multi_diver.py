@@ -80,3 +80,19 @@ def test_cli_refuses_bad_arguments(capsys: pytest.CaptureFixture[str], tmp_path:
         main(["experiment", "multi-diver", "--out", str(tmp_path / "o"), "--repeats", "0"])
     assert e.value.code == 2
     assert "--repeats" in capsys.readouterr().err
+
+
+def test_the_time_after_conclude_changes_no_column_of_the_trial(monkeypatch) -> None:
+    import adroc.experiments.multi_diver as md
+
+    config = resolve_config("adroc-plus", None).replace(**{"targeting.policy": "closest"})
+    spec = MultiDiverSpec("trio", "clear", 6.0, 0.0, 0)
+    with_after = run_multi_diver_trial(spec, 3, config=config)
+    monkeypatch.setattr(md, "AFTER_CONCLUDE_S", 0.0)
+    without = run_multi_diver_trial(spec, 3, config=config)
+    assert with_after["end_reason"] == "concluded"
+    for key, value in without.items():
+        if "after_conclude" not in key:
+            assert with_after[key] == value, key
+    assert without["min_distance_any_after_conclude_m"] == ""
+    assert 0 < with_after["min_distance_any_after_conclude_m"] <= with_after["min_distance_any_m"]

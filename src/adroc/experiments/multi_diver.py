@@ -140,13 +140,37 @@ def scenario_for(spec: MultiDiverSpec, vehicle: str = "loco", actuation: str | N
                     others=others_for(spec.layout, spec.distance_m, spec.angle_deg))
 
 
-class _BoxRecorder(Adroc):
-    """The core, recording the box in use at every tick in APPROACH and the first CONCLUDE."""
+@dataclass(frozen=True, slots=True)
+class _BoxCounts:
+    """What the crowd's perception delivered, by owner (the trial's columns of that name)."""
 
-    def __init__(self, config: AdrocConfig) -> None:
+    target: int
+    hidden: int
+    clipped: int
+    other: int
+    false_positive: int
+
+    @staticmethod
+    def of(env: CrowdEnv) -> _BoxCounts:
+        owners = list(env.owners.boxes.values())
+        return _BoxCounts(sum(1 for o in owners if o == 0), env.hidden_target_boxes,
+                          env.clipped_target_boxes, sum(1 for o in owners if o > 0),
+                          sum(1 for o in owners if o < 0))
+
+
+class _BoxRecorder(Adroc):
+    """The core, recording the box in use at every tick in APPROACH and the first CONCLUDE.
+
+    At the first CONCLUDE it also counts the boxes the crowd delivered so far, so that the
+    counts stop where the trial does (the run goes on after CONCLUDE).
+    """
+
+    def __init__(self, config: AdrocConfig, env: CrowdEnv) -> None:
         super().__init__(config)
         self.approach_boxes: list[BoundingBox | None] = []
         self.conclude_box: BoundingBox | None = None
+        self.counts_at_conclude: _BoxCounts | None = None
+        self._env = env
         self._concluded = False
 
     def step(self, t: float) -> Command:
@@ -160,6 +184,7 @@ class _BoxRecorder(Adroc):
             if box is None:  # concluded on the pose alone: the last box the approach used
                 box = next((b for b in reversed(self.approach_boxes) if b is not None), None)
             self.conclude_box = box
+            self.counts_at_conclude = _BoxCounts.of(self._env)
         return cmd
 
 
@@ -169,7 +194,7 @@ def run_multi_diver_trial(spec: MultiDiverSpec, seed: int, *, config: AdrocConfi
     """Run one trial and return its row (see :data:`TRIAL_COLUMNS`)."""
     scenario = scenario_for(spec, vehicle, actuation)
     env = CrowdEnv(scenario, truth_in_info=False)
-    core = _BoxRecorder(config)
+    core = _BoxRecorder(config, env)
     result = run_adroc(scenario, config, seed=seed, log=False, core=core, env=env)
     outcome = classify_trial(result.transitions, end_time_s=result.end_time_s,
                              distance_at_conclude_m=result.distance_at_conclude_m,
@@ -181,7 +206,7 @@ def run_multi_diver_trial(spec: MultiDiverSpec, seed: int, *, config: AdrocConfi
     if result.end_reason == "concluded":
         outcome = on_target(outcome, conclude_owner)
     success, failure = outcome.success, outcome.failure or ""
-    box_owners = list(owners.boxes.values())
+    counts = core.counts_at_conclude or _BoxCounts.of(env)
     mins = result.min_distance_each_m
     after = () if result.after_conclude is None else result.after_conclude.min_distance_each_m
     return {
@@ -198,11 +223,9 @@ def run_multi_diver_trial(spec: MultiDiverSpec, seed: int, *, config: AdrocConfi
         "right_target": (sum(1 for o in used if o == 0) / len(used)) if used else "",
         "target_switches": core.target_switches, "target_changes": len(core.target_changes),
         "min_distance_target_m": mins[0], "min_distance_any_m": min(mins),
-        "target_boxes": sum(1 for o in box_owners if o == 0),
-        "target_boxes_hidden": env.hidden_target_boxes,
-        "target_boxes_clipped": env.clipped_target_boxes,
-        "other_boxes": sum(1 for o in box_owners if o > 0),
-        "false_positive_boxes": sum(1 for o in box_owners if o < 0),
+        "target_boxes": counts.target, "target_boxes_hidden": counts.hidden,
+        "target_boxes_clipped": counts.clipped, "other_boxes": counts.other,
+        "false_positive_boxes": counts.false_positive,
         "end_reason": result.end_reason,
         "min_distance_target_after_conclude_m": after[0] if after else "",
         "min_distance_any_after_conclude_m": min(after) if after else "",
