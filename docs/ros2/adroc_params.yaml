@@ -86,6 +86,9 @@ adroc:
         enabled: false
         start: 0.1
         stop: 0.25
+      proximity_guard:
+        max_pseudo_distance: 0.0
+        reverse_command: 1.0
     state_machine:
       rate_hz: 10.0
       visible_timeout_s: 1.0

@@ -9,7 +9,12 @@ from conftest import drp_at
 from model_plant import Plant, run_closed_loop
 
 from adroc.config import ControllerConfig, PIDConfig, load_preset
-from adroc.config.control import GainScheduleConfig, SurgeProfileConfig, YawFirstConfig
+from adroc.config.control import (
+    GainScheduleConfig,
+    ProximityGuardConfig,
+    SurgeProfileConfig,
+    YawFirstConfig,
+)
 from adroc.core.adroc import Adroc
 from adroc.core.controller import ApproachController, yaw_first_scale
 from adroc.core.pid import PID
@@ -256,3 +261,45 @@ def test_conclude_hold_still_zeroes_every_command_when_perception_goes_stale():
     timeout_s = cfg.watchdog.perception_timeout_s + 1.0 / cfg.controller.rate_hz
     late = [cmd for t, cmd, _ in out if t > stop_s + 0.1 + timeout_s]  # + the frames' latency
     assert late and all(c.surge == c.yaw == c.pitch == 0.0 for c in late)
+
+
+# -- the proximity guard ----------------------------------------------------------------------
+def _guarded(pd: float, *, box_pd: float | None = None, limit: float = 1.5, reverse: float = 1.0):
+    import dataclasses
+
+    from adroc.types import PDComponents
+
+    cfg = load_preset("paper").controller
+    cfg = dataclasses.replace(cfg, proximity_guard=ProximityGuardConfig(limit, reverse))
+    c = ApproachController(cfg)
+    c.enable(True)
+    cmd = None
+    for k in range(4):  # past min_samples
+        d = dataclasses.replace(drp_at(0.1 * k, ex=0.1, pd=pd),
+                                components=PDComponents(box_pd, 0.1 * k, pd, 0.1 * k))
+        cmd = c.update(d, 0.1 * k)
+    return cmd, cfg.speed_cap
+
+
+def test_the_proximity_guard_backs_off_at_the_cap_when_any_pd_says_the_diver_is_near():
+    near, cap = _guarded(1.6)
+    assert near.surge == -cap and near.yaw > 0  # yaw still turns to the diver
+    boxed, _ = _guarded(0.9, box_pd=2.0)  # the fused PD says far, the raw box says near
+    assert boxed.surge == -cap
+    half, _ = _guarded(1.6, reverse=0.5)
+    assert half.surge == pytest.approx(-0.5 * cap)
+    far, _ = _guarded(1.4)  # under the limit: the surge loop's own (reverse) command
+    assert -cap < far.surge < 0
+
+
+def test_the_proximity_guard_is_off_by_default_and_rejects_bad_values():
+    assert load_preset("paper").controller.proximity_guard.max_pseudo_distance == 0.0
+    assert load_preset("adroc-plus").controller.proximity_guard.max_pseudo_distance == 0.0
+    for kwargs, key in (({"max_pseudo_distance": 0.8}, "max_pseudo_distance"),
+                        ({"max_pseudo_distance": -1.0}, "max_pseudo_distance"),
+                        ({"max_pseudo_distance": 1.5, "reverse_command": 0.0},
+                         "reverse_command"),
+                        ({"max_pseudo_distance": 1.5, "reverse_command": math.nan},
+                         "reverse_command")):
+        with pytest.raises(ConfigError, match=f"controller.proximity_guard.{key}"):
+            ProximityGuardConfig(**kwargs)

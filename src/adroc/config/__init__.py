@@ -17,6 +17,7 @@ from __future__ import annotations
 
 from adroc.config.common import MAX_RATE_HZ as MAX_RATE_HZ
 from adroc.config.control import GainScheduleConfig as GainScheduleConfig
+from adroc.config.control import ProximityGuardConfig as ProximityGuardConfig
 from adroc.config.control import SurgeProfileConfig as SurgeProfileConfig
 from adroc.config.control import YawFirstConfig as YawFirstConfig
 from adroc.config.files import DataFiles as DataFiles
@@ -51,5 +52,5 @@ __all__ = [
     "config_from_dict", "config_to_dict", "load_config", "load_preset", "preset_names",
     "resolve_config", "VehicleLinkConfig",
     "FilterConfig", "CalibrationConfig", "TargetingConfig",  # ADROC+ (issue 15)
-    "GainScheduleConfig", "SurgeProfileConfig", "YawFirstConfig",
+    "GainScheduleConfig", "ProximityGuardConfig", "SurgeProfileConfig", "YawFirstConfig",
 ]

@@ -166,3 +166,35 @@ class YawFirstConfig:
             raise ConfigError(
                 f"{path}.stop must be > start ({self.start!r}), got {self.stop!r}"
             )
+
+
+@dataclass(frozen=True)
+class ProximityGuardConfig:
+    """Back off when any PD says the diver is much nearer than ideal.
+
+    With a pinhole camera ``PD = d_ideal / d`` (docs/sources.md#plus-control), so a PD
+    above ``max_pseudo_distance`` means the diver is nearer than
+    ``d_ideal / max_pseudo_distance``.  The guard looks at the DRP's PD and at both PDs
+    it carries (box and pose, unfiltered), the nearest of them: the filter's gate and lag
+    must not hide a diver who is suddenly close.  While it fires the surge command is
+    ``-reverse_command x speed_cap``, whatever the surge loop or profile said; yaw and
+    pitch are left as they are.  0 (the default): off.
+    """
+
+    max_pseudo_distance: float = 0.0
+    """PD above which the vehicle backs off (e.g. 1.5: nearer than 2/3 of the ideal
+    distance); 0: off."""
+    reverse_command: float = 1.0
+    """The back-off surge as a fraction of the speed cap (0, 1]."""
+
+    def __post_init__(self) -> None:
+        path = "controller.proximity_guard"
+        check_fields(self, path)
+        check_non_negative(self.max_pseudo_distance, f"{path}.max_pseudo_distance")
+        if 0.0 < self.max_pseudo_distance <= 1.0:
+            raise ConfigError(
+                f"{path}.max_pseudo_distance must be 0 (off) or > 1 (nearer than ideal), "
+                f"got {self.max_pseudo_distance!r}"
+            )
+        check_in_range(self.reverse_command, f"{path}.reverse_command", 0.0, 1.0,
+                       low_open=True)

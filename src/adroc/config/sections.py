@@ -35,7 +35,12 @@ from adroc.config.common import (
     TargetPointMode,
     TargetRounding,
 )
-from adroc.config.control import GainScheduleConfig, SurgeProfileConfig, YawFirstConfig
+from adroc.config.control import (
+    GainScheduleConfig,
+    ProximityGuardConfig,
+    SurgeProfileConfig,
+    YawFirstConfig,
+)
 from adroc.config.filtering import CalibrationConfig, FilterConfig
 from adroc.config.perception import PerceptionConfig
 from adroc.config.state_machine import StateMachineConfig
@@ -186,6 +191,8 @@ class ControllerConfig:
     """Surge from a constant-deceleration profile on 1/PD - 1 instead of the surge PID."""
     yaw_first: YawFirstConfig = field(default_factory=YawFirstConfig)
     """Surge scaled down to zero at large bearing errors: turn to the diver first."""
+    proximity_guard: ProximityGuardConfig = field(default_factory=ProximityGuardConfig)
+    """Full reverse while any PD says the diver is much nearer than ideal."""
 
     def __post_init__(self) -> None:
         check_fields(self, "controller")  # types and Literal choices

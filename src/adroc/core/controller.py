@@ -28,8 +28,8 @@ class ApproachController:
 
     The ADROC+ behaviours (each off by default, :mod:`adroc.config.control`): a gain
     schedule over PD (``schedule``), a constant-deceleration surge profile on
-    ``1/PD - 1`` (``surge_profile``) and surge scaled down at large bearing errors
-    (``yaw_first``).
+    ``1/PD - 1`` (``surge_profile``), surge scaled down at large bearing errors
+    (``yaw_first``) and a back-off when any PD says the diver is near (``proximity_guard``).
 
     Parameters
     ----------
@@ -54,6 +54,9 @@ class ApproachController:
         self._profile = config.surge_profile if config.surge_profile.enabled else None
         self._yaw_first = config.yaw_first if config.yaw_first.enabled else None
         self._closing = ClosingSpeed()
+        guard = config.proximity_guard
+        self._guard_pd = guard.max_pseudo_distance
+        self._guard_reverse = guard.reverse_command * cap
         self.enabled = False
         self._raw = Command.zero()
         self._last_t: float | None = None
@@ -129,6 +132,8 @@ class ApproachController:
                 u_s = surge_profile_command(prof, pd, self._cap)
         if self._yaw_first is not None:
             u_s *= yaw_first_scale(self._yaw_first, e_yaw)
+        if self._guard_pd > 0.0 and nearest_pseudo_distance(drp) > self._guard_pd:
+            u_s = -self._guard_reverse  # the diver is much nearer than ideal: back off
         if self.surge.samples < self._min_samples:
             self._raw = Command.zero()
         else:
@@ -144,6 +149,15 @@ class ApproachController:
     def command(self) -> Command:
         """What the controller emits: the raw command while enabled, else zero."""
         return self._raw if self.enabled else Command.zero()
+
+
+def nearest_pseudo_distance(drp: DRP) -> float:
+    """The largest (nearest) of the DRP's PD and the box and pose PDs it carries."""
+    pds = [drp.pseudo_distance]
+    if drp.components is not None:
+        pds += [p for p in (drp.components.box_pd, drp.components.pose_pd)
+                if p is not None and math.isfinite(p)]
+    return max(pds)
 
 
 def yaw_first_scale(config: YawFirstConfig, error_yaw: float) -> float:
