@@ -49,6 +49,31 @@ class TargetingConfig:
     velocity_gain: float = 0.5
     """Gain of the constant-velocity prediction's velocity update in [0, 1] (0: no
     prediction, the track waits where it was last seen)."""
+    rechoice_margin: float = 0.0
+    """0: the target, once chosen, is kept until it is lost (the default).  Above 0 (policy
+    'closest' or 'largest' only): a re-choice, logged as ``"rechoice"``, when another
+    confirmed track's median score (the policy's own measure: pseudo distance, box area)
+    has been more than ``1 + rechoice_margin`` times the target's for ``rechoice_dwell_s``
+    without a break.  A track that lost the target so is never chosen back by a re-choice."""
+    rechoice_measure: Literal["score", "shoulders"] = "score"
+    """What a re-choice compares: 'score', the policy's score at each box matched (with
+    'closest' the pseudo distance from the shoulders while current, else from the box);
+    'shoulders' (policy 'closest' only), the pseudo distance from each pair of shoulders
+    given to the track, so every track is measured alike (a box's width depends on how
+    the diver lies; with ``pose.max_people = 1`` only the most prominent pair is reported,
+    and a target with no shoulders in the window counts as 0)."""
+    rechoice_dwell_s: float = 1.0
+    """How long a challenger must stay better by the margin before it becomes the target [s]."""
+    rechoice_median_s: float = 1.0
+    """The scores compared are each track's median over the boxes matched in the last
+    this many seconds [s] (one frame's box is noisy)."""
+    rechoice_within_s: float | None = None
+    """A re-choice only up to this long after the target was acquired [s] (the first choice
+    may have been made before the target's own track was confirmed); None: at any time."""
+    rechoice_below_score: float | None = None
+    """No re-choice once the target's median score reaches this (with 'closest' a pseudo
+    distance: 1 is the ideal distance, so e.g. 0.7 keeps the final, stabilising phase of
+    the approach free of switches); None: no such limit."""
 
     def __post_init__(self) -> None:
         check_fields(self, "targeting")
@@ -64,3 +89,20 @@ class TargetingConfig:
         check_in_range(self.gate_growth_per_s, "targeting.gate_growth_per_s", 0.0, 100.0)
         check_in_range(self.gate_scale, "targeting.gate_scale", 1.0, 100.0, low_open=True)
         check_in_range(self.velocity_gain, "targeting.velocity_gain", 0.0, 1.0)
+        check_in_range(self.rechoice_margin, "targeting.rechoice_margin", 0.0, 100.0)
+        if self.rechoice_margin > 0.0 and self.policy not in ("closest", "largest"):
+            raise ConfigError(
+                "targeting.rechoice_margin > 0 needs targeting.policy = 'closest' or 'largest' "
+                f"(a re-choice compares their scores), got policy = {self.policy!r}")
+        if self.rechoice_measure == "shoulders" and self.policy != "closest":
+            raise ConfigError("targeting.rechoice_measure = 'shoulders' needs "
+                              f"targeting.policy = 'closest', got {self.policy!r}")
+        check_in_range(self.rechoice_dwell_s, "targeting.rechoice_dwell_s", 0.0, 3600.0)
+        check_in_range(self.rechoice_median_s, "targeting.rechoice_median_s", 0.0, 3600.0,
+                       low_open=True)
+        if self.rechoice_within_s is not None:
+            check_in_range(self.rechoice_within_s, "targeting.rechoice_within_s", 0.0, 3600.0,
+                           low_open=True)
+        if self.rechoice_below_score is not None:
+            check_in_range(self.rechoice_below_score, "targeting.rechoice_below_score",
+                           0.0, 1e9, low_open=True)

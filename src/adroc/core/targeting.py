@@ -11,11 +11,18 @@ other divers coming closer, and changes only for a reason, which is logged as a
 * ``"target_lost"``: the target's track went unseen for ``track_timeout_s`` (the new
   target is the policy's choice among the others, or none);
 * ``"requested"``: :meth:`DiverTargeting.request` asked for another confirmed track;
+* ``"rechoice"`` (only with ``rechoice_margin > 0``): another confirmed track has been
+  better by the policy's own measure, its median score over ``rechoice_median_s`` above
+  ``1 + rechoice_margin`` times the target's, for ``rechoice_dwell_s`` (hysteresis: a
+  margin and a dwell), within ``rechoice_within_s`` of the choice and while the target's
+  score is under ``rechoice_below_score``; a track deposed so is never re-chosen;
 * ``"reset"``: the estimator was reset (a clock fault).
 """
 
 from __future__ import annotations
 
+import statistics
+from collections import deque
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -69,6 +76,11 @@ class DiverTargeting:
         target in between does not hide a switch; the first acquisition is not one)."""
         self._last_id: int | None = None
         self._image_width_px = 1
+        self._scores: dict[int, deque[tuple[float, float]]] = {}
+        """Per track serial, (time, score) at each box matched (only with a re-choice)."""
+        self._better_since_s: dict[int, float] = {}
+        self._deposed: set[int] = set()
+        self._chosen_s = 0.0
 
     @property
     def target_id(self) -> int | None:
@@ -78,6 +90,8 @@ class DiverTargeting:
     def reset(self, t: float) -> None:
         """Forget every track and the target (logged as ``"reset"`` at ``t`` when there was one)."""
         self.tracker.reset()
+        self._scores.clear()
+        self._better_since_s.clear()
         self._change(t, None, "reset")
 
     def request(self, track_id: int, t: float) -> bool:
@@ -96,6 +110,10 @@ class DiverTargeting:
         self._image_width_px = image_width_px
         matched = self.tracker.update_boxes(t, boxes)
         self._settle(t)
+        if self._config.rechoice_margin > 0.0:
+            scored = self._config.rechoice_measure == "score"
+            self._record_scores(t, matched if scored else {})
+            self._maybe_rechoose(t)
         target = self._target
         if target is None or target.serial not in matched:
             return None
@@ -109,6 +127,12 @@ class DiverTargeting:
         """Take one pose output at ``t``; the index of the target's shoulders in it, or None."""
         given = self.tracker.update_poses(t, midpoints, widths_px)
         self._settle(t)
+        if self._config.rechoice_margin > 0.0 and self._config.rechoice_measure == "shoulders":
+            scale = self._image_width_px * self._drp.pose_target_ratio
+            for tr in self.tracker.confirmed():
+                if tr.serial in given:
+                    pd = widths_px[given[tr.serial]] / scale
+                    self._scores.setdefault(tr.serial, deque()).append((t, pd))
         target = self._target
         return None if target is None else given.get(target.serial)
 
@@ -161,12 +185,62 @@ class DiverTargeting:
             return width / (w * drp.pose_target_ratio)
         return track.box.width_px / (w * drp.box_target_ratio)
 
+    # -- the re-choice ---------------------------------------------------------------------
+    def _record_scores(self, t: float, matched: dict[int, int]) -> None:
+        """Add the score of each confirmed track in ``matched``; drop what is too old."""
+        policy, horizon = self._config.policy, self._config.rechoice_median_s
+        live = {tr.serial: tr for tr in self.tracker.confirmed()}
+        for serial in [s for s in self._scores if s not in live]:
+            del self._scores[serial]
+            self._better_since_s.pop(serial, None)
+        for serial, tr in live.items():
+            history = self._scores.setdefault(serial, deque())
+            if serial in matched:
+                history.append((t, self._score(tr, t, policy)))
+            while history and t - history[0][0] > horizon:
+                history.popleft()
+
+    def _median_score(self, track: Track) -> float | None:
+        history = self._scores.get(track.serial)
+        return statistics.median(s for _, s in history) if history else None
+
+    def _maybe_rechoose(self, t: float) -> None:
+        cfg, target = self._config, self._target
+        if target is None:
+            return
+        own = self._median_score(target)
+        if own is None and cfg.rechoice_measure == "shoulders":
+            own = 0.0  # none of the target's shoulders reported: any pair is more prominent
+        within = cfg.rechoice_within_s is None or t - self._chosen_s <= cfg.rechoice_within_s
+        below = (own is not None and
+                 (cfg.rechoice_below_score is None or own < cfg.rechoice_below_score))
+        if own is None or not (within and below):
+            self._better_since_s.clear()
+            return
+        best: Track | None = None
+        best_held_s = -1.0
+        for tr in self.tracker.confirmed():
+            score = self._median_score(tr)
+            if tr is target or tr.serial in self._deposed or score is None:
+                continue
+            if score <= own * (1.0 + cfg.rechoice_margin):
+                self._better_since_s.pop(tr.serial, None)
+                continue
+            held_s = t - self._better_since_s.setdefault(tr.serial, t)
+            if held_s >= cfg.rechoice_dwell_s and held_s > best_held_s:
+                best, best_held_s = tr, held_s
+        if best is not None:
+            self._deposed.add(target.serial)
+            self._change(t, best, "rechoice")
+
     def _change(self, t: float, to: Track | None, reason: str) -> None:
         before = self.target_id
         self._target = to
         after = self.target_id
         if before == after:
             return
+        self._chosen_s = t
+        self._better_since_s.clear()
         self.changes.append(TargetChange(t, before, after, reason))
         if after is not None:
             if self._last_id is not None and after != self._last_id:
