@@ -187,6 +187,12 @@ adroc:
       gate_growth_per_s: 1.0
       gate_scale: 2.0
       velocity_gain: 0.5
+      rechoice_margin: 0.0
+      rechoice_measure: score
+      rechoice_dwell_s: 1.0
+      rechoice_median_s: 1.0
+      rechoice_within_s: 0.0
+      rechoice_below_score: 0.0
     filter:
       kind: none
       target_noise: 0.02
