@@ -65,8 +65,8 @@ class TargetingConfig:
     rechoice_dwell_s: float = 1.0
     """How long a challenger must stay better by the margin before it becomes the target [s]."""
     rechoice_median_s: float = 1.0
-    """The scores compared are each track's median over the boxes matched in the last
-    this many seconds [s] (one frame's box is noisy)."""
+    """The scores compared are each track's median over its samples (boxes matched, or
+    with 'shoulders' pairs given) in the last this many seconds [s] (one frame is noisy)."""
     rechoice_within_s: float | None = None
     """A re-choice only up to this long after the target was acquired [s] (the first choice
     may have been made before the target's own track was confirmed); None: at any time."""
