@@ -5,7 +5,8 @@ from __future__ import annotations
 import pytest
 from multi_divers import W, Walker, scene
 
-from adroc.config import DRPConfig, TargetingConfig
+from adroc.config import AdrocConfig, DRPConfig, TargetingConfig
+from adroc.core.adroc import Adroc
 from adroc.core.targeting import DiverTargeting
 from adroc.errors import ConfigError
 from adroc.types import BoundingBox, PerceptionFrame
@@ -137,3 +138,16 @@ def test_the_window_and_the_final_phase_limit_a_rechoice(extra, rechosen):
 def test_bad_rechoice_settings_are_refused(kwargs, message):
     with pytest.raises(ConfigError, match=message):
         TargetingConfig(**kwargs)
+
+
+def test_adroc_logs_the_rechoice_and_its_drps_follow_the_new_target():
+    cfg = AdrocConfig(targeting=TargetingConfig(
+        policy="closest", rechoice_margin=0.2, rechoice_measure="shoulders"))
+    adroc = Adroc(cfg)
+    for frame, _ in scene([FAR, NEAR_LATE], 4.0, seed=3, dropout=0.0):
+        adroc.observe(frame)
+        adroc.step(frame.timestamp_s)
+    assert [c.reason for c in adroc.target_changes] == ["acquired", "rechoice"]
+    assert adroc.target_switches == 1 and adroc.target_id == 2
+    assert adroc.last_drp is not None and adroc.last_drp.track_id == 2
+    assert abs(adroc.last_drp.target_x_px - NEAR_LATE.x0) < 10.0
