@@ -86,6 +86,9 @@ adroc:
         enabled: false
         start: 0.1
         stop: 0.25
+      proximity_guard:
+        max_pseudo_distance: 0.0
+        reverse_command: 1.0
     state_machine:
       rate_hz: 10.0
       visible_timeout_s: 1.0
@@ -185,6 +188,12 @@ adroc:
       gate_growth_per_s: 1.0
       gate_scale: 2.0
       velocity_gain: 0.5
+      rechoice_margin: 0.0
+      rechoice_measure: score
+      rechoice_dwell_s: 1.0
+      rechoice_median_s: 1.0
+      rechoice_within_s: 0.0
+      rechoice_below_score: 0.0
     filter:
       kind: none
       target_noise: 0.02
