@@ -86,6 +86,9 @@ adroc:
         enabled: false
         start: 0.1
         stop: 0.25
+      proximity_guard:
+        max_pseudo_distance: 0.0
+        reverse_command: 1.0
     state_machine:
       rate_hz: 10.0
       visible_timeout_s: 1.0
@@ -107,6 +110,7 @@ adroc:
         max_std_y: 0.04
         max_std_pd: 0.05
         require_calibrated_box: false
+        require_frontal: false
       search:
         behaviour: pulsed_yaw
         yaw: 0.2
@@ -186,6 +190,12 @@ adroc:
       rematch_shoulders_s: 0.0
       gate_scale: 2.0
       velocity_gain: 0.5
+      rechoice_margin: 0.0
+      rechoice_measure: score
+      rechoice_dwell_s: 1.0
+      rechoice_median_s: 1.0
+      rechoice_within_s: 0.0
+      rechoice_below_score: 0.0
     filter:
       kind: none
       target_noise: 0.02
@@ -201,6 +211,8 @@ adroc:
       max_rejections: 5
       max_predict_s: 0.0
       restart_after_s: 1.0
+      pose_foreshortening: fuse
+      foreshortening_margin: 0.15
     calibration:
       online: false
       min_pairs: 15
@@ -209,4 +221,15 @@ adroc:
       min_ratio: 0.8
       max_ratio: 4.0
       gate: 0.25
+      quantile: 0.5
+      one_sided_gate: false
+      head_foreshortening: false
+      head_min_pairs: 15
+      head_quantile: 0.5
+      head_min_ratio: 0.2
+      head_max_ratio: 3.0
+      head_min_shoulder_fraction: 0.0
+      foreshortening_margin: 0.15
+      foreshortening_pairs: 5
+      foreshortening_hold_s: 0.5
       reset_on_lost: true

@@ -12,7 +12,9 @@ returns the DRP the state machine and the controller see (or None).
   per axis), so three 2-state filters are exactly the block-diagonal 6-state filter.
   It fuses the box PD and the pose PD, each with its own noise, gates each measurement
   with a chi-square test, predicts through dropouts for at most ``max_predict_s`` and
-  reports its standard deviations on every DRP it emits.
+  reports its standard deviations on every DRP it emits.  With ``pose_foreshortening =
+  "nearer"`` it does not fuse a pose PD that the same DRP's calibrated box PD exceeds by
+  ``foreshortening_margin`` (a turned diver's foreshortened shoulders read too far).
 """
 
 from __future__ import annotations
@@ -122,6 +124,8 @@ class KalmanDRPFilter:
         self.config = config
         self._gate1 = chi2_quantile(config.gate_probability, 1)
         self._gate2 = chi2_quantile(config.gate_probability, 2)
+        self._nearer = config.pose_foreshortening == "nearer"
+        self._foreshortened_above = 1.0 + config.foreshortening_margin
         self.rejections = RejectionCounter()
         """Measurements gated as outliers, by kind, and restarts after a run of them."""
         self.x: Axis | None = None
@@ -204,6 +208,10 @@ class KalmanDRPFilter:
         if comps.pose_pd is not None and comps.pose_observed_at_s is not None \
                 and comps.pose_observed_at_s > self._pose_s:
             self._pose_s = comps.pose_observed_at_s
+            if self._nearer and comps.box_calibrated and comps.box_pd is not None \
+                    and comps.box_pd > comps.pose_pd * self._foreshortened_above:
+                self.rejections.add("pose_pd_foreshortened")  # a turned diver's shoulders
+                return
             self._fuse_pd(comps.pose_pd, c.pose_pd_noise, DRPSource.POSE)
 
     def _fuse_pd(self, z: float, noise: float, source: DRPSource) -> None:
