@@ -26,11 +26,11 @@ declare -A RUNS=(
   [faults-adroc-plus]="faults --preset adroc-plus"
   [multi-diver-paper]="multi-diver --preset paper --no-figures"
   [multi-diver-paper-closest]="multi-diver --config docs/results/configs/paper-closest.toml"
-  [multi-diver-adroc-plus]="multi-diver --config examples/adroc-plus/multi-diver.toml"
+  [multi-diver-adroc-plus]="multi-diver --preset adroc-plus"
   [limits-adroc-plus-ardusub]="limits --preset adroc-plus --actuation ardusub"
   [moving-adroc-plus-ardusub]="moving --preset adroc-plus --actuation ardusub"
   [faults-adroc-plus-ardusub]="faults --preset adroc-plus --actuation ardusub"
-  [multi-diver-adroc-plus-ardusub]="multi-diver --config examples/adroc-plus/multi-diver.toml --actuation ardusub"
+  [multi-diver-adroc-plus-ardusub]="multi-diver --preset adroc-plus --actuation ardusub"
   [ablation-adroc-plus]="ablation --preset adroc-plus --repeats 10"
   [ablation-released-code]="ablation --preset released-code --seed 1"
 )
