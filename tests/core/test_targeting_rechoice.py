@@ -124,7 +124,7 @@ def test_the_window_and_the_final_phase_limit_a_rechoice(extra, rechosen):
     ("kwargs", "message"),
     [
         ({"policy": "first_seen", "rechoice_margin": 0.2}, "needs targeting.policy"),
-        ({"policy": "single", "rechoice_margin": 0.2}, "needs targeting.policy"),
+        ({"policy": "most_confident", "rechoice_margin": 0.2}, "needs targeting.policy"),
         ({"policy": "largest", "rechoice_margin": 0.2, "rechoice_measure": "shoulders"},
          "rechoice_measure"),
         ({"policy": "closest", "rechoice_margin": -0.1}, "rechoice_margin"),
@@ -138,6 +138,12 @@ def test_the_window_and_the_final_phase_limit_a_rechoice(extra, rechosen):
 def test_bad_rechoice_settings_are_refused(kwargs, message):
     with pytest.raises(ConfigError, match=message):
         TargetingConfig(**kwargs)
+
+
+def test_policy_single_runs_no_tracker_so_a_presets_rechoice_may_stay_set():
+    # adroc-plus sets the re-choice; switching it to the paper's selection must still load.
+    cfg = TargetingConfig(policy="single", rechoice_margin=0.2, rechoice_measure="shoulders")
+    assert cfg.policy == "single"
 
 
 def test_adroc_logs_the_rechoice_and_its_drps_follow_the_new_target():

@@ -106,11 +106,12 @@ class TargetingConfig:
         check_in_range(self.gate_scale, "targeting.gate_scale", 1.0, 100.0, low_open=True)
         check_in_range(self.velocity_gain, "targeting.velocity_gain", 0.0, 1.0)
         check_in_range(self.rechoice_margin, "targeting.rechoice_margin", 0.0, 100.0)
-        if self.rechoice_margin > 0.0 and self.policy not in ("closest", "largest"):
+        # "single" runs no tracker, so no targeting key acts: a preset's re-choice may stay set.
+        if self.rechoice_margin > 0.0 and self.policy not in ("single", "closest", "largest"):
             raise ConfigError(
                 "targeting.rechoice_margin > 0 needs targeting.policy = 'closest' or 'largest' "
                 f"(a re-choice compares their scores), got policy = {self.policy!r}")
-        if self.rechoice_measure == "shoulders" and self.policy != "closest":
+        if self.rechoice_measure == "shoulders" and self.policy not in ("single", "closest"):
             raise ConfigError("targeting.rechoice_measure = 'shoulders' needs "
                               f"targeting.policy = 'closest', got {self.policy!r}")
         check_in_range(self.rechoice_dwell_s, "targeting.rechoice_dwell_s", 0.0, 3600.0)
