@@ -11,14 +11,15 @@ def test_the_quick_fuzz_run_finds_no_exception_and_no_command_out_of_the_cap():
     result = fuzz.run(argparse.Namespace(quick=True, json=True))
     assert result["exceptions"] == 0
     assert result["out_of_cap_commands"] == 0
-    for preset in ("paper", "released-code"):
+    assert set(result["presets"]) == {"paper", "released-code", "adroc-plus"}
+    for preset in ("paper", "released-code", "adroc-plus"):
         r = result["presets"][preset]
         assert r["calls"] == r["frames"] + r["steps"] and r["frames"] == 10_000
         # It is hostile: every kind of rejection and clock fault occurs, and good frames pass.
         for reason in ("frame_timestamp_not_finite", "box_not_finite",
                        "frame_timestamp_out_of_range", "frame_image_size_invalid"):
             assert r["rejected_frames"][reason] > 0, reason
-        if preset == "paper":  # released-code ages frames from arrival: none is "future"
+        if preset != "released-code":  # it ages frames from arrival: none is "future"
             assert r["rejected_frames"]["frame_from_future"] > 0
         for reason in ("clock_jump_forwards", "clock_jump_backwards", "time_invalid",
                        "time_backwards"):

@@ -153,13 +153,17 @@ def fuzz_preset(preset: str, frames: int, seed: int, progress: bool) -> dict[str
     }
 
 
+FUZZED_PRESETS = ("paper", "released-code", "adroc-plus")
+"""adroc-plus too: its tracker, filter and calibration see the same hostile inputs."""
+
+
 def run(args: argparse.Namespace) -> dict[str, Any]:
-    """Fuzz both presets with 10^5 frames each (10^4 with ``--quick``)."""
+    """Fuzz the three presets with 10^5 frames each (10^4 with ``--quick``)."""
     frames = 10_000 if getattr(args, "quick", False) else 100_000
     progress = not getattr(args, "json", False)
     results = {
         preset: fuzz_preset(preset, frames, seed, progress)
-        for seed, preset in enumerate(("paper", "released-code"))
+        for seed, preset in enumerate(FUZZED_PRESETS)
     }
     return {
         "benchmark": "fuzz",
@@ -171,7 +175,7 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
         "target_max_step_ms": 1.0,
         "statistic": "slowest single call: wall time (includes preemption by other processes "
         "on a shared machine) and this thread's CPU time",
-        "seeds": [0, 1],
+        "seeds": list(range(len(FUZZED_PRESETS))),
     }
 
 
