@@ -169,7 +169,9 @@ def run(args: argparse.Namespace) -> int:
     verdict = "success" if outcome.success else f"failure ({outcome.failure})"
     print(f"{verdict}: {result.final_state.value} at {outcome.time_s:.1f} s, "
           f"camera-to-shoulders distance {result.start_distance_m:.2f} m at the start, "
-          f"{result.final_distance_m:.2f} m at the end (ideal {result.ideal_distance_m:.2f} m), "
+          f"{result.final_distance_m:.2f} m at "
+          f"{'CONCLUDE' if result.end_reason == 'concluded' else 'the end'} "
+          f"(ideal {result.ideal_distance_m:.2f} m), "
           f"{result.search_entries} SEARCH entries after the first APPROACH")
     after = result.after_conclude
     if after is not None:
