@@ -7,6 +7,17 @@ from adroc.types import DRP, BoundingBox, DRPSource, Keypoint, PerceptionFrame, 
 
 W, H = 640, 480
 
+PLUS_CONTROL = load_preset("paper").replace(**{
+    "controller.schedule.enabled": True, "controller.schedule.yaw_at_low": 0.5,
+    "controller.surge_profile.enabled": True, "controller.surge_profile.speed_gain": 1.0,
+    "controller.surge_profile.lead_s": 0.2, "controller.yaw_first.enabled": True,
+    "controller.yaw.ki": 0.2, "controller.yaw.integral_zone": 0.1,
+    "controller.yaw.conditional_integration": True,
+    "state_machine.conclude_behaviour": "hold", "state_machine.search.behaviour": "expanding",
+})
+"""Every ADROC+ controller and search behaviour on at once (issue 15), for the adversarial
+tests: the same promises must hold."""
+
 
 @pytest.fixture
 def paper() -> AdrocConfig:

@@ -16,6 +16,7 @@ import math
 import signal
 
 import numpy as np
+from conftest import PLUS_CONTROL
 from hypothesis import HealthCheck, settings
 from hypothesis import strategies as st
 from hypothesis.stateful import RuleBasedStateMachine, initialize, invariant, rule
@@ -25,21 +26,13 @@ from adroc.core.adroc import Adroc
 from adroc.core.drp import as_time
 from adroc.types import BoundingBox, Command, Keypoint, PerceptionFrame, Shoulders
 
-PRESETS = {name: load_preset(name) for name in ("paper", "released-code")}
+PRESETS = {name: load_preset(name) for name in ("paper", "released-code", "adroc-plus")}
 PRESETS["paper+filter"] = load_preset("paper").replace(**{  # plus-filter: ADROC+ items 1-3
     "filter.kind": "kalman", "filter.max_predict_s": 0.5, "calibration.online": True,
     "state_machine.stability.policy": "filtered",
     "state_machine.stability.require_calibrated_box": True,
 })
-# Every ADROC+ controller and search behaviour on at once (issue 15): the same promises hold.
-PRESETS["plus-control"] = load_preset("paper").replace(**{
-    "controller.schedule.enabled": True, "controller.schedule.yaw_at_low": 0.5,
-    "controller.surge_profile.enabled": True, "controller.surge_profile.speed_gain": 1.0,
-    "controller.surge_profile.lead_s": 0.2, "controller.yaw_first.enabled": True,
-    "controller.yaw.ki": 0.2, "controller.yaw.integral_zone": 0.1,
-    "controller.yaw.conditional_integration": True,
-    "state_machine.conclude_behaviour": "hold", "state_machine.search.behaviour": "expanding",
-})
+PRESETS["plus-control"] = PLUS_CONTROL  # every ADROC+ controller and search behaviour
 CALL_BOUND_S = 1.0
 """Far above any real call (tens of microseconds): only a hang or a linear-in-jump loop fails."""
 

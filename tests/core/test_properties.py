@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 
+from conftest import PLUS_CONTROL
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -31,16 +32,8 @@ frames = st.builds(
     st.one_of(st.none(), st.lists(boxes, max_size=4).map(tuple)),
     st.one_of(st.none(), st.lists(poses, max_size=3).map(tuple)),
 )
-PRESETS = {name: load_preset(name) for name in ("paper", "released-code")}
-# Every ADROC+ controller and search behaviour on at once (issue 15): the same promises hold.
-PRESETS["plus-control"] = load_preset("paper").replace(**{
-    "controller.schedule.enabled": True, "controller.schedule.yaw_at_low": 0.5,
-    "controller.surge_profile.enabled": True, "controller.surge_profile.speed_gain": 1.0,
-    "controller.surge_profile.lead_s": 0.2, "controller.yaw_first.enabled": True,
-    "controller.yaw.ki": 0.2, "controller.yaw.integral_zone": 0.1,
-    "controller.yaw.conditional_integration": True,
-    "state_machine.conclude_behaviour": "hold", "state_machine.search.behaviour": "expanding",
-})
+PRESETS = {name: load_preset(name) for name in ("paper", "released-code", "adroc-plus")}
+PRESETS["plus-control"] = PLUS_CONTROL  # every ADROC+ controller and search behaviour
 
 
 def _safe(cmd, cap):
