@@ -183,8 +183,7 @@ def run_adroc(
     env.track_closest_approach(every_steps=5)  # 10 Hz
     t_end = env.end_time_s
     after: _After | None = None  # the run after CONCLUDE, if the scenario asks for one
-    min_distance_m = math.inf
-    each_m: tuple[float, ...] = ()
+    each_m: tuple[float, ...] = ()  # closest approach to every diver up to the trial's end
     max_searches = scenario.max_search_entries
     rows = env.snapshot()[None, :] if trace is not None else None  # the world at the first tick
     while True:
@@ -208,11 +207,10 @@ def run_adroc(
             if ended != "concluded":
                 break
             conclude_distance = env.truth()[0]
-            min_distance_m = min(env.closest_approach_m, env.distance_m())
             each_m = env.closest_each_m()
             if scenario.after_conclude_s <= 0.0:
                 break
-            after = _After(t, t + scenario.after_conclude_s, env.truth()[0])
+            after = _After(t, t + scenario.after_conclude_s, conclude_distance)
             t_end = after.end_s  # past the time limit if need be: the diver's script is longer
         if chain is not None:  # the ArduSub chain: step by step (the slower path)
             chain.apply(cmd, t)
@@ -229,9 +227,9 @@ def run_adroc(
             if trace is not None:  # the steps before the last one (it is not a tick)
                 trace.log(env, None if rows is None else rows[:-1], adroc)
             break
-    closest_m = min(env.closest_approach_m, env.distance_m())
+    final_each_m = env.closest_each_m()
     if after is None:
-        min_distance_m, each_m = closest_m, env.closest_each_m()
+        each_m = final_each_m
     rl = None if trace is None else trace.run_log
     assert env.diver is not None
     return SimResult(
@@ -248,11 +246,11 @@ def run_adroc(
                                           config.drp.pose_target_ratio),
         search_entries=sm.search_entries_after_approach,
         image_size_px=(env.camera.width_px, env.camera.height_px),
-        min_distance_m=min_distance_m,
+        min_distance_m=each_m[0],
         log=rl,
         rejections=dict(adroc.estimator.rejections.counts),
         start_distance_m=start_distance_m,
-        after_conclude=None if after is None else after.result(env, t, closest_m),
+        after_conclude=None if after is None else after.result(env, t, final_each_m),
         min_distance_each_m=each_m,
     )
 
@@ -266,12 +264,14 @@ class _After:
     distance_m: float
     """The true distance at CONCLUDE [m] (the result's final distance)."""
 
-    def result(self, env: DiverApproachEnv, t: float, closest_m: float) -> AfterConclude:
+    def result(self, env: DiverApproachEnv, t: float, each_m: tuple[float, ...]
+               ) -> AfterConclude:
+        """What the run after CONCLUDE came to at ``t``; ``each_m``: the closest approaches."""
         u, v = env.vehicle.nu[:2]
-        return AfterConclude(duration_s=t - self.start_s, min_distance_m=closest_m,
+        return AfterConclude(duration_s=t - self.start_s, min_distance_m=each_m[0],
                              final_distance_m=env.truth()[0],
                              final_speed_m_s=math.hypot(float(u), float(v)),
-                             min_distance_each_m=env.closest_each_m())
+                             min_distance_each_m=each_m)
 
 
 Timed = list[tuple[float, PerceptionFrame]]
