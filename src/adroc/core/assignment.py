@@ -17,11 +17,18 @@ from collections.abc import Sequence
 
 def _checked(cost: Sequence[Sequence[float]]) -> list[list[float]]:
     rows = [list(map(float, row)) for row in cost]
-    if rows and any(len(row) != len(rows[0]) for row in rows):
-        raise ValueError("cost must be a rectangular matrix (rows of equal length)")
-    if any(not math.isfinite(c) for row in rows for c in row):
-        raise ValueError("cost must hold finite numbers only")
+    width = len(rows[0]) if rows else 0
+    for row in rows:
+        if len(row) != width:
+            raise ValueError("cost must be a rectangular matrix (rows of equal length)")
+    for row in rows:
+        _check_finite(row)
     return rows
+
+
+def _check_finite(row: list[float]) -> None:
+    if not all(map(math.isfinite, row)):
+        raise ValueError("cost must hold finite numbers only")
 
 
 def _solve_wide(a: list[list[float]], n: int, m: int) -> list[int]:
@@ -80,11 +87,23 @@ def linear_sum_assignment(cost: Sequence[Sequence[float]]) -> list[tuple[int, in
     Equal-cost optima may pair differently from scipy's; the total cost is the same.
     Raises ValueError for a ragged or non-finite matrix.
     """
+    # One row (or one column): the only augmenting path is one edge, and the solver's scan
+    # keeps the first of the least costs: the first equal to the least, the costs being
+    # finite.  Taken directly (a tracker's usual 1 x 1 case).
+    if len(cost) == 1:
+        row = list(map(float, cost[0]))
+        _check_finite(row)
+        if len(row) <= 1:
+            return [(0, 0)] if row else []
+        return [(0, row.index(min(row)))]
     a = _checked(cost)
     n = len(a)
     m = len(a[0]) if a else 0
     if n == 0 or m == 0:
         return []
+    if m == 1:
+        column = [row[0] for row in a]
+        return [(column.index(min(column)), 0)]
     if n <= m:
         cols = _solve_wide(a, n, m)
         return [(i, j) for i, j in enumerate(cols)]

@@ -108,7 +108,12 @@ class Axis:
     @property
     def std(self) -> float:
         """Standard deviation of ``p``."""
-        return math.sqrt(max(self.p00, 0.0))
+        p00 = self.p00
+        return math.sqrt(0.0 if 0.0 > p00 else p00)  # max(p00, 0.0), without the call
+
+
+_PD_KIND = {source: f"{source.value}_pd" for source in DRPSource}
+"""The name a PD measurement's rejections are counted under, by its source."""
 
 
 class KalmanDRPFilter:
@@ -217,7 +222,7 @@ class KalmanDRPFilter:
     def _fuse_pd(self, z: float, noise: float, source: DRPSource) -> None:
         assert self.pd is not None
         y, s = self.pd.innovation(z, noise * noise)
-        if self._gated(y * y / s, self._gate1, f"{source.value}_pd"):
+        if self._gated(y * y / s, self._gate1, _PD_KIND[source]):
             return
         self.pd.correct(y, s)
         self._pd_source = source

@@ -112,8 +112,9 @@ class DiverTargeting:
         self._settle(t)
         if self._config.rechoice_margin > 0.0:
             scored = self._config.rechoice_measure == "score"
-            self._record_scores(t, matched if scored else {})
-            self._maybe_rechoose(t)
+            confirmed = self.tracker.confirmed()  # (neither call below adds or drops a track)
+            self._record_scores(t, confirmed, matched if scored else {})
+            self._maybe_rechoose(t, confirmed)
         target = self._target
         if target is None or target.serial not in matched:
             return None
@@ -129,10 +130,10 @@ class DiverTargeting:
         self._settle(t)
         if self._config.rechoice_margin > 0.0 and self._config.rechoice_measure == "shoulders":
             scale = self._image_width_px * self._drp.pose_target_ratio
-            for tr in self.tracker.confirmed():
-                if tr.serial in given:
+            for tr in self.tracker.tracks:
+                if tr.track_id is not None and tr.serial in given:  # confirmed, given a pair
                     pd = widths_px[given[tr.serial]] / scale
-                    self._scores.setdefault(tr.serial, deque()).append((t, pd))
+                    self._history(tr.serial).append((t, pd))
         target = self._target
         return None if target is None else given.get(target.serial)
 
@@ -186,28 +187,39 @@ class DiverTargeting:
         return track.box.width_px / (w * drp.box_target_ratio)
 
     # -- the re-choice ---------------------------------------------------------------------
-    def _record_scores(self, t: float, matched: dict[int, int]) -> None:
-        """Add the score of each confirmed track in ``matched``; drop what is too old."""
+    def _record_scores(self, t: float, confirmed: list[Track], matched: dict[int, int]) -> None:
+        """Add the score of each ``confirmed`` track in ``matched``; drop what is too old."""
         policy, horizon = self._config.policy, self._config.rechoice_median_s
-        live = {tr.serial: tr for tr in self.tracker.confirmed()}
+        live = {tr.serial: tr for tr in confirmed}
         for serial in [s for s in self._scores if s not in live]:
             del self._scores[serial]
             self._better_since_s.pop(serial, None)
         for serial, tr in live.items():
-            history = self._scores.setdefault(serial, deque())
+            history = self._history(serial)
             if serial in matched:
                 history.append((t, self._score(tr, t, policy)))
             while history and t - history[0][0] > horizon:
                 history.popleft()
 
+    def _history(self, serial: int) -> deque[tuple[float, float]]:
+        """The (time, score) samples of the track ``serial`` (started empty if there are none)."""
+        history = self._scores.get(serial)
+        if history is None:
+            history = self._scores[serial] = deque()
+        return history
+
     def _median_score(self, track: Track) -> float | None:
         history = self._scores.get(track.serial)
-        return statistics.median(s for _, s in history) if history else None
+        return statistics.median([s for _, s in history]) if history else None
 
-    def _maybe_rechoose(self, t: float) -> None:
+    def _maybe_rechoose(self, t: float, confirmed: list[Track]) -> None:
         cfg, target = self._config, self._target
         if target is None:
             return
+        challengers = [tr for tr in confirmed
+                       if tr is not target and tr.serial not in self._deposed]
+        if not challengers and not self._better_since_s:
+            return  # no one to compare with and no dwell to forget: nothing would change
         own = self._median_score(target)
         if own is None and cfg.rechoice_measure == "shoulders":
             own = 0.0  # none of the target's shoulders reported: any pair is more prominent
@@ -219,9 +231,9 @@ class DiverTargeting:
             return
         best: Track | None = None
         best_held_s = -1.0
-        for tr in self.tracker.confirmed():
+        for tr in challengers:
             score = self._median_score(tr)
-            if tr is target or tr.serial in self._deposed or score is None:
+            if score is None:
                 continue
             if score <= own * (1.0 + cfg.rechoice_margin):
                 self._better_since_s.pop(tr.serial, None)

@@ -39,6 +39,9 @@ from adroc.types import BoundingBox
 _INFEASIBLE = 1e6
 """Cost of a pair outside the gates: the assignment then maximises the feasible pairs first."""
 
+_Prediction = tuple[float, float, float, float]
+"""A track's predicted box: centre x, centre y, width, height [px]."""
+
 
 @dataclass(slots=True)
 class Track:
@@ -75,16 +78,21 @@ class Track:
         """Mean confidence of the boxes matched to this track."""
         return self.confidence_sum / self.boxes_matched if self.boxes_matched else 0.0
 
-    def predicted(self, t: float, horizon_s: float) -> tuple[float, float, float, float]:
+    def predicted(self, t: float, horizon_s: float) -> _Prediction:
         """Centre x, centre y, width, height [px] at ``t``, on constant velocity.
 
         The prediction runs at most ``horizon_s`` past the last box.
         """
         b = self.box
-        dt = min(max(t - self.box_s, 0.0), horizon_s)
-        cx, cy = b.center_px
-        return (cx + self.velocity_x_px_s * dt, cy + self.velocity_y_px_s * dt,
-                b.width_px, b.height_px)
+        dt = t - self.box_s
+        if 0.0 > dt:  # dt = min(max(dt, 0.0), horizon_s), as the builtins compare
+            dt = 0.0
+        if horizon_s < dt:
+            dt = horizon_s
+        # b.center_px, b.width_px and b.height_px, computed here (each property is a call)
+        return (0.5 * (b.x_min + b.x_max) + self.velocity_x_px_s * dt,
+                0.5 * (b.y_min + b.y_max) + self.velocity_y_px_s * dt,
+                b.x_max - b.x_min, b.y_max - b.y_min)
 
     def predicted_box(self, t: float, horizon_s: float) -> BoundingBox:
         """The predicted box at ``t`` (label, confidence and id of this track)."""
@@ -94,14 +102,18 @@ class Track:
                            b.confidence, b.label, self.track_id)
 
 
-def _iou(p: tuple[float, float, float, float], b: BoundingBox) -> float:
+def _iou(p: _Prediction, b: BoundingBox, area: float, box_area: float) -> float:
+    """Intersection over union of the prediction ``p`` (area ``area``) and ``b`` (``box_area``)."""
     cx, cy, w, h = p
-    ix = min(cx + 0.5 * w, b.x_max) - max(cx - 0.5 * w, b.x_min)
-    iy = min(cy + 0.5 * h, b.y_max) - max(cy - 0.5 * h, b.y_min)
+    right, left, bottom, top = cx + 0.5 * w, cx - 0.5 * w, cy + 0.5 * h, cy - 0.5 * h
+    # min(right, b.x_max) - max(left, b.x_min), and the same in y: the builtins' choices,
+    # written out (each builtin is a call)
+    ix = (b.x_max if b.x_max < right else right) - (b.x_min if b.x_min > left else left)
+    iy = (b.y_max if b.y_max < bottom else bottom) - (b.y_min if b.y_min > top else top)
     if ix <= 0.0 or iy <= 0.0:
         return 0.0
     inter = ix * iy
-    union = w * h + b.width_px * b.height_px - inter
+    union = area + box_area - inter
     return inter / union if union > 0.0 else 0.0
 
 
@@ -118,6 +130,12 @@ class DiverTracker:
         self._config = config
         self._horizon_s = config.track_timeout_s
         self._age_from_box = config.gate_age_from == "box"
+        self._log_gate_scale = math.log(config.gate_scale)
+        self._gate_distance = config.gate_distance
+        self._gate_growth_per_s = config.gate_growth_per_s
+        self._velocity_gain = config.velocity_gain
+        self._birth_confidence = config.birth_confidence
+        self._min_hits = config.min_hits
         self.tracks: list[Track] = []
         """Live tracks, tentative and confirmed, in order of creation."""
         self._serials = 0
@@ -129,25 +147,28 @@ class DiverTracker:
 
     def box_cost(self, track: Track, box: BoundingBox, t: float) -> float:
         """The cost of matching ``box`` to ``track`` at ``t``; ``_INFEASIBLE`` outside the gates."""
-        cfg = self._config
-        p = track.predicted(t, self._horizon_s)
+        return self._box_cost(track, track.predicted(t, self._horizon_s), box, t)
+
+    def _box_cost(self, track: Track, p: _Prediction, box: BoundingBox, t: float) -> float:
+        """:meth:`box_cost` given the track's prediction ``p`` at ``t``."""
         cx, cy, w, h = p
-        area, box_area = w * h, box.width_px * box.height_px
+        x_min, y_min, x_max, y_max = box.x_min, box.y_min, box.x_max, box.y_max
+        area, box_area = w * h, (x_max - x_min) * (y_max - y_min)
         if not (area > 0.0 and box_area > 0.0):
             return _INFEASIBLE  # a degenerate box (its area underflows): nothing to compare
         size = math.sqrt(0.5 * (area + box_area))
-        bx, by = box.center_px
+        bx, by = 0.5 * (x_min + x_max), 0.5 * (y_min + y_max)  # box.center_px
         distance = math.hypot(bx - cx, by - cy) / size
-        gate = cfg.gate_distance + cfg.gate_growth_per_s * self._gate_age_s(track, t)
+        gate = self._gate_distance + self._gate_growth_per_s * self._gate_age_s(track, t)
         scale = 0.5 * (math.log(box_area) - math.log(area))  # the ratio itself may underflow
-        if not distance <= gate or not abs(scale) <= math.log(cfg.gate_scale):
+        if not distance <= gate or not abs(scale) <= self._log_gate_scale:
             return _INFEASIBLE
-        return (1.0 - _iou(p, box)) + distance + abs(scale)
+        return (1.0 - _iou(p, box, area, box_area)) + distance + abs(scale)
 
     def _gate_age_s(self, track: Track, t: float) -> float:
         """How long the track's gates have been widening at ``t`` (``gate_age_from``) [s]."""
-        since = track.box_s if self._age_from_box else track.last_seen_s
-        return max(t - since, 0.0)
+        age_s = t - (track.box_s if self._age_from_box else track.last_seen_s)
+        return 0.0 if 0.0 > age_s else age_s  # max(age_s, 0.0)
 
     def update_boxes(self, t: float, boxes: Sequence[BoundingBox]) -> dict[int, int]:
         """Match one detector output (valid diver boxes) taken at ``t`` [s].
@@ -156,18 +177,24 @@ class DiverTracker:
         confident boxes start tentative tracks; unmatched tentative tracks are dropped.
         """
         tracks = self.tracks
-        cost = [[self.box_cost(tr, b, t) for b in boxes] for tr in tracks]
         matched: dict[int, int] = {}
-        for i, j in linear_sum_assignment(cost) if tracks and boxes else ():
-            if cost[i][j] < _INFEASIBLE:
-                matched[tracks[i].serial] = j
-                self._match(tracks[i], boxes[j], t)
-        if self._config.rematch_shoulders_s > 0.0:
+        if tracks and boxes:
+            horizon_s = self._horizon_s
+            predictions = [tr.predicted(t, horizon_s) for tr in tracks]
+            cost = [[self._box_cost(tr, p, b, t) for b in boxes]
+                    for tr, p in zip(tracks, predictions, strict=True)]
+            for i, j in linear_sum_assignment(cost):
+                if cost[i][j] < _INFEASIBLE:
+                    matched[tracks[i].serial] = j
+                    self._match(tracks[i], predictions[i], boxes[j], t)
+        if len(matched) == len(tracks) == len(boxes):
+            return matched  # every track matched, every box taken: nothing to drop or start
+        if self._config.rematch_shoulders_s > 0.0 and len(matched) < len(tracks):
             self._rematch_by_shoulders(t, boxes, matched)
         taken = set(matched.values())
-        self.tracks = [tr for tr in tracks if tr.confirmed or tr.serial in matched]
+        self.tracks = [tr for tr in tracks if tr.track_id is not None or tr.serial in matched]
         for j, b in enumerate(boxes):
-            if j not in taken and b.confidence >= self._config.birth_confidence:
+            if j not in taken and b.confidence >= self._birth_confidence:
                 self._serials += 1
                 self.tracks.append(Track(self._serials, b, t, t, t, None, 1, 0.0, 0.0,
                                          b.confidence, 1))
@@ -201,25 +228,27 @@ class DiverTracker:
             if best >= 0:
                 matched[tr.serial] = best
                 taken.add(best)
-                self._match(tr, boxes[best], t)
+                self._match(tr, tr.predicted(t, self._horizon_s), boxes[best], t)
 
-    def _match(self, track: Track, box: BoundingBox, t: float) -> None:
+    def _match(self, track: Track, p: _Prediction, box: BoundingBox, t: float) -> None:
+        """Update ``track`` (whose prediction at ``t`` is ``p``) with ``box``."""
         dt = t - track.box_s
         if dt > 1e-6:  # the velocity update of an alpha-beta filter with alpha = 1
-            px, py, _, _ = track.predicted(t, self._horizon_s)
-            bx, by = box.center_px
-            gain = self._config.velocity_gain
+            px, py, _, _ = p
+            bx, by = 0.5 * (box.x_min + box.x_max), 0.5 * (box.y_min + box.y_max)  # center_px
+            gain = self._velocity_gain
             track.velocity_x_px_s += gain * (bx - px) / dt
             track.velocity_y_px_s += gain * (by - py) / dt
         track.box, track.box_s, track.last_seen_s = box, t, t
         track.confidence_sum += box.confidence
         track.boxes_matched += 1
-        if box.confidence >= self._config.birth_confidence:
+        if box.confidence >= self._birth_confidence:
             track.hits += 1
-        self._confirm_if_due(track)
+        if track.track_id is None:
+            self._confirm_if_due(track)
 
     def _confirm_if_due(self, track: Track) -> None:
-        if track.track_id is None and track.hits >= self._config.min_hits:
+        if track.track_id is None and track.hits >= self._min_hits:
             self._ids += 1
             track.track_id = self._ids
 
@@ -235,25 +264,31 @@ class DiverTracker:
         tracks = self.tracks
         if not tracks or not midpoints:
             return {}
-        cost = [[self._pose_cost(tr, m, t) for m in midpoints] for tr in tracks]
+        horizon_s = self._horizon_s
+        predictions = [tr.predicted(t, horizon_s) for tr in tracks]
+        cost = [[self._pose_cost(tr, p, m, t) for m in midpoints]
+                for tr, p in zip(tracks, predictions, strict=True)]
         given: dict[int, int] = {}
         for i, j in linear_sum_assignment(cost):
             if cost[i][j] < _INFEASIBLE:
                 tr = tracks[i]
                 given[tr.serial] = j
-                tr.last_seen_s = max(tr.last_seen_s, t)
+                if t > tr.last_seen_s:  # tr.last_seen_s = max(tr.last_seen_s, t)
+                    tr.last_seen_s = t
                 tr.shoulder_width_px, tr.shoulders_s = widths_px[j], t
                 tr.shoulder_mid_px = midpoints[j]
         return given
 
-    def _pose_cost(self, track: Track, midpoint: tuple[float, float], t: float) -> float:
-        cx, cy, w, h = track.predicted(t, self._horizon_s)
+    def _pose_cost(
+        self, track: Track, p: _Prediction, midpoint: tuple[float, float], t: float
+    ) -> float:
+        cx, cy, w, h = p
         if not (w > 0.0 and h > 0.0):
             return _INFEASIBLE
         dx, dy = (midpoint[0] - cx) / w, (midpoint[1] - cy) / h
         half_w = half_h = 0.5  # inside the predicted box ...
         if self._age_from_box:  # ... widened on each side by the distance gate's growth
-            grow_px = self._config.gate_growth_per_s * self._gate_age_s(track, t) * math.sqrt(w * h)
+            grow_px = self._gate_growth_per_s * self._gate_age_s(track, t) * math.sqrt(w * h)
             half_w, half_h = 0.5 + grow_px / w, 0.5 + grow_px / h
         if not (abs(dx) <= half_w and abs(dy) <= half_h):
             return _INFEASIBLE  # the midpoint is outside the box
@@ -262,11 +297,14 @@ class DiverTracker:
     def prune(self, t: float) -> None:
         """Drop the confirmed tracks unmatched for longer than ``track_timeout_s`` at ``t``."""
         timeout_s = self._config.track_timeout_s
-        self.tracks = [tr for tr in self.tracks if t - tr.last_seen_s <= timeout_s]
+        for tr in self.tracks:
+            if not t - tr.last_seen_s <= timeout_s:  # one to drop: filter the list
+                self.tracks = [tr for tr in self.tracks if t - tr.last_seen_s <= timeout_s]
+                return
 
     def confirmed(self) -> list[Track]:
         """The confirmed tracks, in order of creation."""
-        return [tr for tr in self.tracks if tr.confirmed]
+        return [tr for tr in self.tracks if tr.track_id is not None]
 
     def find(self, track_id: int) -> Track | None:
         """The live confirmed track with this id, or None."""
