@@ -343,8 +343,12 @@ class DRPEstimator:
         assert self.targeting is not None
         before = self.targeting.target_id
         poses: list[_PoseObservation] = out.items  # type: ignore[assignment]
-        mids = [(p.mid_x_px, p.mid_y_px) for p in poses]
-        index = self.targeting.on_poses(t, mids, [p.width_px for p in poses])
+        mids: list[tuple[float, float]] = []
+        widths: list[float] = []
+        for p in poses:
+            mids.append((p.mid_x_px, p.mid_y_px))
+            widths.append(p.width_px)
+        index = self.targeting.on_poses(t, mids, widths)
         if self.targeting.target_id != before:
             self._box = self._pose = None
         if index is not None:
@@ -396,7 +400,10 @@ class DRPEstimator:
     def _usable_poses(self, poses: object, t: float, w: int, h: int) -> list[_PoseObservation]:
         """Every pose whose two shoulders are both usable (tracking mode)."""
         usable = usable_shoulders(poses, w, h, self._min_shoulder_confidence, self.rejections)
-        return [_PoseObservation(t, mx, my, width, w, h, tid) for mx, my, width, _, tid in usable]
+        out: list[_PoseObservation] = []
+        for mx, my, width, _, tid in usable:
+            out.append(_PoseObservation(t, mx, my, width, w, h, tid))
+        return out
 
     # -- output --------------------------------------------------------------------------
     def estimate(self, t: float) -> DRP | None:

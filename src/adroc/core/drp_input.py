@@ -52,6 +52,10 @@ def _label_is_diver(label: object, match: str, diver_label: str) -> bool:
     return diver_label in label
 
 
+_FIVE_FLOATS = (float,) * 5
+"""The types of a box's four corners and confidence when all are plain floats."""
+
+
 def _clean_box(
     box: object, w: int, h: int, rejections: RejectionCounter | None
 ) -> BoundingBox | None:
@@ -61,7 +65,7 @@ def _clean_box(
             rejections.add("box_not_a_box")
         return None
     raw = (box.x_min, box.y_min, box.x_max, box.y_max, box.confidence)
-    x0, y0, x1, y1, conf = (as_real(v) for v in raw)
+    x0, y0, x1, y1, conf = map(as_real, raw)
     if x0 is None or y0 is None or x1 is None or y1 is None or conf is None:
         if rejections is not None:
             rejections.add("box_not_finite")
@@ -76,7 +80,7 @@ def _clean_box(
         return None
     track_id = track_id_of(box.track_id)
     if x0 >= 0.0 and y0 >= 0.0 and x1 <= w and y1 <= h:
-        if all(type(v) is float for v in raw) and track_id is box.track_id:
+        if tuple(map(type, raw)) == _FIVE_FLOATS and track_id is box.track_id:
             return box  # plain floats inside the image: nothing to clip or convert
         return BoundingBox(x0, y0, x1, y1, conf, box.label, track_id)
     cx0, cy0, cx1, cy1 = max(x0, 0.0), max(y0, 0.0), min(x1, float(w)), min(y1, float(h))

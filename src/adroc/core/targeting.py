@@ -190,16 +190,17 @@ class DiverTargeting:
     def _record_scores(self, t: float, confirmed: list[Track], matched: dict[int, int]) -> None:
         """Add the score of each ``confirmed`` track in ``matched``; drop what is too old."""
         policy, horizon = self._config.policy, self._config.rechoice_median_s
-        live = {tr.serial: tr for tr in confirmed}
-        for serial in [s for s in self._scores if s not in live]:
-            del self._scores[serial]
-            self._better_since_s.pop(serial, None)
-        for serial, tr in live.items():
-            history = self._history(serial)
-            if serial in matched:
+        for tr in confirmed:
+            history = self._history(tr.serial)
+            if tr.serial in matched:
                 history.append((t, self._score(tr, t, policy)))
             while history and t - history[0][0] > horizon:
                 history.popleft()
+        if len(self._scores) > len(confirmed):  # (each confirmed track has its history now)
+            live = {tr.serial for tr in confirmed}
+            for serial in [s for s in self._scores if s not in live]:  # a dropped track's
+                del self._scores[serial]
+                self._better_since_s.pop(serial, None)
 
     def _history(self, serial: int) -> deque[tuple[float, float]]:
         """The (time, score) samples of the track ``serial`` (started empty if there are none)."""

@@ -180,9 +180,12 @@ class DiverTracker:
         matched: dict[int, int] = {}
         if tracks and boxes:
             horizon_s = self._horizon_s
-            predictions = [tr.predicted(t, horizon_s) for tr in tracks]
-            cost = [[self._box_cost(tr, p, b, t) for b in boxes]
-                    for tr, p in zip(tracks, predictions, strict=True)]
+            predictions: list[_Prediction] = []
+            cost: list[list[float]] = []
+            for tr in tracks:
+                p = tr.predicted(t, horizon_s)
+                predictions.append(p)
+                cost.append([self._box_cost(tr, p, b, t) for b in boxes])
             for i, j in linear_sum_assignment(cost):
                 if cost[i][j] < _INFEASIBLE:
                     matched[tracks[i].serial] = j
@@ -265,9 +268,10 @@ class DiverTracker:
         if not tracks or not midpoints:
             return {}
         horizon_s = self._horizon_s
-        predictions = [tr.predicted(t, horizon_s) for tr in tracks]
-        cost = [[self._pose_cost(tr, p, m, t) for m in midpoints]
-                for tr, p in zip(tracks, predictions, strict=True)]
+        cost: list[list[float]] = []
+        for tr in tracks:
+            p = tr.predicted(t, horizon_s)
+            cost.append([self._pose_cost(tr, p, m, t) for m in midpoints])
         given: dict[int, int] = {}
         for i, j in linear_sum_assignment(cost):
             if cost[i][j] < _INFEASIBLE:
