@@ -50,11 +50,25 @@ def test_the_assignment_of_an_obvious_matrix_and_of_nothing():
     assert linear_sum_assignment([]) == [] and linear_sum_assignment([[]]) == []
 
 
+def test_a_single_row_or_column_goes_to_its_first_least_cost_as_the_solver_scans():
+    # The one-row and one-column cases are taken directly, with the general solver's tie
+    # rule (its strict scan keeps the first least cost), so a tracker's usual 1 x 1 and
+    # 1 x m cases pair exactly as before.
+    assert linear_sum_assignment([[2.0, 1.0, 1.0, 3.0]]) == [(0, 1)]
+    assert linear_sum_assignment([[2.0], [0.5], [0.5]]) == [(1, 0)]
+    assert linear_sum_assignment([[0.0, -0.0]]) == [(0, 0)]
+    assert linear_sum_assignment([[7]]) == [(0, 0)]
+    assert linear_sum_assignment(((1e6, 4.0, 4.0),)) == [(0, 1)]
+
+
 def test_the_assignment_refuses_ragged_or_non_finite_matrices():
     with pytest.raises(ValueError, match="rectangular"):
         linear_sum_assignment([[1, 2], [3]])
     with pytest.raises(ValueError, match="finite"):
         linear_sum_assignment([[1, math.nan]])
+    for one_row in ([[math.inf]], [[1.0, math.nan]], [[math.nan], [1.0]]):
+        with pytest.raises(ValueError, match="finite"):
+            linear_sum_assignment(one_row)
 
 
 # -- identities ---------------------------------------------------------------------------
