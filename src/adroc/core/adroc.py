@@ -255,7 +255,11 @@ class Adroc:
                 self._control_tick(tick_t)
             else:
                 self._pilot_tick()
-        self._next_due = min(s.due_s for s in schedules)
+        next_due = drp.due_s  # min(s.due_s for s in schedules), without a generator
+        for s in schedules:
+            if s.due_s < next_due:
+                next_due = s.due_s
+        self._next_due = next_due
         return self._command
 
     def _anchor(self, t0: float, *, first_ticks_at_t0: bool) -> None:

@@ -112,10 +112,6 @@ class Axis:
         return math.sqrt(0.0 if 0.0 > p00 else p00)  # max(p00, 0.0), without the call
 
 
-_PD_KIND = {source: f"{source.value}_pd" for source in DRPSource}
-"""The name a PD measurement's rejections are counted under, by its source."""
-
-
 class KalmanDRPFilter:
     """The DRP Kalman filter of ``filter.kind = "kalman"`` (see the module docstring).
 
@@ -222,7 +218,7 @@ class KalmanDRPFilter:
     def _fuse_pd(self, z: float, noise: float, source: DRPSource) -> None:
         assert self.pd is not None
         y, s = self.pd.innovation(z, noise * noise)
-        if self._gated(y * y / s, self._gate1, _PD_KIND[source]):
+        if self._gated(y * y / s, self._gate1, f"{source._value_}_pd"):  # (.value is a call)
             return
         self.pd.correct(y, s)
         self._pd_source = source
