@@ -36,6 +36,8 @@ def test_protocol_and_layouts() -> None:
                 east = o.range_m * math.sin(math.radians(o.bearing_deg))
                 assert east > 0.0
                 assert o.motion == "cross" or north > 0.0  # the hovering ones stand behind
+                # the protocol's premise: the target is the closest diver at the start
+                assert o.range_m >= d + 1.0 - 1e-9, (layout, d, o.range_m)
     with pytest.raises(ValueError, match="layout"):
         others_for("crowd", 3.0, 0.0)
 

@@ -12,7 +12,8 @@ name the target:
 * ``cross_behind``: one hovering as in ``pair`` and one swimming east to west 2 m behind
   the target from the start (passing behind it);
 * ``cross_front``: one swimming east to west 1 m in front of the target, timed to cross
-  the line mid-approach (hiding the target as it passes).
+  the line mid-approach (hiding the target as it passes); it starts 1 m farther from the
+  vehicle than the target (:func:`cross_front_east_m`).
 
 A trial succeeds by the pool rule (CONCLUDE within 0.5 m of the target's ideal distance)
 and only if the box in use at CONCLUDE is the target's: concluding on another diver (or
@@ -104,6 +105,25 @@ def _at(north_m: float, east_m: float, distance_m: float) -> tuple[float, float]
     return math.degrees(math.atan2(east_m, dn)), math.hypot(dn, east_m)
 
 
+CROSS_FRONT_EAST_M = 3.0
+"""How far east of the target's line the ``cross_front`` diver starts, at least [m]."""
+CROSS_FRONT_MARGIN_M = 1.0
+"""How much farther from the vehicle than the target the ``cross_front`` diver starts [m]."""
+
+
+def cross_front_east_m(distance_m: float) -> float:
+    """Where the ``cross_front`` diver starts, east of the target's line [m].
+
+    It swims 1 m in front of the target, so at 3 m east it would start nearer the
+    vehicle than the target once sqrt((d - 1)^2 + 9) < d, i.e. beyond 5 m, against the
+    protocol's premise that the target is the closest diver.  It starts far enough east
+    to be :data:`CROSS_FRONT_MARGIN_M` farther than the target: 3.5, 4.9 and 6.0 m east
+    for targets at 3, 6 and 9 m.
+    """
+    far_m = distance_m + CROSS_FRONT_MARGIN_M
+    return max(CROSS_FRONT_EAST_M, math.sqrt(far_m**2 - (distance_m - 1.0) ** 2))
+
+
 def others_for(layout: str, distance_m: float, angle_deg: float) -> tuple[DiverSpec, ...]:
     """The other divers of ``layout`` for a target ``distance_m`` away."""
     def behind(bearing: float, extra_m: float, width: float) -> DiverSpec:
@@ -123,10 +143,11 @@ def others_for(layout: str, distance_m: float, angle_deg: float) -> tuple[DiverS
     if layout == "cross_behind":
         return (behind(15.0, 2.5, 0.46), crosser(2.0, 4.0, 0.0))
     if layout == "cross_front":
-        # Crosses the line ~ halfway through the approach: the turn (~angle / 30 deg/s)
-        # and half the way at ~0.5 m/s, less the 3 m it swims to the line.
+        # Crosses the line ~ halfway through the approach (the turn, ~angle / 30 deg/s,
+        # and half the way at ~0.5 m/s), or as soon after as the way it swims allows.
+        east_m = cross_front_east_m(distance_m)
         arrive_s = angle_deg / 30.0 + 0.5 * distance_m / 0.5
-        return (crosser(-1.0, 3.0, max(0.0, arrive_s - 3.0 / SWIM_SPEED_M_S)),)
+        return (crosser(-1.0, east_m, max(0.0, arrive_s - east_m / SWIM_SPEED_M_S)),)
     raise ValueError(f"unknown layout {layout!r}; known: {LAYOUTS}")
 
 
