@@ -65,6 +65,12 @@ class StabilityConfig:
     (``calibration.head_foreshortening``) clears the history, so no conclusion rests on
     a turned diver's PD."""
     # --- /plus-filter ---
+    max_pd_rate_per_s: float = 0.0
+    """Every policy (ADROC+, moving divers): the PD's least-squares slope over the DRPs
+    judged (the last ``samples`` for 'mean_error', the window's for 'window', the last
+    ``samples`` in the band for 'filtered') must be at most this [1/s] in magnitude, so
+    a PD still sweeping through 1 (the vehicle closing on a diver whose PD reads low,
+    e.g. a turned one) is not "stable"; 0 (default): no such test."""
 
     def __post_init__(self) -> None:
         check_fields(self, "state_machine.stability")  # types and Literal choices
@@ -86,6 +92,7 @@ class StabilityConfig:
         check_in_range(self.exit_scale, "state_machine.stability.exit_scale", 1.0, 100.0)
         for name in ("max_std_x", "max_std_y", "max_std_pd"):
             check_positive(getattr(self, name), f"state_machine.stability.{name}")
+        check_non_negative(self.max_pd_rate_per_s, "state_machine.stability.max_pd_rate_per_s")
 
 
 @dataclass(frozen=True)

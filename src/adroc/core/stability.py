@@ -13,12 +13,17 @@ the DRPs seen while in APPROACH.
   tolerances, left only outside ``exit_scale`` times them), and the filter's standard
   deviations under ``max_std_*``; with ``require_calibrated_box`` a PD from an
   uncalibrated box restarts the window.
+
+Every policy can also require the PD to be *still* (``max_pd_rate_per_s``, ADROC+): the
+released test's mean passes a PD sweeping through 1 as it passes an oscillation, and a
+sweep at CONCLUDE is the vehicle still closing, often on a diver whose PD reads low (a
+turned diver's foreshortened shoulders), so it comes to rest nearer than ideal.
 """
 
 from __future__ import annotations
 
 from collections import deque
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from typing import Protocol
 
 from adroc.config import StabilityConfig
@@ -45,6 +50,18 @@ def _errors(drp: DRP) -> tuple[float, float, float]:
     return (drp.error_yaw, drp.error_pitch, drp.error_forward)
 
 
+def pd_slope_per_s(times_s: Sequence[float], pds: Sequence[float]) -> float:
+    """The least-squares slope of PD over time [1/s]; 0 with fewer than two distinct times."""
+    n = len(times_s)
+    if n < 2:
+        return 0.0
+    mean_t, mean_pd = sum(times_s) / n, sum(pds) / n
+    var = sum((t - mean_t) ** 2 for t in times_s)
+    if var <= 0.0:
+        return 0.0
+    return sum((t - mean_t) * (p - mean_pd) for t, p in zip(times_s, pds, strict=True)) / var
+
+
 def uncalibrated_box(drp: DRP, config: StabilityConfig) -> bool:
     """Whether the configuration forbids judging ``drp``.
 
@@ -68,8 +85,10 @@ class MeanErrorPolicy:
         self._x: deque[float] = deque(maxlen=config.samples)
         self._y: deque[float] = deque(maxlen=config.samples)
         self._pd: deque[float] = deque(maxlen=config.samples)
+        self._t: deque[float] = deque(maxlen=config.samples)
         self._min_samples = config.samples if config.min_samples is None else config.min_samples
         self._refuse_box = config.require_calibrated_box or config.require_frontal
+        self._max_rate = config.max_pd_rate_per_s
 
     def add(self, drp: DRP) -> None:
         """Record one DRP's errors (an uncalibrated box's, when refused, clears the history)."""
@@ -79,12 +98,15 @@ class MeanErrorPolicy:
         self._x.append(drp.error_yaw)
         self._y.append(drp.error_pitch)
         self._pd.append(drp.error_forward)
+        if self._max_rate:
+            self._t.append(drp.timestamp_s)
 
     def clear(self) -> None:
         """Forget the history."""
         self._x.clear()
         self._y.clear()
         self._pd.clear()
+        self._t.clear()
 
     def is_stable(self, t: float) -> bool:
         """True when the buffer holds ``min_samples`` DRPs and each axis' mean is in tolerance."""
@@ -96,6 +118,8 @@ class MeanErrorPolicy:
             abs(sum(self._x) / n) < c.tolerance_x
             and abs(sum(self._y) / n) < c.tolerance_y
             and abs(sum(self._pd) / n) < c.tolerance_pd
+            and (not self._max_rate  # error_forward = 1 - PD: the same slope, negated
+                 or abs(pd_slope_per_s(self._t, self._pd)) <= self._max_rate)
         )
 
 
@@ -131,10 +155,16 @@ class WindowPolicy:
             return False  # history does not yet cover a whole window
         if len(self._history) < c.samples:
             return False
-        return all(
+        if not all(
             abs(ex) < c.tolerance_x and abs(ey) < c.tolerance_y and abs(epd) < c.tolerance_pd
             for _, (ex, ey, epd) in self._history
-        )
+        ):
+            return False
+        if not c.max_pd_rate_per_s:
+            return True
+        times = [t for t, _ in self._history]
+        slope = pd_slope_per_s(times, [e[2] for _, e in self._history])
+        return abs(slope) <= c.max_pd_rate_per_s
 
 
 class FilteredPolicy:
@@ -148,6 +178,7 @@ class FilteredPolicy:
         self._since: float | None = None  # when the band was entered (None: outside)
         self._count = 0
         self._confident = False
+        self._recent: deque[tuple[float, float]] = deque(maxlen=c.samples)  # (t, PD) in band
 
     def add(self, drp: DRP) -> None:
         """Judge one filtered DRP: it enters, keeps or leaves the band."""
@@ -163,14 +194,18 @@ class FilteredPolicy:
         band = self._exit if self._since is not None else self._enter
         if uncalibrated_box(drp, c) or not (ex < band[0] and ey < band[1] and epd < band[2]):
             self._since, self._count = None, 0
+            self._recent.clear()
             return
         if self._since is None:
             self._since = drp.timestamp_s
         self._count += 1
+        if c.max_pd_rate_per_s:
+            self._recent.append((drp.timestamp_s, drp.pseudo_distance))
 
     def clear(self) -> None:
         """Forget the history: outside the band."""
         self._since, self._count, self._confident = None, 0, False
+        self._recent.clear()
 
     def is_stable(self, t: float) -> bool:
         """In the band for ``window_s`` with ``samples`` DRPs, and the filter confident."""
@@ -180,6 +215,9 @@ class FilteredPolicy:
             and t - self._since >= c.window_s
             and self._count >= c.samples
             and self._confident
+            and (not c.max_pd_rate_per_s or abs(pd_slope_per_s(
+                [t for t, _ in self._recent], [p for _, p in self._recent]))
+                <= c.max_pd_rate_per_s)
         )
 
 
