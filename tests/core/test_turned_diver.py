@@ -8,6 +8,7 @@ correction (``calibration.head_foreshortening``) and ``stability.require_frontal
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -221,3 +222,50 @@ def test_bad_filter_foreshortening_values_are_refused() -> None:
         FilterConfig(foreshortening_margin=-1.0)
     with pytest.raises(ConfigError, match="pose_foreshortening"):
         FilterConfig(pose_foreshortening="max")  # type: ignore[arg-type]
+
+
+def _corrected_drp(t: float, factor: float) -> DRP:
+    comps = PDComponents(None, None, 1.0, t, False, factor)
+    return DRP(t, t, 0.5 * W, 0.5 * H, 1.0, DRPSource.POSE, DRPSource.POSE, W, H,
+               components=comps)
+
+
+@pytest.mark.parametrize("policy", ["mean_error", "window"])
+def test_frontal_wait_refuses_a_turned_diver_only_for_its_budget_then_judges_as_is(
+        policy: str) -> None:
+    cfg = StabilityConfig(policy=policy, require_frontal=True,  # type: ignore[arg-type]
+                          frontal_wait_s=2.0)
+    bounded = make_stability_policy(cfg)
+    unbounded = make_stability_policy(replace(cfg, frontal_wait_s=None))
+    stable_at = None
+    for k in range(60):  # seen obliquely for good: every pose PD corrected
+        t = 0.1 * k
+        bounded.add(_corrected_drp(t, 1.6))
+        unbounded.add(_corrected_drp(t, 1.6))
+        assert not unbounded.is_stable(t)
+        if stable_at is None and bounded.is_stable(t):
+            stable_at = t
+    # refused for 2 s after the first, then judged: stable once a window is covered (1 s)
+    assert stable_at is not None and 2.0 <= stable_at <= 3.1
+
+
+def test_a_new_approach_gets_a_new_frontal_wait_budget() -> None:
+    cfg = StabilityConfig(require_frontal=True, frontal_wait_s=1.0)
+    policy = make_stability_policy(cfg)
+    for k in range(20):
+        policy.add(_corrected_drp(0.1 * k, 1.6))
+    assert policy.is_stable(1.9)  # the budget is spent
+    policy.clear()  # the state machine's clear at a state change
+    for k in range(20, 25):
+        policy.add(_corrected_drp(0.1 * k, 1.6))
+        assert not policy.is_stable(0.1 * k)  # refused again, for 1 s from 2.0 s
+
+
+@pytest.mark.parametrize(("kw", "match"), [
+    ({"require_frontal": True, "frontal_wait_s": 0.0}, "frontal_wait_s"),
+    ({"require_frontal": True, "frontal_wait_s": float("nan")}, "frontal_wait_s"),
+    ({"frontal_wait_s": 2.0}, "frontal_wait_s needs require_frontal"),
+])
+def test_bad_frontal_wait_values_are_refused(kw: dict[str, object], match: str) -> None:
+    with pytest.raises(ConfigError, match=match):
+        StabilityConfig(**kw)  # type: ignore[arg-type]

@@ -64,6 +64,11 @@ class StabilityConfig:
     """Every policy: a DRP whose pose PD was corrected for a turned diver
     (``calibration.head_foreshortening``) clears the history, so no conclusion rests on
     a turned diver's PD."""
+    frontal_wait_s: float | None = None
+    """With ``require_frontal``: refuse corrected DRPs only until this long [s] after the
+    first one refused in an approach (a turning diver faces the robot again within it; a
+    diver seen obliquely for good, e.g. drifting across the view, is then judged as is);
+    None (default): for as long as they come."""
     # --- /plus-filter ---
     max_pd_rate_per_s: float = 0.0
     """Every policy (ADROC+, moving divers): the PD's least-squares slope over the DRPs
@@ -93,6 +98,11 @@ class StabilityConfig:
         for name in ("max_std_x", "max_std_y", "max_std_pd"):
             check_positive(getattr(self, name), f"state_machine.stability.{name}")
         check_non_negative(self.max_pd_rate_per_s, "state_machine.stability.max_pd_rate_per_s")
+        if self.frontal_wait_s is not None:
+            check_positive(self.frontal_wait_s, "state_machine.stability.frontal_wait_s")
+            if not self.require_frontal:
+                raise ConfigError("state_machine.stability.frontal_wait_s needs "
+                                  "require_frontal = true")
 
 
 @dataclass(frozen=True)

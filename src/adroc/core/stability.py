@@ -62,18 +62,55 @@ def pd_slope_per_s(times_s: Sequence[float], pds: Sequence[float]) -> float:
     return sum((t - mean_t) * (p - mean_pd) for t, p in zip(times_s, pds, strict=True)) / var
 
 
+def _turned(drp: DRP, config: StabilityConfig) -> bool:
+    comps = drp.components
+    return config.require_frontal and comps is not None and comps.pose_foreshortening > 1.0
+
+
+def _box_uncalibrated(drp: DRP, config: StabilityConfig) -> bool:
+    if not config.require_calibrated_box or drp.pd_source is not DRPSource.BOX:
+        return False
+    comps = drp.components
+    return not (comps is not None and comps.box_calibrated)
+
+
 def uncalibrated_box(drp: DRP, config: StabilityConfig) -> bool:
-    """Whether the configuration forbids judging ``drp``.
+    """Whether the configuration forbids judging ``drp`` (``frontal_wait_s`` aside).
 
     ``require_calibrated_box``: a PD from an uncalibrated box; ``require_frontal``: a
     pose PD corrected for a turned diver.
     """
-    comps = drp.components
-    if config.require_frontal and comps is not None and comps.pose_foreshortening > 1.0:
-        return True
-    if not config.require_calibrated_box or drp.pd_source is not DRPSource.BOX:
-        return False
-    return not (comps is not None and comps.box_calibrated)
+    return _turned(drp, config) or _box_uncalibrated(drp, config)
+
+
+class Refusals:
+    """Which DRPs a policy may not judge, with ``frontal_wait_s``'s budget per approach.
+
+    With ``require_frontal`` and ``frontal_wait_s`` set, corrected (turned) DRPs are refused
+    only until ``frontal_wait_s`` [s] after the first one refused; :meth:`reset` (a state
+    change) starts a new budget.
+    """
+
+    def __init__(self, config: StabilityConfig) -> None:
+        self.config = config
+        self._wait_s = config.frontal_wait_s
+        self._first_turned_s: float | None = None
+
+    def refuses(self, drp: DRP) -> bool:
+        """Whether ``drp`` may not be judged."""
+        c = self.config
+        if _turned(drp, c):
+            if self._wait_s is None:
+                return True
+            if self._first_turned_s is None:
+                self._first_turned_s = drp.timestamp_s
+            if drp.timestamp_s - self._first_turned_s < self._wait_s:
+                return True
+        return _box_uncalibrated(drp, c)
+
+    def reset(self) -> None:
+        """A new approach: a new ``frontal_wait_s`` budget."""
+        self._first_turned_s = None
 
 
 class MeanErrorPolicy:
@@ -88,12 +125,13 @@ class MeanErrorPolicy:
         self._t: deque[float] = deque(maxlen=config.samples)
         self._min_samples = config.samples if config.min_samples is None else config.min_samples
         self._refuse_box = config.require_calibrated_box or config.require_frontal
+        self._refusals = Refusals(config)
         self._max_rate = config.max_pd_rate_per_s
 
     def add(self, drp: DRP) -> None:
         """Record one DRP's errors (an uncalibrated box's, when refused, clears the history)."""
-        if self._refuse_box and uncalibrated_box(drp, self.config):
-            self.clear()
+        if self._refuse_box and self._refusals.refuses(drp):
+            self._forget()
             return
         self._x.append(drp.error_yaw)
         self._y.append(drp.error_pitch)
@@ -102,7 +140,11 @@ class MeanErrorPolicy:
             self._t.append(drp.timestamp_s)
 
     def clear(self) -> None:
-        """Forget the history."""
+        """Forget the history (and the ``frontal_wait_s`` budget)."""
+        self._forget()
+        self._refusals.reset()
+
+    def _forget(self) -> None:
         self._x.clear()
         self._y.clear()
         self._pd.clear()
@@ -130,18 +172,23 @@ class WindowPolicy:
         self.config = config
         self._history: deque[tuple[float, tuple[float, float, float]]] = deque()
         self._first_t: float | None = None
+        self._refusals = Refusals(config)
 
     def add(self, drp: DRP) -> None:
         """Record one DRP's errors with its time (an uncalibrated box's, when refused, clears)."""
-        if uncalibrated_box(drp, self.config):
-            self.clear()
+        if self._refusals.refuses(drp):
+            self._forget()
             return
         if self._first_t is None:
             self._first_t = drp.timestamp_s
         self._history.append((drp.timestamp_s, _errors(drp)))
 
     def clear(self) -> None:
-        """Forget the history."""
+        """Forget the history (and the ``frontal_wait_s`` budget)."""
+        self._forget()
+        self._refusals.reset()
+
+    def _forget(self) -> None:
         self._history.clear()
         self._first_t = None
 
@@ -179,6 +226,7 @@ class FilteredPolicy:
         self._count = 0
         self._confident = False
         self._recent: deque[tuple[float, float]] = deque(maxlen=c.samples)  # (t, PD) in band
+        self._refusals = Refusals(config)
 
     def add(self, drp: DRP) -> None:
         """Judge one filtered DRP: it enters, keeps or leaves the band."""
@@ -192,7 +240,7 @@ class FilteredPolicy:
             and u.pd_std < c.max_std_pd
         )
         band = self._exit if self._since is not None else self._enter
-        if uncalibrated_box(drp, c) or not (ex < band[0] and ey < band[1] and epd < band[2]):
+        if self._refusals.refuses(drp) or not (ex < band[0] and ey < band[1] and epd < band[2]):
             self._since, self._count = None, 0
             self._recent.clear()
             return
@@ -203,9 +251,10 @@ class FilteredPolicy:
             self._recent.append((drp.timestamp_s, drp.pseudo_distance))
 
     def clear(self) -> None:
-        """Forget the history: outside the band."""
+        """Forget the history: outside the band (and a new ``frontal_wait_s`` budget)."""
         self._since, self._count, self._confident = None, 0, False
         self._recent.clear()
+        self._refusals.reset()
 
     def is_stable(self, t: float) -> bool:
         """In the band for ``window_s`` with ``samples`` DRPs, and the filter confident."""
