@@ -111,6 +111,8 @@ adroc:
         max_std_pd: 0.05
         require_calibrated_box: false
         require_frontal: false
+        frontal_wait_s: 0.0
+        max_pd_rate_per_s: 0.0
       search:
         behaviour: pulsed_yaw
         yaw: 0.2
