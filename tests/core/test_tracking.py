@@ -15,7 +15,7 @@ from adroc.core.adroc import Adroc
 from adroc.core.assignment import linear_sum_assignment
 from adroc.core.drp import DRPEstimator
 from adroc.core.targeting import DiverTargeting
-from adroc.core.tracking import DiverTracker
+from adroc.core.tracking import CUT_HEIGHT, CUT_LEFT, CUT_RIGHT, DiverTracker, box_cuts
 from adroc.errors import ConfigError
 from adroc.types import BoundingBox, DRPSource, Keypoint, PerceptionFrame, Shoulders
 
@@ -494,3 +494,47 @@ def test_a_confirmed_track_whose_box_jumped_the_gates_takes_the_box_holding_its_
     # ... as it does when its shoulders are older than rematch_shoulders_s (0.5 s here).
     tracker, matched = _opened_arms(0.4)
     assert tracker.confirmed()[0].serial not in matched
+
+
+# -- an image-filling crosser (cut_track_gate) --------------------------------------------
+
+_IMAGE = (640, 480)
+_CROSSER_CUT = BoundingBox(0.0, 0.0, 150.0, 480.0, 0.9)  # at the left border, full height
+_TARGET = BoundingBox(200.0, 60.0, 320.0, 400.0, 0.9)
+_TARGET_WHOLE_AGAIN = BoundingBox(60.0, 60.0, 300.0, 420.0, 0.9)  # grown back, near both
+
+
+def _after_crossing(gate: bool, second: BoundingBox) -> tuple[dict[int, int], int, int]:
+    tracker = DiverTracker(TargetingConfig(policy="closest", min_hits=1, cut_track_gate=gate))
+    born = tracker.update_boxes(0.0, [_CROSSER_CUT, _TARGET], _IMAGE)
+    by_box = {j: serial for serial, j in born.items()}
+    return tracker.update_boxes(0.1, [second], _IMAGE), by_box[0], by_box[1]
+
+
+def test_box_cuts_names_the_borders_that_cut_a_box():
+    assert box_cuts(_CROSSER_CUT, 640, 480, 0.01) == CUT_LEFT | CUT_HEIGHT
+    assert box_cuts(_TARGET, 640, 480, 0.01) == 0
+    assert box_cuts(BoundingBox(600.0, 3.0, 640.0, 478.0, 0.9), 640, 480, 0.01) == (
+        CUT_RIGHT | CUT_HEIGHT)
+    assert box_cuts(BoundingBox(10.0, 0.0, 100.0, 400.0, 0.9), 640, 480, 0.01) == 0  # top only
+
+
+def test_an_image_filling_crossers_track_gives_up_the_targets_whole_box_under_the_cut_gate():
+    # Without the gate the crosser's track (its box cut by two borders, only a bound on
+    # where and how big the diver is) is the cheaper match for the target's box grown back:
+    # the identity swap.  With it, the box goes to the target's own track.
+    swapped, crosser, target = _after_crossing(False, _TARGET_WHOLE_AGAIN)
+    assert swapped == {crosser: 0}
+    kept, crosser, target = _after_crossing(True, _TARGET_WHOLE_AGAIN)
+    assert kept == {target: 0}
+
+
+def test_under_the_cut_gate_a_crosser_still_takes_its_own_next_cut_box():
+    got, crosser, _ = _after_crossing(True, BoundingBox(0.0, 0.0, 120.0, 480.0, 0.9))
+    assert got == {crosser: 0}
+
+
+def test_the_cut_gate_is_off_by_default_and_checked():
+    assert TargetingConfig().cut_track_gate is False
+    with pytest.raises(ConfigError, match="cut_track_gate"):
+        TargetingConfig(cut_track_gate="yes")  # type: ignore[arg-type]

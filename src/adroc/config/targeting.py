@@ -59,6 +59,13 @@ class TargetingConfig:
     is when its box changed beyond the gates (arms opened, the box cut by the border, a
     stall the camera turned through), so the diver keeps its track instead of starting a
     new one that takes its shoulders while the old one lives on as a ghost."""
+    cut_track_gate: bool = False
+    """Off by default.  On: a track whose last box was cut by two or more image borders
+    (of the left border, the right border and the image's full height, as
+    ``drp.edge_box_pd`` judges a cut box) matches only a box cut by at least one of the
+    same borders.  Such a box belongs to a diver filling the image (a crosser passing
+    close to the camera): its size and centre are only bounds, so a whole box nearby
+    (the target's, coming back out from behind it) must not be taken for its next one."""
     gate_scale: float = 2.0
     """A box may match a track only if its size (square root of its area) is within this
     factor of the track's."""
@@ -124,3 +131,6 @@ class TargetingConfig:
             check_in_range(self.rechoice_below_score, "targeting.rechoice_below_score",
                            0.0, 1e9, low_open=True)
         check_in_range(self.rematch_shoulders_s, "targeting.rematch_shoulders_s", 0.0, 3600.0)
+        if not isinstance(self.cut_track_gate, bool):
+            raise ConfigError(
+                f"targeting.cut_track_gate must be true or false, got {self.cut_track_gate!r}")

@@ -330,7 +330,7 @@ class DRPEstimator:
         assert self.targeting is not None
         before = self.targeting.target_id
         boxes: list[BoundingBox] = out.items  # type: ignore[assignment]
-        box = self.targeting.on_boxes(t, boxes, out.image_width_px)
+        box = self.targeting.on_boxes(t, boxes, out.image_width_px, out.image_height_px)
         if self.targeting.target_id != before:
             self._box = self._pose = None  # the old target's, not this one's
         if box is not None:

@@ -67,7 +67,7 @@ class DiverTargeting:
     def __init__(self, config: TargetingConfig, drp: DRPConfig) -> None:
         self._config = config
         self._drp = drp
-        self.tracker = DiverTracker(config)
+        self.tracker = DiverTracker(config, drp.edge_margin_fraction)
         self._target: Track | None = None
         self.changes: list[TargetChange] = []
         """Every change of target, oldest first."""
@@ -104,11 +104,17 @@ class DiverTargeting:
         return True
 
     def on_boxes(
-        self, t: float, boxes: Sequence[BoundingBox], image_width_px: int
+        self, t: float, boxes: Sequence[BoundingBox], image_width_px: int,
+        image_height_px: int | None = None,
     ) -> BoundingBox | None:
-        """Take one detector output at ``t``; the target's box in it (with its id), or None."""
+        """Take one detector output at ``t``; the target's box in it (with its id), or None.
+
+        The image's height, when given, tells which boxes its borders cut
+        (``targeting.cut_track_gate``).
+        """
         self._image_width_px = image_width_px
-        matched = self.tracker.update_boxes(t, boxes)
+        size = None if image_height_px is None else (image_width_px, image_height_px)
+        matched = self.tracker.update_boxes(t, boxes, size)
         self._settle(t)
         if self._config.rechoice_margin > 0.0:
             scored = self._config.rechoice_measure == "score"

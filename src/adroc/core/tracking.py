@@ -67,6 +67,8 @@ class Track:
     shoulders_s: float = -math.inf
     shoulder_mid_px: tuple[float, float] | None = None
     """Midpoint of the last shoulders given to this track [px] (seen at ``shoulders_s``)."""
+    box_cuts: int = 0
+    """The image borders that cut the last box (:func:`box_cuts`; 0 when not known)."""
 
     @property
     def confirmed(self) -> bool:
@@ -117,6 +119,23 @@ def _iou(p: _Prediction, b: BoundingBox, area: float, box_area: float) -> float:
     return inter / union if union > 0.0 else 0.0
 
 
+CUT_LEFT, CUT_RIGHT, CUT_HEIGHT = 1, 2, 4
+"""The bits of :func:`box_cuts`: the left border, the right border, the full height."""
+_SEVERAL_CUTS = frozenset({CUT_LEFT | CUT_RIGHT, CUT_LEFT | CUT_HEIGHT, CUT_RIGHT | CUT_HEIGHT,
+                           CUT_LEFT | CUT_RIGHT | CUT_HEIGHT})
+
+
+def box_cuts(box: BoundingBox, width_px: int, height_px: int, margin_fraction: float) -> int:
+    """Which image borders cut ``box`` (a sum of the ``CUT_*`` bits).
+
+    An edge within ``margin_fraction`` of the image's size of the left or the right
+    border, or of both the top and the bottom (the box spans the image's height).
+    """
+    mx, my = margin_fraction * width_px, margin_fraction * height_px
+    return ((CUT_LEFT if box.x_min <= mx else 0) | (CUT_RIGHT if box.x_max >= width_px - mx else 0)
+            | (CUT_HEIGHT if box.y_min <= my and box.y_max >= height_px - my else 0))
+
+
 class DiverTracker:
     """Tracks every diver in the detector's boxes, and gives each its shoulders.
 
@@ -124,10 +143,14 @@ class DiverTracker:
     ----------
     config
         The ``targeting`` section of the configuration.
+    edge_margin_fraction
+        How near an image border a box's edge counts as cut by it (``cut_track_gate``).
     """
 
-    def __init__(self, config: TargetingConfig) -> None:
+    def __init__(self, config: TargetingConfig, edge_margin_fraction: float = 0.01) -> None:
         self._config = config
+        self._cut_gate = config.cut_track_gate
+        self._edge_margin = edge_margin_fraction
         self._horizon_s = config.track_timeout_s
         self._age_from_box = config.gate_age_from == "box"
         self._log_gate_scale = math.log(config.gate_scale)
@@ -149,8 +172,12 @@ class DiverTracker:
         """The cost of matching ``box`` to ``track`` at ``t``; ``_INFEASIBLE`` outside the gates."""
         return self._box_cost(track, track.predicted(t, self._horizon_s), box, t)
 
-    def _box_cost(self, track: Track, p: _Prediction, box: BoundingBox, t: float) -> float:
-        """:meth:`box_cost` given the track's prediction ``p`` at ``t``."""
+    def _box_cost(
+        self, track: Track, p: _Prediction, box: BoundingBox, t: float, cuts: int = 0
+    ) -> float:
+        """:meth:`box_cost` given the track's prediction ``p`` at ``t`` (and the box's ``cuts``)."""
+        if self._cut_gate and track.box_cuts in _SEVERAL_CUTS and not track.box_cuts & cuts:
+            return _INFEASIBLE  # an image-filling diver's track: only a box cut the same way
         cx, cy, w, h = p
         x_min, y_min, x_max, y_max = box.x_min, box.y_min, box.x_max, box.y_max
         area, box_area = w * h, (x_max - x_min) * (y_max - y_min)
@@ -170,14 +197,21 @@ class DiverTracker:
         age_s = t - (track.box_s if self._age_from_box else track.last_seen_s)
         return 0.0 if 0.0 > age_s else age_s  # max(age_s, 0.0)
 
-    def update_boxes(self, t: float, boxes: Sequence[BoundingBox]) -> dict[int, int]:
+    def update_boxes(
+        self, t: float, boxes: Sequence[BoundingBox], image_size: tuple[int, int] | None = None
+    ) -> dict[int, int]:
         """Match one detector output (valid diver boxes) taken at ``t`` [s].
 
         Returns, for each track matched, its serial -> the index of its box.  Unmatched
         confident boxes start tentative tracks; unmatched tentative tracks are dropped.
+        ``image_size`` (width, height [px]) tells which boxes the image's borders cut
+        (``cut_track_gate``); without it none counts as cut.
         """
         tracks = self.tracks
         matched: dict[int, int] = {}
+        cuts = [0] * len(boxes)
+        if self._cut_gate and image_size is not None:
+            cuts = [box_cuts(b, image_size[0], image_size[1], self._edge_margin) for b in boxes]
         if tracks and boxes:
             horizon_s = self._horizon_s
             predictions: list[_Prediction] = []
@@ -185,28 +219,29 @@ class DiverTracker:
             for tr in tracks:
                 p = tr.predicted(t, horizon_s)
                 predictions.append(p)
-                cost.append([self._box_cost(tr, p, b, t) for b in boxes])
+                cost.append([self._box_cost(tr, p, b, t, c)
+                             for b, c in zip(boxes, cuts, strict=True)])
             for i, j in linear_sum_assignment(cost):
                 if cost[i][j] < _INFEASIBLE:
                     matched[tracks[i].serial] = j
-                    self._match(tracks[i], predictions[i], boxes[j], t)
+                    self._match(tracks[i], predictions[i], boxes[j], t, cuts[j])
         if len(matched) == len(tracks) == len(boxes):
             return matched  # every track matched, every box taken: nothing to drop or start
         if self._config.rematch_shoulders_s > 0.0 and len(matched) < len(tracks):
-            self._rematch_by_shoulders(t, boxes, matched)
+            self._rematch_by_shoulders(t, boxes, matched, cuts)
         taken = set(matched.values())
         self.tracks = [tr for tr in tracks if tr.track_id is not None or tr.serial in matched]
         for j, b in enumerate(boxes):
             if j not in taken and b.confidence >= self._birth_confidence:
                 self._serials += 1
                 self.tracks.append(Track(self._serials, b, t, t, t, None, 1, 0.0, 0.0,
-                                         b.confidence, 1))
+                                         b.confidence, 1, box_cuts=cuts[j]))
                 matched[self._serials] = j
                 self._confirm_if_due(self.tracks[-1])
         return matched
 
     def _rematch_by_shoulders(
-        self, t: float, boxes: Sequence[BoundingBox], matched: dict[int, int]
+        self, t: float, boxes: Sequence[BoundingBox], matched: dict[int, int], cuts: list[int]
     ) -> None:
         """Unmatched confirmed tracks take unmatched boxes that hold their recent shoulders.
 
@@ -231,10 +266,12 @@ class DiverTracker:
             if best >= 0:
                 matched[tr.serial] = best
                 taken.add(best)
-                self._match(tr, tr.predicted(t, self._horizon_s), boxes[best], t)
+                self._match(tr, tr.predicted(t, self._horizon_s), boxes[best], t, cuts[best])
 
-    def _match(self, track: Track, p: _Prediction, box: BoundingBox, t: float) -> None:
-        """Update ``track`` (whose prediction at ``t`` is ``p``) with ``box``."""
+    def _match(
+        self, track: Track, p: _Prediction, box: BoundingBox, t: float, cuts: int = 0
+    ) -> None:
+        """Update ``track`` (whose prediction at ``t`` is ``p``) with ``box`` (its ``cuts``)."""
         dt = t - track.box_s
         if dt > 1e-6:  # the velocity update of an alpha-beta filter with alpha = 1
             px, py, _, _ = p
@@ -243,6 +280,7 @@ class DiverTracker:
             track.velocity_x_px_s += gain * (bx - px) / dt
             track.velocity_y_px_s += gain * (by - py) / dt
         track.box, track.box_s, track.last_seen_s = box, t, t
+        track.box_cuts = cuts
         track.confidence_sum += box.confidence
         track.boxes_matched += 1
         if box.confidence >= self._birth_confidence:
