@@ -190,6 +190,7 @@ adroc:
       gate_growth_per_s: 1.0
       gate_age_from: match
       rematch_shoulders_s: 0.0
+      cut_track_gate: false
       gate_scale: 2.0
       velocity_gain: 0.5
       rechoice_margin: 0.0
