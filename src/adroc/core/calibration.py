@@ -12,6 +12,7 @@ pseudo distance: ``D ≈ f * S / (PD * ratio * sensor_width)``.
 
 from __future__ import annotations
 
+import bisect
 import math
 from collections import deque
 
@@ -153,6 +154,8 @@ class RunningRatio:
         self._min_pairs, self._quantile = min_pairs, quantile
         self._low, self._high, self._gate, self._one_sided = low, high, gate, one_sided
         self._pairs: deque[float] = deque(maxlen=window)
+        self._ordered: list[float] = []
+        """The same ratios as ``_pairs`` (oldest first), kept sorted for the quantile."""
         self._accepted = 0
         self.value: float | None = None
         """The estimate, or None until ``min_pairs`` ratios were accepted."""
@@ -162,6 +165,7 @@ class RunningRatio:
     def reset(self) -> None:
         """Forget every ratio."""
         self._pairs.clear()
+        self._ordered.clear()
         self._accepted = 0
         self.value = None
 
@@ -180,10 +184,14 @@ class RunningRatio:
             if excess > self._gate or (not self._one_sided and -excess > self._gate):
                 self._rejections.add(self._gated)
                 return False
-        self._pairs.append(r)
+        pairs, ordered = self._pairs, self._ordered
+        if len(pairs) == pairs.maxlen:  # the oldest ratio leaves the window
+            del ordered[bisect.bisect_left(ordered, pairs[0])]
+        pairs.append(r)
+        bisect.insort(ordered, r)  # = sorted(pairs): the ratios are finite and positive
         self._accepted += 1
         if self._accepted >= self._min_pairs:
-            self.value = _quantile(sorted(self._pairs), self._quantile)
+            self.value = _quantile(ordered, self._quantile)
         return True
 
 
