@@ -20,6 +20,7 @@ from adroc.config.control import GainScheduleConfig as GainScheduleConfig
 from adroc.config.control import ProximityGuardConfig as ProximityGuardConfig
 from adroc.config.control import SurgeProfileConfig as SurgeProfileConfig
 from adroc.config.control import YawFirstConfig as YawFirstConfig
+from adroc.config.degraded import DegradedConfig as DegradedConfig
 from adroc.config.files import DataFiles as DataFiles
 from adroc.config.filtering import CalibrationConfig as CalibrationConfig
 from adroc.config.filtering import FilterConfig as FilterConfig
@@ -53,4 +54,5 @@ __all__ = [
     "resolve_config", "VehicleLinkConfig",
     "FilterConfig", "CalibrationConfig", "TargetingConfig",  # ADROC+ (issue 15)
     "GainScheduleConfig", "ProximityGuardConfig", "SurgeProfileConfig", "YawFirstConfig",
+    "DegradedConfig",
 ]

@@ -41,6 +41,7 @@ from adroc.config.control import (
     SurgeProfileConfig,
     YawFirstConfig,
 )
+from adroc.config.degraded import DegradedConfig
 from adroc.config.filtering import CalibrationConfig, FilterConfig
 from adroc.config.perception import PerceptionConfig
 from adroc.config.state_machine import StateMachineConfig
@@ -193,6 +194,8 @@ class ControllerConfig:
     """Surge scaled down to zero at large bearing errors: turn to the diver first."""
     proximity_guard: ProximityGuardConfig = field(default_factory=ProximityGuardConfig)
     """Full reverse while any PD says the diver is much nearer than ideal."""
+    degraded: DegradedConfig = field(default_factory=DegradedConfig)
+    """Detect a failed rear thruster; then approach on the other in a zig-zag."""
 
     def __post_init__(self) -> None:
         check_fields(self, "controller")  # types and Literal choices

@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 
 from adroc.config import ControllerConfig, YawFirstConfig
+from adroc.core.degraded import ThrusterFaultDetector, ZigZag
 from adroc.core.drp import is_fresh
 from adroc.core.pid import PID
 from adroc.core.surge_profile import (
@@ -29,7 +30,9 @@ class ApproachController:
     The ADROC+ behaviours (each off by default, :mod:`adroc.config.control`): a gain
     schedule over PD (``schedule``), a constant-deceleration surge profile on
     ``1/PD - 1`` (``surge_profile``), surge scaled down at large bearing errors
-    (``yaw_first``) and a back-off when any PD says the diver is near (``proximity_guard``).
+    (``yaw_first``), a back-off when any PD says the diver is near (``proximity_guard``)
+    and, once a failed rear thruster is detected, a zig-zag on the other (``degraded``,
+    :mod:`adroc.core.degraded`).
 
     Parameters
     ----------
@@ -57,6 +60,10 @@ class ApproachController:
         guard = config.proximity_guard
         self._guard_pd = guard.max_pseudo_distance
         self._guard_reverse = guard.reverse_command * cap
+        degraded = config.degraded
+        self.fault_detector = ThrusterFaultDetector(degraded) if degraded.enabled else None
+        """The failed-thruster detector of ``degraded.enabled`` (else None)."""
+        self._zigzag = ZigZag(degraded, cap)
         self.enabled = False
         self._raw = Command.zero()
         self._last_t: float | None = None
@@ -76,6 +83,9 @@ class ApproachController:
         self._last_t = None
         self._last_drp_t = None
         self._closing = ClosingSpeed()
+        if self.fault_detector is not None:  # a failed thruster stays failed
+            self.fault_detector.reset()
+        self._zigzag.reset()
 
     def enable(self, enabled: bool) -> None:
         """Switch motion on (APPROACH) or off (every other state)."""
@@ -136,9 +146,26 @@ class ApproachController:
             u_s = -self._guard_reverse  # the diver is much nearer than ideal: back off
         if self.surge.samples < self._min_samples:
             self._raw = Command.zero()
+        elif self.fault_detector is not None:
+            self._raw = self._degraded_command(e_yaw, drp.observed_at_s,
+                                               Command(u_s, u_y, u_p), t)
         else:
             self._raw = Command(u_s, u_y, u_p)  # each already within ±speed_cap
         return self.command
+
+    def _degraded_command(self, error_yaw: float, observed_at_s: float, healthy: Command,
+                          t: float) -> Command:
+        """``healthy``, or the zig-zag once a rear thruster is taken as failed."""
+        detector = self.fault_detector
+        assert detector is not None
+        side = detector.update(error_yaw, observed_at_s, self.command, t)  # the acting command
+        if side == 0:
+            return healthy
+        if self._zigzag.timed_out(t):  # it did not turn as a one-thruster vehicle must
+            detector.withdraw()
+            self._zigzag.reset()
+            return healthy
+        return self._zigzag.command(side, error_yaw, healthy.surge, healthy.pitch, t)
 
     @property
     def raw_command(self) -> Command:
