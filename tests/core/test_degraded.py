@@ -48,6 +48,11 @@ def test_a_turn_the_healthy_vehicle_would_make_as_well_is_no_evidence():
     assert feed(ThrusterFaultDetector(ON), Command(0.1, -0.3, 0.0), +0.3) == 0
 
 
+def test_a_bearing_rate_faster_than_one_thruster_can_turn_is_a_push_not_evidence():
+    # 0.9 widths/s at a 0.4 setpoint: over 0.9 sqrt(0.4) = 0.57, the one-thruster ceiling
+    assert feed(ThrusterFaultDetector(ON), Command(0.5, 0.1, 0.0), +0.9) == 0
+
+
 def test_the_latch_survives_a_reset_and_is_withdrawn_only_explicitly():
     detector = ThrusterFaultDetector(ON)
     feed(detector, Command(0.5, 0.1, 0.0), +0.2)
@@ -115,10 +120,10 @@ def test_the_controller_switches_to_the_zigzag_once_detected():
     controller = ApproachController(config)
     controller.enable(True)
     e = -0.1
-    for k in range(40):  # port failed: the bearing moves at 0.5 widths/s per unit of surge - yaw
+    for k in range(40):  # port failed: the bearing moves at 0.8 widths/s per unit of surge - yaw
         t = 0.1 * k
         cmd = controller.update(drp_at(t, ex=e, pd=0.4), t)
-        e = min(e + 0.5 * (cmd.surge - cmd.yaw) * 0.1, 0.45)
+        e = min(e + 0.8 * (cmd.surge - cmd.yaw) * 0.1, 0.45)
     assert controller.fault_detector is not None
     assert controller.fault_detector.failed_side == PORT_FAILED
     assert cmd.yaw == 0.0 and 0.0 < abs(cmd.surge) <= config.speed_cap

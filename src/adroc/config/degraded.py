@@ -25,22 +25,27 @@ class DegradedConfig:
     **Detection.** Each thruster's setpoint is ``surge + yaw`` (port) or ``surge - yaw``
     (starboard).  Under "port failed" the bearing moves as the starboard setpoint says
     (forward: the nose to port, the diver to the right in the image); healthy, as the yaw
-    command says.  While the two predictions disagree (the survivor's setpoint, both
-    commands low-passed with ``tau_s``, at least ``min_setpoint``) and the bearing rate
-    (``d error_yaw / dt``, low-passed with ``tau_s``) is at least ``min_bearing_rate``
-    the failed side's way, evidence grows by the time; while they disagree and the bearing
-    does not, it shrinks as fast.  At ``detect_s`` of evidence the side is taken as
-    failed, and stays so (every reset of the controller keeps it), unless the vehicle
-    then does not turn as a one-thruster vehicle must (see ``phase_timeout_s``).
+    command says.  Only new observations count (a filter's prediction says nothing about
+    the vehicle), and only where the two predictions disagree and the survivor's
+    setpoint (both commands low-passed with ``tau_s``) is at least ``min_setpoint``.
+    There a bearing rate (``d error_yaw / dt``, low-passed with ``tau_s``) the failed
+    side's way of at least ``min_bearing_rate``, and no faster than one thruster can turn
+    the vehicle (``max_bearing_rate``), adds the time to that side's evidence; one as
+    large the healthy way takes it off.  The first ``2 tau_s`` after a reset of the
+    controller count for nothing (the search's turn is still in the bearing).  At
+    ``detect_s`` of evidence the side is taken as failed, and stays so (every reset of
+    the controller keeps it), unless the vehicle then does not turn as a one-thruster
+    vehicle must (see ``phase_timeout_s``).
 
     **Approach.** The survivor alone, as a surge command (the dead thruster's share is
     lost either way): a relay on the bearing error.  The phase that turns the diver
     towards the image's right runs until ``error_yaw`` reaches ``+switch_error``
     (mirrored for the other), so the heading zig-zags about the diver.  The pulse in the
-    direction the surge loop (or profile) wants, ``u``, is ``max(|u|, min_pulse)`` times
-    nothing more; the other is ``max(weak_ratio * |u|, min_pulse)``: a turn rate grows as
+    direction the surge loop (or profile) wants, ``u``, is ``max(|u|, min_pulse)``; the
+    other is ``max(weak_ratio * |u|, min_pulse)``: a turn rate grows as
     the square root of thrust and the surge impulse as thrust, so strong-and-short against
-    weak-and-long nets progress with no net turn.  Every pulse is within the speed cap.
+    weak-and-long nets progress with no net turn.  From ``recover_error`` on, every pulse
+    is the speed cap.  Every pulse is within the speed cap; yaw is 0, pitch the PID's.
     """
 
     enabled: bool = False
@@ -50,8 +55,15 @@ class DegradedConfig:
     (the thrusters' and the perception's lag)."""
     min_setpoint: float = 0.15
     """Smallest low-passed setpoint of the surviving thruster that counts as evidence."""
-    min_bearing_rate: float = 0.1
-    """Bearing rate the failed side's way that counts as evidence [image widths/s]."""
+    min_bearing_rate: float = 0.15
+    """Bearing rate the failed side's way that counts as evidence [image widths/s]
+    (LoCO with a failed rear thruster: 0.25-0.4 at the speed cap's setpoints)."""
+    max_bearing_rate: float = 0.9
+    """Fastest bearing rate a one-thruster turn can make at a full setpoint [image
+    widths/s]; at setpoint ``c`` it is this times ``sqrt(|c|)`` (quadratic drag), and a
+    faster one the failed side's way (a push from outside) is no evidence.  LoCO: a full
+    setpoint turns it at ~0.55 rad/s, ~0.44 image widths/s with its 64 deg view; twice
+    that."""
     detect_s: float = 0.8
     """Evidence needed to take a thruster as failed [s]."""
     switch_error: float = 0.05
@@ -76,6 +88,8 @@ class DegradedConfig:
         check_positive(self.tau_s, f"{path}.tau_s")
         check_in_range(self.min_setpoint, f"{path}.min_setpoint", 0.0, 1.0, low_open=True)
         check_in_range(self.min_bearing_rate, f"{path}.min_bearing_rate", 0.0, 10.0,
+                       low_open=True)
+        check_in_range(self.max_bearing_rate, f"{path}.max_bearing_rate", 0.0, 100.0,
                        low_open=True)
         check_in_range(self.detect_s, f"{path}.detect_s", 0.0, 60.0, low_open=True)
         check_in_range(self.switch_error, f"{path}.switch_error", 0.0, 0.45, low_open=True)

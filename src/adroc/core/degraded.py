@@ -112,6 +112,8 @@ class ThrusterFaultDetector:
         if -self._yaw * turn > 0.0:  # the healthy vehicle would move it the same way
             return
         rate = self._rate * turn
+        if rate > cfg.max_bearing_rate * math.sqrt(abs(c)):
+            return  # faster than one thruster can turn the vehicle: pushed from outside
         if rate >= cfg.min_bearing_rate:
             self.evidence_s[side] += dt
         elif rate <= -cfg.min_bearing_rate:  # clearly the way the healthy vehicle turns
