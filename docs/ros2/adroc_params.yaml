@@ -89,6 +89,18 @@ adroc:
       proximity_guard:
         max_pseudo_distance: 0.0
         reverse_command: 1.0
+      degraded:
+        enabled: false
+        tau_s: 0.2
+        min_setpoint: 0.15
+        min_bearing_rate: 0.15
+        max_bearing_rate: 0.9
+        detect_s: 0.8
+        switch_error: 0.05
+        recover_error: 0.2
+        weak_ratio: 0.17
+        min_pulse: 0.1
+        phase_timeout_s: 3.0
     state_machine:
       rate_hz: 10.0
       visible_timeout_s: 1.0

@@ -142,9 +142,10 @@ def test_the_zigzag_is_withdrawn_when_the_bearing_does_not_turn():
     assert detector.failed_side == 0
 
 
-def test_degraded_is_off_in_every_bundled_preset():
-    for name in ("paper", "released-code", "adroc-plus"):
+def test_degraded_is_off_by_default_and_in_the_papers_presets():
+    for name in ("paper", "released-code"):
         assert not load_preset(name).controller.degraded.enabled
+    assert load_preset("adroc-plus").controller.degraded.enabled
     assert ApproachController(ControllerConfig()).fault_detector is None
 
 
