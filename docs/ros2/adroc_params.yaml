@@ -95,7 +95,7 @@ adroc:
         min_setpoint: 0.15
         min_bearing_rate: 0.15
         max_bearing_rate: 0.9
-        detect_s: 0.8
+        detect_s: 1.2
         switch_error: 0.05
         recover_error: 0.2
         weak_ratio: 0.17

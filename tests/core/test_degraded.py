@@ -7,7 +7,7 @@ import math
 import pytest
 from conftest import drp_at
 
-from adroc.config import ControllerConfig, DegradedConfig, load_preset
+from adroc.config import ControllerConfig, DegradedConfig, PIDConfig, load_preset
 from adroc.core.controller import ApproachController
 from adroc.core.degraded import PORT_FAILED, STARBOARD_FAILED, ThrusterFaultDetector, ZigZag
 from adroc.errors import ConfigError
@@ -116,14 +116,14 @@ def test_every_zigzag_pulse_is_finite_and_within_the_speed_cap():
 
 
 def test_the_controller_switches_to_the_zigzag_once_detected():
-    config = ControllerConfig(min_samples=1, degraded=ON)
+    config = ControllerConfig(min_samples=1, degraded=ON, yaw=PIDConfig(kp=0.3))
     controller = ApproachController(config)
     controller.enable(True)
-    e = -0.1
-    for k in range(40):  # port failed: the bearing moves at 0.8 widths/s per unit of surge - yaw
+    e = 0.0
+    for k in range(40):  # port failed: the bearing moves at 0.5 widths/s per unit of surge - yaw
         t = 0.1 * k
-        cmd = controller.update(drp_at(t, ex=e, pd=0.4), t)
-        e = min(e + 0.8 * (cmd.surge - cmd.yaw) * 0.1, 0.45)
+        cmd = controller.update(drp_at(t, ex=e, pd=0.0), t)
+        e = min(e + 0.5 * (cmd.surge - cmd.yaw) * 0.1, 0.45)
     assert controller.fault_detector is not None
     assert controller.fault_detector.failed_side == PORT_FAILED
     assert cmd.yaw == 0.0 and 0.0 < abs(cmd.surge) <= config.speed_cap

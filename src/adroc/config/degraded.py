@@ -64,8 +64,9 @@ class DegradedConfig:
     faster one the failed side's way (a push from outside) is no evidence.  LoCO: a full
     setpoint turns it at ~0.55 rad/s, ~0.44 image widths/s with its 64 deg view; twice
     that."""
-    detect_s: float = 0.8
-    """Evidence needed to take a thruster as failed [s]."""
+    detect_s: float = 1.2
+    """Evidence needed to take a thruster as failed [s] (0.8 detects sooner, but through
+    ArduSub's STABILIZE chain it fires on healthy vehicles: docs/adroc-plus.md)."""
     switch_error: float = 0.05
     """|error_yaw| at which the zig-zag turns back (image widths, at most 0.45)."""
     recover_error: float = 0.2
