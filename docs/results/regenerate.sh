@@ -31,7 +31,7 @@ declare -A RUNS=(
   [moving-adroc-plus-ardusub]="moving --preset adroc-plus --actuation ardusub"
   [faults-adroc-plus-ardusub]="faults --preset adroc-plus --actuation ardusub"
   [multi-diver-adroc-plus-ardusub]="multi-diver --preset adroc-plus --actuation ardusub"
-  [ablation-adroc-plus]="ablation --preset adroc-plus --repeats 10"
+  [ablation-adroc-plus]="ablation --preset adroc-plus --repeats 10 --additions docs/results/configs/adroc-plus-additions.toml"
   [ablation-released-code]="ablation --preset released-code --seed 1"
 )
 folders=("$@")
