@@ -58,8 +58,12 @@ def test_the_latch_survives_a_reset_and_is_withdrawn_only_explicitly():
     feed(detector, Command(0.5, 0.1, 0.0), +0.2)
     detector.reset()
     assert detector.failed_side == PORT_FAILED
-    detector.withdraw()
+    detector.withdraw(9.0)
     assert detector.failed_side == 0
+    assert [what for _, what in detector.events] == ["port failed", "withdrawn"]
+    assert detector.events[1][0] == 9.0
+    detector.withdraw(10.0)  # nothing latched: nothing to withdraw, nothing logged
+    assert len(detector.events) == 2
 
 
 def zigzag_run(command_of, seconds: float = 45.0) -> tuple[float, float]:

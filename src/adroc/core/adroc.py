@@ -28,6 +28,7 @@ import math
 
 from adroc.config import AdrocConfig
 from adroc.core.controller import ApproachController
+from adroc.core.degraded import SIDE_NAMES
 from adroc.core.drp import DRPEstimator, as_time
 from adroc.core.filters import DRPFilter, make_drp_filter
 from adroc.core.pilot import PilotRelay
@@ -141,6 +142,26 @@ class Adroc:
         """Times the target became a diver other than the one last targeted (0 untracked)."""
         targeting = self.estimator.targeting
         return 0 if targeting is None else targeting.switches
+
+    @property
+    def thruster_fault(self) -> str | None:
+        """The rear thruster taken as failed, ``"port"`` or ``"starboard"``; None if none.
+
+        Always None unless ``controller.degraded`` is on (:mod:`adroc.core.degraded`):
+        then the approach is a zig-zag on the other thruster, which a log should say.
+        """
+        detector = self.controller.fault_detector
+        return None if detector is None else SIDE_NAMES.get(detector.failed_side)
+
+    @property
+    def thruster_fault_events(self) -> tuple[tuple[float, str], ...]:
+        """Every thruster-fault decision, in order: (time [s], what).
+
+        What is ``"port failed"``, ``"starboard failed"`` or ``"withdrawn"``; empty unless
+        ``controller.degraded`` is on.
+        """
+        detector = self.controller.fault_detector
+        return () if detector is None else tuple(detector.events)
 
     @property
     def target_id(self) -> int | None:

@@ -162,7 +162,7 @@ class ApproachController:
         if side == 0:
             return healthy
         if self._zigzag.timed_out(t):  # it did not turn as a one-thruster vehicle must
-            detector.withdraw()
+            detector.withdraw(t)
             self._zigzag.reset()
             return healthy
         return self._zigzag.command(side, error_yaw, healthy.surge, healthy.pitch, t)

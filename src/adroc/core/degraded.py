@@ -29,6 +29,8 @@ PORT_FAILED = 1
 """The port thruster failed: the starboard one's forward thrust turns the nose to port."""
 STARBOARD_FAILED = -1
 """The starboard thruster failed: the port one's forward thrust turns the nose to starboard."""
+SIDE_NAMES = {PORT_FAILED: "port", STARBOARD_FAILED: "starboard"}
+"""The thruster each side names, as the fault events and the diagnostics say it."""
 
 
 def survivor_setpoint(side: int, surge: float, yaw: float) -> float:
@@ -52,6 +54,9 @@ class ThrusterFaultDetector:
         """The side taken as failed (:data:`PORT_FAILED`, :data:`STARBOARD_FAILED`), or 0."""
         self.evidence_s = {PORT_FAILED: 0.0, STARBOARD_FAILED: 0.0}
         """Evidence per side [s]."""
+        self.events: list[tuple[float, str]] = []
+        """Every decision, in order: (time [s], ``"port failed"``, ``"starboard failed"``
+        or ``"withdrawn"``), so that a log can say when and why the approach changed."""
         self.reset()
 
     def reset(self) -> None:
@@ -64,8 +69,10 @@ class ThrusterFaultDetector:
         self._surge = 0.0
         self._yaw = 0.0
 
-    def withdraw(self) -> None:
-        """The vehicle does not behave as a one-thruster one: no side is failed."""
+    def withdraw(self, t: float) -> None:
+        """At ``t`` [s] the vehicle does not behave as a one-thruster one: no side is failed."""
+        if self.failed_side != 0:
+            self.events.append((t, "withdrawn"))
         self.failed_side = 0
         self.evidence_s = {PORT_FAILED: 0.0, STARBOARD_FAILED: 0.0}
 
@@ -101,6 +108,8 @@ class ThrusterFaultDetector:
         if self.failed_side == 0 and t >= self._settled_s:
             for side in (PORT_FAILED, STARBOARD_FAILED):
                 self._weigh(side, dt)
+            if self.failed_side != 0:
+                self.events.append((t, f"{SIDE_NAMES[self.failed_side]} failed"))
         return self.failed_side
 
     def _weigh(self, side: int, dt: float) -> None:

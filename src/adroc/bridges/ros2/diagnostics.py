@@ -33,6 +33,8 @@ def diagnostic_statuses(driver: CoreDriver, worker: PerceptionWorker, now_s: flo
         clock_rejections = adroc.clock_rejections
         trips = driver.watchdog_trips
         jumps = driver.time_jumps
+        thruster_fault = adroc.thruster_fault
+        fault_events = adroc.thruster_fault_events
     age = "-" if last_image is None else f"{now_s - last_image:.3f}"
     watchdog_values = {"frame_age_s": age, "timeout_s": f"{driver.watchdog_timeout_s:g}",
                        "trips": str(trips)}
@@ -63,7 +65,14 @@ def diagnostic_statuses(driver: CoreDriver, worker: PerceptionWorker, now_s: flo
         "rejections": ", ".join(f"{k}: {v}" for k, v in sorted(rejections.items())) or "none",
         "clock_rejections": str(clock_rejections), "watchdog_trips": str(trips),
         "stamp_jumps": str(jumps),
+        "thruster_fault": thruster_fault or "none",
+        "thruster_fault_events": "; ".join(f"{t:.3f} s {what}" for t, what in fault_events)
+        or "none",
     }
     core_level = WARN if clock_rejections or jumps else OK
-    core: Status = (core_level, "adroc: core", f"state {mode}", core_values)
+    message = f"state {mode}"
+    if thruster_fault is not None:  # the approach is a zig-zag on the other rear thruster
+        core_level = ERROR
+        message += f"; {thruster_fault} rear thruster taken as failed (controller.degraded)"
+    core: Status = (core_level, "adroc: core", message, core_values)
     return [watchdog, perception, core]

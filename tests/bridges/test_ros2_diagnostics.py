@@ -1,0 +1,77 @@
+"""What /diagnostics says: the core's status turns ERROR once a rear thruster is taken as
+failed (controller.degraded), naming the thruster and when."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+pytest.importorskip("cv2")
+
+import ros2_helpers  # noqa: E402, F401  (puts tests/perception on the path)
+from perception_helpers import letterbox_by_hand, tiny_darknet  # noqa: E402
+
+from adroc.bridges.ros2.diagnostics import ERROR, OK, diagnostic_statuses  # noqa: E402
+from adroc.bridges.ros2.driver import CoreDriver  # noqa: E402
+from adroc.bridges.ros2.worker import PerceptionWorker  # noqa: E402
+from adroc.config import load_preset  # noqa: E402
+from adroc.config.perception import DetectorConfig  # noqa: E402
+from adroc.perception.registry import make_detector  # noqa: E402
+from adroc.replay.pipeline import Pipeline  # noqa: E402
+from adroc.types import Command  # noqa: E402
+
+
+@pytest.fixture
+def worker(tmp_path: Path):
+    """A real perception worker (a tiny generated detector), idle: nothing is submitted."""
+    cfg, weights, _ = tiny_darknet(tmp_path, letterbox_by_hand((100, 40, 220, 200), 320, 240))
+    detector = make_detector(DetectorConfig(cfg_path=str(cfg), weights_path=str(weights),
+                                            class_filter=""))
+    detector.setup()
+    w = PerceptionWorker(lambda: Pipeline(load_preset("paper"), detector, None),
+                         lambda *args: None, queue_size=1)
+    yield w
+    w.close()
+
+
+def _core_status(driver: CoreDriver, worker: PerceptionWorker) -> tuple[int, str, dict[str, str]]:
+    statuses = {name: (level, message, values)
+                for level, name, message, values in diagnostic_statuses(driver, worker, 5.0)}
+    return statuses["adroc: core"]
+
+
+def _latch_port_failure(driver: CoreDriver) -> None:
+    """The core's own detector, fed what a port-failed vehicle shows: surge 0.5, yaw +0.1
+    (healthy: the diver moves left) and the diver moving right at 0.2 image widths/s."""
+    detector = driver.adroc.controller.fault_detector
+    assert detector is not None
+    for k in range(31):
+        t = 0.1 * k
+        detector.update(0.2 * t, t, Command(0.5, 0.1, 0.0), t)
+
+
+def test_a_healthy_core_reports_ok_and_no_fault(worker):
+    level, message, values = _core_status(CoreDriver(load_preset("adroc-plus"), 0.5), worker)
+    assert level == OK and "thruster" not in message
+    assert values["thruster_fault"] == "none" and values["thruster_fault_events"] == "none"
+
+
+def test_a_latched_thruster_fault_is_an_error_naming_the_thruster_and_when(worker):
+    driver = CoreDriver(load_preset("adroc-plus"), 0.5)
+    _latch_port_failure(driver)
+    assert driver.adroc.thruster_fault == "port"
+    (t, what), = driver.adroc.thruster_fault_events
+    assert what == "port failed" and 1.0 < t < 3.0
+    level, message, values = _core_status(driver, worker)
+    assert level == ERROR
+    assert "port rear thruster taken as failed" in message
+    assert values["thruster_fault"] == "port"
+    assert values["thruster_fault_events"] == f"{t:.3f} s port failed"
+
+
+def test_without_the_degraded_mode_there_is_no_fault_to_report(worker):
+    driver = CoreDriver(load_preset("paper"), 0.5)
+    assert driver.adroc.controller.fault_detector is None
+    assert driver.adroc.thruster_fault is None and driver.adroc.thruster_fault_events == ()
+    assert _core_status(driver, worker)[0] == OK
