@@ -27,6 +27,17 @@ from adroc.core.adroc import Adroc
 from adroc.types import State
 
 
+def core_summary(adroc: Adroc) -> dict[str, Any]:
+    """What the core decided, for the run's summary: its transitions and thruster-fault events."""
+    return {
+        "transitions": [{"time_s": round(t.time_s, 3), "from": t.from_state.value,
+                         "to": t.to_state.value, "reason": t.reason}
+                        for t in adroc.state_machine.transitions],
+        "thruster_fault_events": [{"time_s": round(t, 3), "event": what}
+                                  for t, what in adroc.thruster_fault_events],
+    }
+
+
 class SimProducer:
     """ADROC on simulated perception rendered from the vehicle's reported pose.
 
@@ -110,18 +121,15 @@ class SimProducer:
 
     def summary(self) -> dict[str, Any]:
         """Transitions, distances and counts."""
-        sm = self.adroc.state_machine
         return {
-            "transitions": [{"time_s": round(t.time_s, 3), "from": t.from_state.value,
-                             "to": t.to_state.value, "reason": t.reason}
-                            for t in sm.transitions],
+            **core_summary(self.adroc),
             "adroc_start_s": self._adroc_from_s,
             "frames": self.frames,
             "poses": self.poses,
             "distance_at_conclude_m": self.distance_at_conclude_m,
             "ideal_distance_m": self.ideal_distance_m,
             "min_distance_m": None if self.min_distance_m == math.inf else self.min_distance_m,
-            "search_entries_after_approach": sm.search_entries_after_approach,
+            "search_entries_after_approach": self.adroc.state_machine.search_entries_after_approach,
             "rejected_inputs": dict(self.adroc.estimator.rejections.counts),
         }
 
@@ -184,12 +192,9 @@ class VideoProducer:
 
     def summary(self) -> dict[str, Any]:
         """Frame counts and the core's transitions."""
-        sm = self.pipeline.adroc.state_machine
         return {
             "frames_read": self.read, "frames_processed": self.processed,
             "frames_dropped_late": self.dropped_late, "frames_skipped": self.skipped,
             "detector_runs": self.pipeline.detector_runs, "pose_runs": self.pipeline.pose_runs,
-            "transitions": [{"time_s": round(t.time_s, 3), "from": t.from_state.value,
-                             "to": t.to_state.value, "reason": t.reason}
-                            for t in sm.transitions],
+            **core_summary(self.pipeline.adroc),
         }

@@ -1,5 +1,5 @@
-"""What /diagnostics says: the core's status turns ERROR once a rear thruster is taken as
-failed (controller.degraded), naming the thruster and when."""
+"""How a thruster fault the core takes (controller.degraded) reaches an operator: the ROS 2
+core status turns ERROR naming the thruster and when; the MAVLink run's summary lists it."""
 
 from __future__ import annotations
 
@@ -75,3 +75,17 @@ def test_without_the_degraded_mode_there_is_no_fault_to_report(worker):
     assert driver.adroc.controller.fault_detector is None
     assert driver.adroc.thruster_fault is None and driver.adroc.thruster_fault_events == ()
     assert _core_status(driver, worker)[0] == OK
+
+
+def test_the_mavlink_runs_summary_lists_the_fault_events():
+    pytest.importorskip("pymavlink")
+    from adroc.bridges.mavlink_inputs import core_summary
+    from adroc.core.adroc import Adroc
+
+    healthy = core_summary(Adroc(load_preset("adroc-plus")))
+    assert healthy["thruster_fault_events"] == [] and healthy["transitions"] == []
+    driver = CoreDriver(load_preset("adroc-plus"), 0.5)
+    _latch_port_failure(driver)
+    events = core_summary(driver.adroc)["thruster_fault_events"]
+    assert [e["event"] for e in events] == ["port failed"]
+    assert events[0]["time_s"] == round(driver.adroc.thruster_fault_events[0][0], 3)
