@@ -89,3 +89,16 @@ def test_the_mavlink_runs_summary_lists_the_fault_events():
     events = core_summary(driver.adroc)["thruster_fault_events"]
     assert [e["event"] for e in events] == ["port failed"]
     assert events[0]["time_s"] == round(driver.adroc.thruster_fault_events[0][0], 3)
+
+
+def test_a_simulated_run_records_when_the_core_took_the_thruster_as_failed():
+    from adroc.sim.closed_loop import run_adroc
+    from adroc.sim.scenario import Scenario
+
+    config = load_preset("adroc-plus")
+    failed = run_adroc(Scenario(distance_m=6.0, thruster_failure=0, thruster_failure_time_s=3.0),
+                       config, seed=2, log=False)
+    (t, what), = failed.thruster_fault_events  # thruster 0 is LoCO's rear port one
+    assert what == "port failed" and t > 2.0  # it fails 2 s after ADROC starts
+    healthy = run_adroc(Scenario(distance_m=6.0), config, seed=2, log=False)
+    assert healthy.thruster_fault_events == ()

@@ -138,6 +138,8 @@ def run(args: argparse.Namespace) -> int:
             {"time_s": t.time_s, "from": t.from_state.value, "to": t.to_state.value,
              "reason": t.reason} for t in result.transitions
         ],
+        "thruster_fault_events": [{"time_s": t, "event": what}
+                                  for t, what in result.thruster_fault_events],
         "rejected_inputs": result.rejections,
         "seed": args.seed,
         "preset": config.name,

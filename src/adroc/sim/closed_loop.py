@@ -92,6 +92,9 @@ class SimResult:
     """The run after CONCLUDE (``scenario.after_conclude_s`` > 0 and a CONCLUDE), else None."""
     min_distance_each_m: tuple[float, ...] = ()
     """As ``min_distance_m``, to every diver in the scene (the target first) [m]."""
+    thruster_fault_events: tuple[tuple[float, str], ...] = ()
+    """The core's thruster-fault decisions (``controller.degraded``): (time after ADROC's
+    start [s], ``"port failed"`` / ``"starboard failed"`` / ``"withdrawn"``)."""
 
     @property
     def outcome(self) -> TrialOutcome:
@@ -252,6 +255,8 @@ def run_adroc(
         start_distance_m=start_distance_m,
         after_conclude=None if after is None else after.result(env, t, final_each_m),
         min_distance_each_m=each_m,
+        thruster_fault_events=tuple((at_s - t_start, what)
+                                    for at_s, what in adroc.thruster_fault_events),
     )
 
 
