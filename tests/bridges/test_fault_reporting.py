@@ -102,3 +102,12 @@ def test_a_simulated_run_records_when_the_core_took_the_thruster_as_failed():
     assert what == "port failed" and t > 2.0  # it fails 2 s after ADROC starts
     healthy = run_adroc(Scenario(distance_m=6.0), config, seed=2, log=False)
     assert healthy.thruster_fault_events == ()
+    # the experiments' column and its count
+    from adroc.experiments.summary import aggregate
+    from adroc.experiments.trials import thruster_fault_at_s
+
+    assert thruster_fault_at_s(failed) == t and thruster_fault_at_s(healthy) == ""
+    rows = [{"success": "1", "time_s": "9", "time_ratio_to_bound": "1.5", "min_distance_m": "1",
+             "thruster_fault_at_s": str(cell)}
+            for cell in (thruster_fault_at_s(failed), thruster_fault_at_s(healthy), "")]
+    assert aggregate(rows)["trials_thruster_fault_taken"] == 1

@@ -91,7 +91,16 @@ def aggregate(rows: Sequence[dict[str, Any]]) -> dict[str, Any]:
         "trials_closer_than_0_5_m": sum(_num(r.get("min_distance_m")) < CLOSE_PASS_M
                                         for r in rows),
         **_after_conclude(rows),
+        **_thruster_faults(rows),
     }
+
+
+def _thruster_faults(rows: Sequence[dict[str, Any]]) -> dict[str, Any]:
+    """Trials in which the core took a rear thruster as failed (``controller.degraded``)."""
+    if not rows or "thruster_fault_at_s" not in rows[0]:
+        return {}
+    return {"trials_thruster_fault_taken": sum(str(r["thruster_fault_at_s"]) != ""
+                                               for r in rows)}
 
 
 def _dynamic_ratio(rows: Sequence[dict[str, Any]]) -> dict[str, Any]:

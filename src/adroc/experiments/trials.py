@@ -37,6 +37,7 @@ TRIAL_COLUMNS: tuple[str, ...] = (
     "time_lower_bound_s", "time_ratio_to_bound", "search_entries", "final_distance_m",
     "distance_at_conclude_m", "ideal_distance_m", "min_distance_m", "final_state", "end_reason",
     *AFTER_CONCLUDE_COLUMNS, "time_dynamic_bound_s", "time_ratio_to_dynamic_bound",
+    "thruster_fault_at_s",
 )
 
 NUMERIC_COLUMNS: frozenset[str] = frozenset(TRIAL_COLUMNS) - {
@@ -147,7 +148,18 @@ def result_row(spec: TrialSpec, seed: int, result: SimResult, cap: float) -> dic
         **after_conclude_cells(result),
         "time_dynamic_bound_s": dynamic,
         "time_ratio_to_dynamic_bound": outcome.time_s / dynamic if dynamic > 0 else math.nan,
+        "thruster_fault_at_s": thruster_fault_at_s(result),
     }
+
+
+def thruster_fault_at_s(result: SimResult) -> float | str:
+    """When the core first took a rear thruster as failed [s after ADROC's start], or "".
+
+    ``controller.degraded`` only; over the whole run, the time after CONCLUDE included.  On
+    a trial without a thruster failure, a time here is a false detection.
+    """
+    return next((t for t, what in result.thruster_fault_events if what.endswith(" failed")),
+                "")
 
 
 def after_conclude_cells(result: SimResult) -> dict[str, Any]:

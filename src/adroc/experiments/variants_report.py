@@ -31,8 +31,9 @@ def parts_table(summary: dict[str, Any], *, title: str, seeds: str) -> str:
     """Success (Wilson 95 %), mean time and failures by part; then by part and distance."""
     lines = [f"# {title}", "", f"Seeds: {seeds}. Wilson 95 % intervals.", "",
              "| part | what changes | success (95 % CI) | n | mean time | closest approach "
-             f"| with the {AFTER_CONCLUDE_S:g} s after CONCLUDE (trials < {CLOSE_PASS_M} m) |",
-             "|---|---|---|---|---|---|---|"]
+             f"| with the {AFTER_CONCLUDE_S:g} s after CONCLUDE (trials < {CLOSE_PASS_M} m) "
+             "| thruster taken as failed (trials) |",
+             "|---|---|---|---|---|---|---|---|"]
     for name, s in summary["parts"].items():
         o = s["overall"]
         t, close = o["mean_time_s"], o["closest_approach_m"]
@@ -42,7 +43,7 @@ def parts_table(summary: dict[str, Any], *, title: str, seeds: str) -> str:
                      f"{'—' if close is None else f'{close:.2f} m'} | "
                      + ("—" if after is None else
                         f"{after:.2f} m ({o['trials_closer_than_0_5_m_after_conclude']})")
-                     + " |")
+                     + f" | {o.get('trials_thruster_fault_taken', '—')} |")
     lines += ["", "| part | " + " | ".join(f.replace("_", " ") for f in FAILURE_TYPES) + " |",
               "|---|" + "---|" * len(FAILURE_TYPES)]
     for name, s in summary["parts"].items():
