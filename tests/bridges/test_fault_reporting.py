@@ -111,3 +111,12 @@ def test_a_simulated_run_records_when_the_core_took_the_thruster_as_failed():
              "thruster_fault_at_s": str(cell)}
             for cell in (thruster_fault_at_s(failed), thruster_fault_at_s(healthy), "")]
     assert aggregate(rows)["trials_thruster_fault_taken"] == 1
+
+
+def test_flying_the_degraded_mode_through_ardusub_is_warned_about():
+    from adroc.commands.mavlink import DEGRADED_THROUGH_ARDUSUB, link_warnings
+
+    assert link_warnings(load_preset("adroc-plus")) == [DEGRADED_THROUGH_ARDUSUB]
+    assert link_warnings(load_preset("paper")) == []
+    off = load_preset("adroc-plus").replace(**{"controller.degraded.enabled": False})
+    assert link_warnings(off) == []

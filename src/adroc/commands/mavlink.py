@@ -93,6 +93,18 @@ def _config(args: argparse.Namespace) -> Any:
     return config.replace(**changes) if changes else config
 
 
+DEGRADED_THROUGH_ARDUSUB = (
+    "controller.degraded is on: its model of a healthy vehicle assumes the linear thrust map, "
+    "and behind ArduSub's STABILIZE chain it took a healthy vehicle's thruster as failed in "
+    "2.2 % of simulated trials (README, 'A failed rear thruster'); consider "
+    "[controller.degraded] enabled = false")
+
+
+def link_warnings(config: Any) -> list[str]:
+    """What a pilot should be told before flying ``config`` through ArduSub."""
+    return [DEGRADED_THROUGH_ARDUSUB] if config.controller.degraded.enabled else []
+
+
 def _video_producer(args: argparse.Namespace, config: Any) -> tuple[Any, list[Any]]:
     from adroc.bridges.mavlink_inputs import VideoProducer
     from adroc.commands.video import _choose
@@ -130,6 +142,8 @@ def run(args: argparse.Namespace) -> int:
         raise InputError(f"--duration must be > 0, got {args.duration!r}")
     logging.basicConfig(level=logging.WARNING, format="adroc mavlink: %(message)s")
     config = _config(args)
+    for warning in link_warnings(config):
+        logging.getLogger("adroc.mavlink").warning("%s", warning)
     closers: list[Any] = []
     if args.perception == "sim":
         from adroc.bridges.mavlink_inputs import SimProducer
