@@ -51,7 +51,8 @@ def _rows(path: Path) -> int:
     return max(0, len(path.read_text().splitlines()) - 1) if path.exists() else 0
 
 
-def _start(out: Path, delay_s: float, started: Path | None = None) -> subprocess.Popen[bytes]:
+def _start(out: Path, delay_s: float, started: Path | None = None, trials: int = 40,
+           repeats: int = 2) -> subprocess.Popen[bytes]:
     script = f"""\
 import signal, sys; sys.path.insert(0, {str(HERE)!r})
 from functools import partial
@@ -65,7 +66,7 @@ def on_term(signum, frame):  # what the adroc command does with SIGTERM
 signal.signal(signal.SIGTERM, on_term)
 try:
     fn = partial(fake_trial, delay_s={delay_s}, started_dir={str(started) if started else None!r})
-    run_trials(pool_protocol()[:40], fn, Path({str(out)!r}),
+    run_trials(pool_protocol({repeats})[:{trials}], fn, Path({str(out)!r}),
                columns=COLUMNS, experiment_seed=3, manifest={{'experiment': 'test'}},
                workers=2, progress=False)
 except KeyboardInterrupt:
@@ -85,13 +86,16 @@ def _kill_group(pgid: int) -> None:
                          ids=["SIGINT", "SIGTERM", "SIGKILL"])
 def test_killing_the_main_process_leaves_no_worker(tmp_path, sig):
     out = tmp_path / "run"
-    proc = _start(out, delay_s=0.3)
+    # 200 trials of 0.3 s on two workers take 30 s: on a loaded machine the signal still
+    # lands mid-run (with 40, the run had sometimes ended first, exiting 0)
+    proc = _start(out, delay_s=0.3, trials=200, repeats=4)
     try:
         _wait_for(lambda: _rows(out / "trials.partial.csv") >= 2, "the first rows")
         assert len(_group_members(proc.pid)) >= 3, "the main process and its two workers"
         os.kill(proc.pid, sig)
         code = proc.wait(timeout=WAIT_S)
         assert code == (-signal.SIGKILL if sig == signal.SIGKILL else 143)
+        assert _rows(out / "trials.partial.csv") < 200, "the signal must land mid-run"
         _wait_for(lambda: not _group_members(proc.pid), "every worker to exit")
     finally:
         _kill_group(proc.pid)
