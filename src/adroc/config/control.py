@@ -59,8 +59,6 @@ class GainScheduleConfig:
     def __post_init__(self) -> None:
         path = "controller.schedule"
         check_fields(self, path)
-        if not isinstance(self.enabled, bool):
-            raise ConfigError(f"{path}.enabled must be true or false, got {self.enabled!r}")
         check_in_range(self.pd_low, f"{path}.pd_low", 0.0, 100.0, low_open=True)
         check_in_range(self.pd_high, f"{path}.pd_high", 0.0, 100.0, low_open=True)
         if self.pd_high <= self.pd_low:
@@ -126,8 +124,6 @@ class SurgeProfileConfig:
     def __post_init__(self) -> None:
         path = "controller.surge_profile"
         check_fields(self, path)
-        if not isinstance(self.enabled, bool):
-            raise ConfigError(f"{path}.enabled must be true or false, got {self.enabled!r}")
         check_positive(self.deceleration_m_s2, f"{path}.deceleration_m_s2")
         check_positive(self.nominal_ideal_distance_m, f"{path}.nominal_ideal_distance_m")
         check_positive(self.full_speed_m_s, f"{path}.full_speed_m_s")
@@ -158,8 +154,6 @@ class YawFirstConfig:
     def __post_init__(self) -> None:
         path = "controller.yaw_first"
         check_fields(self, path)
-        if not isinstance(self.enabled, bool):
-            raise ConfigError(f"{path}.enabled must be true or false, got {self.enabled!r}")
         check_in_range(self.start, f"{path}.start", 0.0, 1.0)
         check_in_range(self.stop, f"{path}.stop", 0.0, 1.0)
         if self.stop <= self.start:

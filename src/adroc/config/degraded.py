@@ -84,8 +84,6 @@ class DegradedConfig:
     def __post_init__(self) -> None:
         path = "controller.degraded"
         check_fields(self, path)
-        if not isinstance(self.enabled, bool):
-            raise ConfigError(f"{path}.enabled must be true or false, got {self.enabled!r}")
         check_positive(self.tau_s, f"{path}.tau_s")
         check_in_range(self.min_setpoint, f"{path}.min_setpoint", 0.0, 1.0, low_open=True)
         check_in_range(self.min_bearing_rate, f"{path}.min_bearing_rate", 0.0, 10.0,

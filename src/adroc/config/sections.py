@@ -140,9 +140,6 @@ class PIDConfig:
         check_non_negative(self.deadzone, f"{name}.deadzone")
         if self.integral_zone is not None:
             check_positive(self.integral_zone, f"{name}.integral_zone")
-        if not isinstance(self.conditional_integration, bool):
-            raise ConfigError(f"{name}.conditional_integration must be true or false, "
-                              f"got {self.conditional_integration!r}")
         if check_finite(self.sign, f"{name}.sign") not in (1.0, -1.0):
             raise ConfigError(f"{name}.sign must be +1 or -1, got {self.sign!r}")
 

@@ -131,6 +131,3 @@ class TargetingConfig:
             check_in_range(self.rechoice_below_score, "targeting.rechoice_below_score",
                            0.0, 1e9, low_open=True)
         check_in_range(self.rematch_shoulders_s, "targeting.rematch_shoulders_s", 0.0, 3600.0)
-        if not isinstance(self.cut_track_gate, bool):
-            raise ConfigError(
-                f"targeting.cut_track_gate must be true or false, got {self.cut_track_gate!r}")
