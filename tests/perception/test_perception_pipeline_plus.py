@@ -212,6 +212,10 @@ def test_the_overlay_words_for_the_filter_the_calibration_and_the_stability_test
     assert stability_waits(_drp(0.95, unc=unc), plus) == ()
     uncal = _drp(0.8, source=DRPSource.BOX, comps=PDComponents(0.8, 1.0, None, None, False))
     assert stability_waits(uncal, plus) == ("PD", "calibrated box")
+    frontal = plus.__class__(require_frontal=True)
+    turned = _drp(0.95, comps=PDComponents(0.9, 1.0, 0.95, 1.0, True, 1.3))
+    assert stability_waits(turned, frontal) == ("frontal diver",)  # not "calibrated box"
+    assert stability_waits(turned, plus) == ()  # require_frontal off
     filtered = plus.__class__(policy="filtered")
     assert stability_waits(_drp(0.95, unc=DRPUncertainty(40.0, 9.0, 0.08)), filtered) == \
         ("std x", "std PD")  # 40 px of 640 > 0.04, 0.08 > 0.05

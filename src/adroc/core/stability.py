@@ -62,25 +62,21 @@ def pd_slope_per_s(times_s: Sequence[float], pds: Sequence[float]) -> float:
     return sum((t - mean_t) * (p - mean_pd) for t, p in zip(times_s, pds, strict=True)) / var
 
 
-def _turned(drp: DRP, config: StabilityConfig) -> bool:
+def turned_diver(drp: DRP, config: StabilityConfig) -> bool:
+    """Whether ``require_frontal`` forbids judging ``drp``: a turned diver's corrected PD.
+
+    (:class:`Refusals` lets ``frontal_wait_s`` shorten that.)
+    """
     comps = drp.components
     return config.require_frontal and comps is not None and comps.pose_foreshortening > 1.0
 
 
-def _box_uncalibrated(drp: DRP, config: StabilityConfig) -> bool:
+def uncalibrated_box(drp: DRP, config: StabilityConfig) -> bool:
+    """Whether ``require_calibrated_box`` forbids judging ``drp``: a PD from an uncalibrated box."""
     if not config.require_calibrated_box or drp.pd_source is not DRPSource.BOX:
         return False
     comps = drp.components
     return not (comps is not None and comps.box_calibrated)
-
-
-def uncalibrated_box(drp: DRP, config: StabilityConfig) -> bool:
-    """Whether the configuration forbids judging ``drp`` (``frontal_wait_s`` aside).
-
-    ``require_calibrated_box``: a PD from an uncalibrated box; ``require_frontal``: a
-    pose PD corrected for a turned diver.
-    """
-    return _turned(drp, config) or _box_uncalibrated(drp, config)
 
 
 class Refusals:
@@ -99,14 +95,14 @@ class Refusals:
     def refuses(self, drp: DRP) -> bool:
         """Whether ``drp`` may not be judged."""
         c = self.config
-        if _turned(drp, c):
+        if turned_diver(drp, c):
             if self._wait_s is None:
                 return True
             if self._first_turned_s is None:
                 self._first_turned_s = drp.timestamp_s
             if drp.timestamp_s - self._first_turned_s < self._wait_s:
                 return True
-        return _box_uncalibrated(drp, c)
+        return uncalibrated_box(drp, c)
 
     def reset(self) -> None:
         """A new approach: a new ``frontal_wait_s`` budget."""

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 from adroc.config import StabilityConfig
 from adroc.core.calibration import OnlineBoxCalibration
-from adroc.core.stability import uncalibrated_box
+from adroc.core.stability import turned_diver, uncalibrated_box
 from adroc.types import DRP
 
 
@@ -76,8 +76,9 @@ def stability_waits(drp: DRP, config: StabilityConfig) -> tuple[str, ...]:
 
     An error outside its tolerance (``yaw``, ``pitch``, ``PD``; for 'mean_error' the
     policy judges the mean, so this is the current DRP's share), a PD from an uncalibrated
-    box under ``require_calibrated_box`` (``calibrated box``) and, for the 'filtered'
-    policy, a standard deviation over its ``max_std_*`` (``std x``, ``std y``, ``std PD``).
+    box under ``require_calibrated_box`` (``calibrated box``), a turned diver's corrected
+    PD under ``require_frontal`` (``frontal diver``) and, for the 'filtered' policy, a
+    standard deviation over its ``max_std_*`` (``std x``, ``std y``, ``std PD``).
     Empty when this DRP passes them (the window, or the mean, may still be filling).
     """
     waits = [
@@ -91,6 +92,8 @@ def stability_waits(drp: DRP, config: StabilityConfig) -> tuple[str, ...]:
     ]
     if uncalibrated_box(drp, config):
         waits.append("calibrated box")
+    if turned_diver(drp, config):
+        waits.append("frontal diver")
     u = drp.uncertainty
     if config.policy == "filtered":
         if u is None:
