@@ -95,8 +95,8 @@ def _config(args: argparse.Namespace) -> Any:
 
 DEGRADED_THROUGH_ARDUSUB = (
     "controller.degraded is on: its model of a healthy vehicle assumes the linear thrust map, "
-    "and behind ArduSub's STABILIZE chain it took a healthy vehicle's thruster as failed in "
-    "2.2 % of simulated trials (README, 'A failed rear thruster'); consider "
+    "and behind ArduSub's STABILIZE chain it takes a healthy vehicle's thruster as failed in "
+    "some simulated trials (README, 'A failed rear thruster'); consider "
     "[controller.degraded] enabled = false")
 
 

@@ -31,6 +31,8 @@ STARBOARD_FAILED = -1
 """The starboard thruster failed: the port one's forward thrust turns the nose to starboard."""
 SIDE_NAMES = {PORT_FAILED: "port", STARBOARD_FAILED: "starboard"}
 """The thruster each side names, as the fault events and the diagnostics say it."""
+WITHDRAWN = "withdrawn"
+"""The event of a detection taken back; the others are ``"<side name> failed"``."""
 
 
 def survivor_setpoint(side: int, surge: float, yaw: float) -> float:
@@ -72,7 +74,7 @@ class ThrusterFaultDetector:
     def withdraw(self, t: float) -> None:
         """At ``t`` [s] the vehicle does not behave as a one-thruster one: no side is failed."""
         if self.failed_side != 0:
-            self.events.append((t, "withdrawn"))
+            self.events.append((t, WITHDRAWN))
         self.failed_side = 0
         self.evidence_s = {PORT_FAILED: 0.0, STARBOARD_FAILED: 0.0}
 

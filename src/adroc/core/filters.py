@@ -218,7 +218,7 @@ class KalmanDRPFilter:
     def _fuse_pd(self, z: float, noise: float, source: DRPSource) -> None:
         assert self.pd is not None
         y, s = self.pd.innovation(z, noise * noise)
-        if self._gated(y * y / s, self._gate1, f"{source._value_}_pd"):  # (.value is a call)
+        if self._gated(y * y / s, self._gate1, f"{source.value}_pd"):
             return
         self.pd.correct(y, s)
         self._pd_source = source

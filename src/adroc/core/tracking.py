@@ -219,11 +219,8 @@ class DiverTracker:
             for tr in tracks:
                 p = tr.predicted(t, horizon_s)
                 predictions.append(p)
-                if self._cut_gate:
-                    cost.append([self._box_cost(tr, p, b, t, c)
-                                 for b, c in zip(boxes, cuts, strict=True)])
-                else:  # (the same, without the cuts, all 0)
-                    cost.append([self._box_cost(tr, p, b, t) for b in boxes])
+                cost.append([self._box_cost(tr, p, b, t, c)
+                             for b, c in zip(boxes, cuts, strict=True)])
             for i, j in linear_sum_assignment(cost):
                 if cost[i][j] < _INFEASIBLE:
                     matched[tracks[i].serial] = j

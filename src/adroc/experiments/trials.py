@@ -9,6 +9,7 @@ from functools import lru_cache
 from typing import Any
 
 from adroc.config import AdrocConfig
+from adroc.core.degraded import WITHDRAWN
 from adroc.experiments.bounds import approach_time_dynamic_bound_s
 from adroc.experiments.protocol import TrialSpec
 from adroc.experiments.rules import (
@@ -158,8 +159,7 @@ def thruster_fault_at_s(result: SimResult) -> float | str:
     ``controller.degraded`` only; over the whole run, the time after CONCLUDE included.  On
     a trial without a thruster failure, a time here is a false detection.
     """
-    return next((t for t, what in result.thruster_fault_events if what.endswith(" failed")),
-                "")
+    return next((t for t, what in result.thruster_fault_events if what != WITHDRAWN), "")
 
 
 def after_conclude_cells(result: SimResult) -> dict[str, Any]:
