@@ -202,6 +202,7 @@ adroc:
       gate_growth_per_s: 1.0
       gate_age_from: match
       rematch_shoulders_s: 0.0
+      rematch_at_rest: false
       cut_track_gate: false
       gate_scale: 2.0
       velocity_gain: 0.5

@@ -538,3 +538,49 @@ def test_the_cut_gate_is_off_by_default_and_checked():
     assert TargetingConfig().cut_track_gate is False
     with pytest.raises(ConfigError, match="cut_track_gate"):
         TargetingConfig(cut_track_gate="yes")  # type: ignore[arg-type]
+
+
+# -- a diver at rest after a gap (rematch_at_rest) -----------------------------------------
+
+def _bobbing_then_gap(at_rest: bool) -> tuple[DiverTracker, dict[int, int]]:
+    """A diver at rest whose box centre bobs +-8 px in y, 16 frames a second, then 0.4 s
+    of no detections (the case traced on a development seed: a tall, narrow box, 32 x 145 px).
+
+    The bobbing gives the constant-velocity prediction a y velocity of some 200 px/s, so
+    after the gap it predicts the diver about 80 px from where it still is, outside the
+    distance gate (0.5 + 2 box sizes a second), and the diver's next box starts a new track.
+    """
+    tracker = DiverTracker(TargetingConfig(policy="closest", gate_age_from="box",
+                                           gate_growth_per_s=2.0, rematch_at_rest=at_rest))
+    t = 0.0
+    for k in range(12):
+        dy = 8.0 if k % 2 else -8.0
+        tracker.update_boxes(t, [BoundingBox(304.0, 140.0 + dy, 336.0, 285.0 + dy, 0.9)])
+        t += 1.0 / 16.0
+    # the last two boxes went up by 16 px in 1/16 s: the prediction runs away upwards
+    tracker.update_boxes(t, [BoundingBox(304.0, 120.0, 336.0, 265.0, 0.9)])
+    t += 0.4
+    return tracker, tracker.update_boxes(t, [BoundingBox(302.0, 146.0, 334.0, 291.0, 0.9)])
+
+
+def test_a_diver_at_rest_keeps_its_track_after_a_gap_that_its_velocity_overshot():
+    tracker, matched = _bobbing_then_gap(at_rest=True)
+    (track,) = tracker.confirmed()
+    assert matched == {track.serial: 0} and len(tracker.tracks) == 1
+    # Without it, the same box starts a second (tentative) track, a ghost in the making.
+    tracker, matched = _bobbing_then_gap(at_rest=False)
+    (track,) = tracker.confirmed()
+    assert track.serial not in matched and len(tracker.tracks) == 2
+
+
+def test_at_rest_a_track_still_takes_no_box_outside_the_gates():
+    tracker, _ = _bobbing_then_gap(at_rest=True)
+    (track,) = tracker.confirmed()
+    far = BoundingBox(500.0, 146.0, 532.0, 291.0, 0.9)  # 190 px away: 2.8 box sizes
+    assert track.serial not in tracker.update_boxes(track.box_s + 0.1, [far])
+
+
+def test_rematch_at_rest_is_off_by_default_and_checked():
+    assert TargetingConfig().rematch_at_rest is False
+    with pytest.raises(ConfigError, match="rematch_at_rest"):
+        TargetingConfig(rematch_at_rest=1)  # type: ignore[arg-type]

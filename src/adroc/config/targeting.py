@@ -59,6 +59,13 @@ class TargetingConfig:
     is when its box changed beyond the gates (arms opened, the box cut by the border, a
     stall the camera turned through), so the diver keeps its track instead of starting a
     new one that takes its shoulders while the old one lives on as a ghost."""
+    rematch_at_rest: bool = False
+    """Off by default.  On: a confirmed track that no box matched in a detector output takes,
+    after the assignment, the unmatched box of least cost against its last box (its diver
+    at rest), under the same gates.  The constant-velocity prediction extrapolates a
+    velocity estimated from noisy boxes, so after a gap in the detections it can miss a
+    diver who has not moved; the diver's next box would start a second track while the
+    first lived on as a ghost (and a target on the ghost is later lost)."""
     cut_track_gate: bool = False
     """Off by default.  On: a track whose last box was cut by two or more image borders
     (of the left border, the right border and the image's full height, as

@@ -227,6 +227,8 @@ class DiverTracker:
                     self._match(tracks[i], predictions[i], boxes[j], t, cuts[j])
         if len(matched) == len(tracks) == len(boxes):
             return matched  # every track matched, every box taken: nothing to drop or start
+        if self._config.rematch_at_rest and len(matched) < len(tracks):
+            self._rematch_at_rest(t, boxes, matched, cuts)
         if self._config.rematch_shoulders_s > 0.0 and len(matched) < len(tracks):
             self._rematch_by_shoulders(t, boxes, matched, cuts)
         taken = set(matched.values())
@@ -239,6 +241,36 @@ class DiverTracker:
                 matched[self._serials] = j
                 self._confirm_if_due(self.tracks[-1])
         return matched
+
+    def _rematch_at_rest(
+        self, t: float, boxes: Sequence[BoundingBox], matched: dict[int, int], cuts: list[int]
+    ) -> None:
+        """Unmatched confirmed tracks take unmatched boxes that their diver at rest would give.
+
+        The constant-velocity prediction extrapolates a velocity estimated from noisy boxes;
+        over a gap in the detections it can leave the gates while the diver has not moved
+        (``rematch_at_rest``).  Oldest track first, each takes the unmatched box of least
+        cost against its last box, under the same gates, widened by the time since it.
+        """
+        taken = set(matched.values())
+        for tr in self.tracks:
+            if not tr.confirmed or tr.serial in matched:
+                continue
+            b = tr.box
+            at_rest = (0.5 * (b.x_min + b.x_max), 0.5 * (b.y_min + b.y_max),
+                       b.x_max - b.x_min, b.y_max - b.y_min)
+            best, best_cost = -1, _INFEASIBLE
+            for j, box in enumerate(boxes):
+                if j in taken:
+                    continue
+                cost = self._box_cost(tr, at_rest, box, t, cuts[j])
+                if cost < best_cost:
+                    best, best_cost = j, cost
+            if best >= 0:
+                matched[tr.serial] = best
+                taken.add(best)
+                # (the velocity is corrected against the prediction that missed)
+                self._match(tr, tr.predicted(t, self._horizon_s), boxes[best], t, cuts[best])
 
     def _rematch_by_shoulders(
         self, t: float, boxes: Sequence[BoundingBox], matched: dict[int, int], cuts: list[int]
