@@ -228,3 +228,54 @@ def test_filter_config_rejects_bad_values() -> None:
         FilterConfig(gate_probability=1.0)
     with pytest.raises(ConfigError, match="filter.target_noise"):
         FilterConfig(target_noise=0.0)
+    with pytest.raises(ConfigError, match="filter.max_pd_rate_per_s"):
+        FilterConfig(max_pd_rate_per_s=0.0)
+    with pytest.raises(ConfigError, match="filter.max_pd_rate_per_s"):
+        FilterConfig(max_pd_rate_per_s=math.nan)
+
+
+# -- the PD's rate bound (max_pd_rate_per_s) ----------------------------------------------
+
+# The mechanism traced on a development seed: a few PDs falling fast (a restart, then
+# noisy pose PDs) teach the rate state -1 PD/s; a 0.4 s gap lets the prediction run on
+# that rate; the true PDs (1.15 throughout) are then gated as outliers while it runs on.
+_FALL_THEN_GAP = [(0.0, 1.6), (0.08, 1.45), (0.16, 1.3), (0.24, 1.15), (0.32, 1.15),
+                  (0.40, 1.15), (0.80, 1.15), (0.88, 1.15), (0.96, 1.15), (1.04, 1.15)]
+_PLUS_LIKE = FilterConfig(kind="kalman", gate_probability=0.999, max_rejections=5)
+
+
+def _run(cfg: FilterConfig, observations: list[tuple[float, float]]) -> list[DRP]:
+    f = KalmanDRPFilter(cfg)
+    out = []
+    for t, pd in observations:
+        drp = f.update(raw(t, 0.5, 0.5, pd), t, Command(0.0, 0.0, 0.0))
+        assert drp is not None
+        out.append(drp)
+    return out
+
+
+def test_without_a_rate_bound_the_prediction_runs_away_and_the_true_pds_are_gated() -> None:
+    out = _run(_PLUS_LIKE, _FALL_THEN_GAP)
+    assert [round(d.pseudo_distance, 2) for d in out[-4:]] == [0.72, 0.65, 0.57, 0.5]
+
+
+def test_the_rate_bound_lets_the_filter_take_the_true_pds_back_at_once() -> None:
+    cfg = FilterConfig(kind="kalman", gate_probability=0.999, max_rejections=5,
+                       max_pd_rate_per_s=1.0)
+    out = _run(cfg, _FALL_THEN_GAP)
+    assert out[-2].pseudo_distance == pytest.approx(1.15, abs=0.06)
+    assert out[-1].pseudo_distance == pytest.approx(1.15, abs=0.03)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.tuples(st.floats(0.01, 0.5), st.floats(0.05, 5.0)), min_size=2, max_size=30),
+       st.floats(0.1, 3.0))
+def test_the_rate_state_never_leaves_its_bound(steps: list[tuple[float, float]],
+                                               bound: float) -> None:
+    f = KalmanDRPFilter(FilterConfig(kind="kalman", max_pd_rate_per_s=bound))
+    t = 0.0
+    for dt, pd in steps:
+        t += dt
+        f.update(raw(t, 0.5, 0.5, pd), t, Command(0.0, 0.0, 0.0))
+        assert f.pd is not None
+        assert abs(f.pd.v) <= bound * f.pd.p * f.pd.p * (1.0 + 1e-12)

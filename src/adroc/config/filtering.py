@@ -60,6 +60,15 @@ class FilterConfig:
     restart_after_s: float = 1.0
     """An observation more than this long after the previous one restarts the filter
     from it [s]: after a long gap the old rates and covariance say nothing."""
+    max_pd_rate_per_s: float | None = None
+    """None: the PD's rate state is unbounded (the default).  Set: it is held within
+    +- this x PD^2 per second after every step (a projection onto what a vehicle can do:
+    PD is the ideal distance over the distance, so closing at v m/s changes it by
+    PD^2 v / ideal distance per second; 1.0 is 1.4 m/s at a 1.4 m ideal distance).
+    Without a bound, a rate learnt from a few noisy PDs after a restart can carry the
+    prediction away faster than the gate widens, so that every true PD is gated as an
+    outlier while the PD runs on (traced on a development seed: PD 0.85 to -0.07 in
+    0.5 s at a diver 1.1 m away, the vehicle surging at the speed cap)."""
     pose_foreshortening: PoseForeshortening = "fuse"
     """'fuse': every pose PD is fused (the default).  'nearer': a diver turned by theta
     shows shoulders foreshortened by cos(theta), so the pose PD reads too far and never
@@ -76,6 +85,9 @@ class FilterConfig:
             check_positive(getattr(self, name), f"filter.{name}")
         for name in ("yaw_per_command", "pitch_per_command", "surge_per_command"):
             check_in_range(getattr(self, name), f"filter.{name}", 0.0, 100.0)
+        if self.max_pd_rate_per_s is not None:
+            check_in_range(self.max_pd_rate_per_s, "filter.max_pd_rate_per_s", 0.0, 100.0,
+                           low_open=True)
         p = check_in_range(self.gate_probability, "filter.gate_probability", 0.5, 1.0)
         if p == 1.0:
             raise ConfigError("filter.gate_probability must be < 1, got 1.0")

@@ -175,7 +175,19 @@ class KalmanDRPFilter:
         self.y.predict(dt, qt, c.pitch_per_command * command.pitch)
         pd = self.pd.p
         self.pd.predict(dt, qp, c.surge_per_command * command.surge * pd * pd)
+        self._bound_pd_rate()
         self._t = t
+
+    def _bound_pd_rate(self) -> None:
+        """Hold the PD's rate within ``max_pd_rate_per_s`` x PD^2 (when it is set)."""
+        bound = self.config.max_pd_rate_per_s
+        if bound is None:
+            return
+        assert self.pd is not None
+        pd = self.pd.p
+        limit = bound * pd * pd
+        v = self.pd.v
+        self.pd.v = -limit if v < -limit else (limit if v > limit else v)
 
     def _gated(self, d2: float, gate: float, kind: str) -> bool:
         """Whether a measurement of squared Mahalanobis distance ``d2`` is an outlier."""
@@ -221,6 +233,7 @@ class KalmanDRPFilter:
         if self._gated(y * y / s, self._gate1, f"{source.value}_pd"):
             return
         self.pd.correct(y, s)
+        self._bound_pd_rate()
         self._pd_source = source
 
     def update(self, drp: DRP | None, t: float, command: Command) -> DRP | None:
