@@ -142,6 +142,7 @@ adroc:
         expand_step_deg: 45.0
         handover_min_observations: 3
       conclude_behaviour: stop
+      hold_max_surge: 0.0
     perception:
       detector:
         enabled: false

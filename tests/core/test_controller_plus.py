@@ -250,6 +250,38 @@ def test_conclude_hold_keeps_station_on_the_model_plant_and_stop_drifts_on():
     assert abs(results["stop"]) > 0.8
 
 
+def _held(hold_max: float | None, diver_speed_m_s: float) -> list:
+    cfg = load_preset("paper").replace(**{"state_machine.conclude_behaviour": "hold",
+                                          "state_machine.hold_max_surge": hold_max})
+    adroc = Adroc(cfg)
+    plant = Plant.facing_diver(4.0)
+    approach = run_closed_loop(adroc, plant, 15.0)
+    assert adroc.state is State.CONCLUDE
+    plant.diver_speed_m_s = diver_speed_m_s  # + towards -x: away from the vehicle
+    return approach, run_closed_loop(adroc, plant, 6.0)
+
+
+def test_hold_max_surge_caps_forward_surge_at_conclude_only_and_lets_it_back_away():
+    # (the paper's P-only surge reaches about 0.085 in these 6 s: a cap of 0.03 binds)
+    approach, away = _held(0.03, -0.3)  # the diver swims off at 0.3 m/s
+    assert max(c.surge for _, c, s in approach if s is State.APPROACH) > 0.03  # not capped
+    held = [c.surge for _, c, s in away if s is State.CONCLUDE]
+    assert held and max(held) == pytest.approx(0.03)
+    _, uncapped = _held(None, -0.3)
+    assert max(c.surge for _, c, _ in uncapped) > 0.08  # without the key it chases harder
+    _, towards = _held(0.03, 0.2)  # the diver comes at the vehicle: backing off is not cut
+    assert min(c.surge for _, c, _ in towards) < -0.03
+
+
+def test_hold_max_surge_is_checked():
+    from adroc.config import StateMachineConfig
+
+    with pytest.raises(ConfigError, match="state_machine.hold_max_surge"):
+        StateMachineConfig(hold_max_surge=1.5)
+    with pytest.raises(ConfigError, match="state_machine.hold_max_surge"):
+        StateMachineConfig(hold_max_surge=math.inf)
+
+
 def test_conclude_hold_still_zeroes_every_command_when_perception_goes_stale():
     cfg = load_preset("paper").replace(**{"state_machine.conclude_behaviour": "hold"})
     adroc = Adroc(cfg)

@@ -198,8 +198,17 @@ class StateMachineConfig:
     """At CONCLUDE: 'stop' commands zero (the paper); 'hold' keeps the approach controller
     regulating x, y and PD to the target (station keeping; plus-control).  The
     perception-stale watchdog still zeroes every command."""
+    hold_max_surge: float | None = None
+    """None: at CONCLUDE with 'hold' the controller's surge goes out as it is, up to the
+    speed cap (the default).  Set: a forward surge is cut to at most this while holding;
+    backing away is left as it is.  CONCLUDE is reached within the stability band of the
+    ideal distance, so holding there needs only small corrections; a large forward command
+    then means a misread PD (a cut box, a filter that ran away) more often than a diver who
+    swam off, and it drives the vehicle at the diver."""
 
     def __post_init__(self) -> None:
         check_fields(self, "state_machine")  # types and Literal choices
+        if self.hold_max_surge is not None:
+            check_in_range(self.hold_max_surge, "state_machine.hold_max_surge", 0.0, 1.0)
         check_in_range(self.rate_hz, "state_machine.rate_hz", 0.0, MAX_RATE_HZ, low_open=True)
         check_positive(self.visible_timeout_s, "state_machine.visible_timeout_s")

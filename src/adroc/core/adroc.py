@@ -75,6 +75,7 @@ class Adroc:
             or config.state_machine.stability.require_calibrated_box
         )
         self._cap = config.controller.speed_cap
+        self._hold_max_surge = config.state_machine.hold_max_surge
         rates = [config.drp.rate_hz, config.state_machine.rate_hz, config.controller.rate_hz]
         self.pilot: PilotRelay | None = None
         """The relay of ``pilot.mode = "relay"`` (a fourth schedule), else None."""
@@ -351,6 +352,9 @@ class Adroc:
             command = Command.zero()
         elif self.state_machine.controller_active:  # APPROACH, or CONCLUDE with "hold"
             command = self.controller.command  # each axis already within the speed cap
+            hold_max = self._hold_max_surge
+            if hold_max is not None and state is State.CONCLUDE and command.surge > hold_max:
+                command = Command(hold_max, command.yaw, command.pitch)
         elif state is State.SEARCH:
             command = self.state_machine.search_command(t).capped(self._cap)
         else:
