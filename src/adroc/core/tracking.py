@@ -42,6 +42,10 @@ _INFEASIBLE = 1e6
 _Prediction = tuple[float, float, float, float]
 """A track's predicted box: centre x, centre y, width, height [px]."""
 
+_ONE_PAIR = ((0, 0),)
+"""The assignment of a 1 x 1 cost matrix, one track and one box (or pair), taken directly:
+the costs here are finite by construction, so the solver's checks would find nothing."""
+
 
 @dataclass(slots=True)
 class Track:
@@ -221,7 +225,8 @@ class DiverTracker:
                 predictions.append(p)
                 cost.append([self._box_cost(tr, p, b, t, c)
                              for b, c in zip(boxes, cuts, strict=True)])
-            for i, j in linear_sum_assignment(cost):
+            one = len(cost) == 1 and len(boxes) == 1
+            for i, j in _ONE_PAIR if one else linear_sum_assignment(cost):
                 if cost[i][j] < _INFEASIBLE:
                     matched[tracks[i].serial] = j
                     self._match(tracks[i], predictions[i], boxes[j], t, cuts[j])
@@ -311,7 +316,8 @@ class DiverTracker:
             p = tr.predicted(t, horizon_s)
             cost.append([self._pose_cost(tr, p, m, t) for m in midpoints])
         given: dict[int, int] = {}
-        for i, j in linear_sum_assignment(cost):
+        one = len(cost) == 1 and len(midpoints) == 1
+        for i, j in _ONE_PAIR if one else linear_sum_assignment(cost):
             if cost[i][j] < _INFEASIBLE:
                 tr = tracks[i]
                 given[tr.serial] = j
