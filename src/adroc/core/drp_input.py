@@ -65,7 +65,11 @@ def _clean_box(
             rejections.add("box_not_a_box")
         return None
     raw = (box.x_min, box.y_min, box.x_max, box.y_max, box.confidence)
-    x0, y0, x1, y1, conf = map(as_real, raw)
+    plain = tuple(map(type, raw)) == _FIVE_FLOATS
+    if plain:  # as_real of a float, written out (five calls a box): itself if finite
+        x0, y0, x1, y1, conf = raw if all(map(math.isfinite, raw)) else (None,) * 5
+    else:
+        x0, y0, x1, y1, conf = map(as_real, raw)
     if x0 is None or y0 is None or x1 is None or y1 is None or conf is None:
         if rejections is not None:
             rejections.add("box_not_finite")
@@ -80,7 +84,7 @@ def _clean_box(
         return None
     track_id = track_id_of(box.track_id)
     if x0 >= 0.0 and y0 >= 0.0 and x1 <= w and y1 <= h:
-        if tuple(map(type, raw)) == _FIVE_FLOATS and track_id is box.track_id:
+        if plain and track_id is box.track_id:
             return box  # plain floats inside the image: nothing to clip or convert
         return BoundingBox(x0, y0, x1, y1, conf, box.label, track_id)
     cx0, cy0, cx1, cy1 = max(x0, 0.0), max(y0, 0.0), min(x1, float(w)), min(y1, float(h))
@@ -187,9 +191,16 @@ def _joint(kp: object, w: int, h: int, min_confidence: float) -> tuple[float, fl
     """A usable joint as plain floats (x, y, confidence), or None."""
     if not isinstance(kp, Keypoint):
         return None
-    x, y, c = as_real(kp.x_px), as_real(kp.y_px), as_real(kp.confidence)
-    if x is None or y is None or c is None:
-        return None
+    x, y, c = kp.x_px, kp.y_px, kp.confidence
+    if type(x) is float and type(y) is float and type(c) is float:
+        # as_real of a float, written out (three calls a joint): itself if finite
+        if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(c)):
+            return None
+    else:
+        fx, fy, fc = as_real(x), as_real(y), as_real(c)
+        if fx is None or fy is None or fc is None:
+            return None
+        x, y, c = fx, fy, fc
     if x == 0.0 and y == 0.0:  # the released pose node's "missing" marker
         return None
     if c < min_confidence:
