@@ -27,6 +27,10 @@ from adroc.config import FilterConfig
 from adroc.types import DRP, Command, DRPSource, DRPUncertainty, RejectionCounter
 
 
+_PD_KINDS = {source: f"{source.value}_pd" for source in (DRPSource.BOX, DRPSource.POSE)}
+"""The kind under which each PD source's measurements are gated and counted (``box_pd``...)."""
+
+
 class DRPFilter(Protocol):
     """Turns raw DRPs into filtered ones."""
 
@@ -127,6 +131,10 @@ class KalmanDRPFilter:
         self._gate2 = chi2_quantile(config.gate_probability, 2)
         self._nearer = config.pose_foreshortening == "nearer"
         self._foreshortened_above = 1.0 + config.foreshortening_margin
+        # The config is frozen: its variances are squared once, not on every tick.
+        self._target_variance = config.target_noise**2
+        self._target_accel_density = config.target_accel_noise**2
+        self._pd_accel_density = config.pd_accel_noise**2
         self.rejections = RejectionCounter()
         """Measurements gated as outliers, by kind, and restarts after a run of them."""
         self.x: Axis | None = None
@@ -136,7 +144,7 @@ class KalmanDRPFilter:
         self._last_obs_s = -math.inf
         self._box_s = -math.inf
         self._pose_s = -math.inf
-        self._runs = {"target": 0, "box_pd": 0, "pose_pd": 0}  # rejections in a row, by kind
+        self._runs = dict.fromkeys(("target", *_PD_KINDS.values()), 0)  # rejections in a row
         self._pd_source = DRPSource.BOX
         self._last: DRP | None = None
 
@@ -170,7 +178,7 @@ class KalmanDRPFilter:
         if dt <= 0.0:
             return
         c = self.config
-        qt, qp = c.target_accel_noise**2, c.pd_accel_noise**2
+        qt, qp = self._target_accel_density, self._pd_accel_density
         self.x.predict(dt, qt, -c.yaw_per_command * command.yaw)
         self.y.predict(dt, qt, c.pitch_per_command * command.pitch)
         pd = self.pd.p
@@ -190,7 +198,7 @@ class KalmanDRPFilter:
         """Fuse the new parts of ``drp``: the target point, then each new PD."""
         assert self.x is not None and self.y is not None and self.pd is not None
         c = self.config
-        rt = c.target_noise**2
+        rt = self._target_variance
         yx, sx = self.x.innovation(drp.target_x_px / drp.image_width_px, rt)
         yy, sy = self.y.innovation(drp.target_y_px / drp.image_height_px, rt)
         if not self._gated(yx * yx / sx + yy * yy / sy, self._gate2, "target"):
@@ -218,7 +226,7 @@ class KalmanDRPFilter:
     def _fuse_pd(self, z: float, noise: float, source: DRPSource) -> None:
         assert self.pd is not None
         y, s = self.pd.innovation(z, noise * noise)
-        if self._gated(y * y / s, self._gate1, f"{source.value}_pd"):
+        if self._gated(y * y / s, self._gate1, _PD_KINDS[source]):
             return
         self.pd.correct(y, s)
         self._pd_source = source
