@@ -349,11 +349,12 @@ class DRPEstimator:
             mids.append((p.mid_x_px, p.mid_y_px))
             widths.append(p.width_px)
         index = self.targeting.on_poses(t, mids, widths)
-        if self.targeting.target_id != before:
+        target_id = self.targeting.target_id
+        if target_id != before:
             self._box = self._pose = None
         if index is not None:
             self._pose = poses[index]
-            self._pose.track_id = self.targeting.target_id
+            self._pose.track_id = target_id
         elif not (self._hold_misses and out.empty):
             self._pose = None  # no shoulders of the target in this output (as untracked)
 
@@ -434,7 +435,8 @@ class DRPEstimator:
             pose_pd: float | None = pd
             pd_source = DRPSource.POSE
             if box is not None and self._mean_target:
-                bx, by = box.box.center_px
+                b = box.box  # b.center_px, computed here (a property is a call)
+                bx, by = 0.5 * (b.x_min + b.x_max), 0.5 * (b.y_min + b.y_max)
                 # The two observations may come from images of different sizes only if the
                 # camera changed; use normalised coordinates to stay safe.
                 sx, sy = w / box.image_width_px, h / box.image_height_px
@@ -498,9 +500,10 @@ class DRPEstimator:
         """
         cal = self.calibration
         assert cal is not None  # called only with a calibration
+        width_px = box.box.width_px
         if pose is not None:
-            cal.offer(box.timestamp_s, box.box.width_px / box.image_width_px,
+            cal.offer(box.timestamp_s, width_px / box.image_width_px,
                       pose.timestamp_s, pose.width_px / pose.image_width_px)
         learned = cal.box_target_ratio(self._config.pose_target_ratio)
         ratio = self._config.box_target_ratio if learned is None else learned
-        return pseudo_distance(box.box.width_px, box.image_width_px, ratio), learned is not None
+        return pseudo_distance(width_px, box.image_width_px, ratio), learned is not None

@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import math
 import numbers
-from collections.abc import Iterator
 
 from adroc._validate import as_real
 from adroc.config import DRPConfig
@@ -212,10 +211,11 @@ def _joint(kp: object, w: int, h: int, min_confidence: float) -> tuple[float, fl
 
 def usable_shoulders(
     poses: object, w: int, h: int, min_confidence: float, rejections: RejectionCounter
-) -> Iterator[tuple[float, float, float, float, int | None]]:
-    """Each pose of one output whose two shoulders are usable, in order; the others counted.
+) -> list[tuple[float, float, float, float, int | None]]:
+    """Every pose of one output whose two shoulders are usable, in order; the others counted.
 
-    Each is (midpoint x, midpoint y, width [px], confidence, track id).
+    Each is (midpoint x, midpoint y, width [px], confidence, track id).  A list, not a
+    generator: one output holds a pose or two, and a generator's frame costs more.
     A joint is usable when finite, at least ``min_confidence``, inside the ``w`` x ``h``
     image and not at (0, 0); the pair's confidence is the lower of the two.
     """
@@ -223,7 +223,8 @@ def usable_shoulders(
         items: tuple[object, ...] = tuple(poses)  # type: ignore[arg-type]
     except TypeError:
         rejections.add("shoulders_not_a_sequence")
-        return
+        return []
+    usable: list[tuple[float, float, float, float, int | None]] = []
     for pose in items:
         if not isinstance(pose, Shoulders):
             rejections.add("shoulders_not_shoulders")
@@ -238,4 +239,6 @@ def usable_shoulders(
         if width <= 0.0:
             rejections.add("shoulders_coincident")
             continue
-        yield 0.5 * (lx + rx), 0.5 * (ly + ry), width, min(lc, rc), track_id_of(pose.track_id)
+        usable.append(
+            (0.5 * (lx + rx), 0.5 * (ly + ry), width, min(lc, rc), track_id_of(pose.track_id)))
+    return usable

@@ -26,9 +26,8 @@ from typing import Protocol
 from adroc.config import FilterConfig
 from adroc.types import DRP, Command, DRPSource, DRPUncertainty, RejectionCounter
 
-
-_PD_KINDS = {source: f"{source.value}_pd" for source in (DRPSource.BOX, DRPSource.POSE)}
-"""The kind under which each PD source's measurements are gated and counted (``box_pd``...)."""
+_BOX_PD, _POSE_PD = f"{DRPSource.BOX.value}_pd", f"{DRPSource.POSE.value}_pd"
+"""The kinds under which the box's and the pose's PD measurements are gated and counted."""
 
 
 class DRPFilter(Protocol):
@@ -144,7 +143,7 @@ class KalmanDRPFilter:
         self._last_obs_s = -math.inf
         self._box_s = -math.inf
         self._pose_s = -math.inf
-        self._runs = dict.fromkeys(("target", *_PD_KINDS.values()), 0)  # rejections in a row
+        self._runs = dict.fromkeys(("target", _BOX_PD, _POSE_PD), 0)  # rejections in a row
         self._pd_source = DRPSource.BOX
         self._last: DRP | None = None
 
@@ -208,12 +207,12 @@ class KalmanDRPFilter:
         if comps is None:  # a raw DRP without components: its PD, from its source
             pose = drp.pd_source is DRPSource.POSE
             self._fuse_pd(drp.pseudo_distance, c.pose_pd_noise if pose else c.box_pd_noise,
-                          drp.pd_source)
+                          drp.pd_source, _POSE_PD if pose else _BOX_PD)
             return
         if comps.box_pd is not None and comps.box_observed_at_s is not None \
                 and comps.box_observed_at_s > self._box_s:
             self._box_s = comps.box_observed_at_s
-            self._fuse_pd(comps.box_pd, c.box_pd_noise, DRPSource.BOX)
+            self._fuse_pd(comps.box_pd, c.box_pd_noise, DRPSource.BOX, _BOX_PD)
         if comps.pose_pd is not None and comps.pose_observed_at_s is not None \
                 and comps.pose_observed_at_s > self._pose_s:
             self._pose_s = comps.pose_observed_at_s
@@ -221,12 +220,13 @@ class KalmanDRPFilter:
                     and comps.box_pd > comps.pose_pd * self._foreshortened_above:
                 self.rejections.add("pose_pd_foreshortened")  # a turned diver's shoulders
                 return
-            self._fuse_pd(comps.pose_pd, c.pose_pd_noise, DRPSource.POSE)
+            self._fuse_pd(comps.pose_pd, c.pose_pd_noise, DRPSource.POSE, _POSE_PD)
 
-    def _fuse_pd(self, z: float, noise: float, source: DRPSource) -> None:
+    def _fuse_pd(self, z: float, noise: float, source: DRPSource, kind: str) -> None:
+        """Fuse the PD ``z`` from ``source`` (gated and counted as ``kind``)."""
         assert self.pd is not None
         y, s = self.pd.innovation(z, noise * noise)
-        if self._gated(y * y / s, self._gate1, _PD_KINDS[source]):
+        if self._gated(y * y / s, self._gate1, kind):
             return
         self.pd.correct(y, s)
         self._pd_source = source

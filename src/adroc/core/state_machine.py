@@ -94,10 +94,11 @@ class StateMachine:
         input as the last one judged is not judged again.
         """
         self._last_drp = drp
-        if self.state is State.APPROACH and drp.observed_at_s != self._last_observed_s:
+        approach = self.state is State.APPROACH
+        if approach and drp.observed_at_s != self._last_observed_s:
             self._approach_observations += 1
         self._last_observed_s = drp.observed_at_s
-        if self.state is State.APPROACH or not self._clear_on_transition:
+        if approach or not self._clear_on_transition:
             if self._distinct and drp.observed_at_s == self._last_judged_s:
                 return
             self._last_judged_s = drp.observed_at_s
