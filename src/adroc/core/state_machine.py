@@ -149,7 +149,16 @@ class StateMachine:
         if s is State.CONCLUDE:
             return s
         seen = self.visible(t)
-        if s is State.INIT:
+        # APPROACH, where the machine spends its ticks, is tested first (each State.X is a
+        # lookup through the enum's metaclass on Python 3.11)
+        if s is State.APPROACH:
+            if self._stable_first and self.stability.is_stable(t):
+                self._go(t, State.CONCLUDE, "stable at the ideal position")
+            elif not seen:
+                self._go(t, State.SEARCH, "diver lost")
+            elif not self._stable_first and self.stability.is_stable(t):
+                self._go(t, State.CONCLUDE, "stable at the ideal position")
+        elif s is State.INIT:
             if seen:
                 self._go(t, State.APPROACH, "diver visible at start")
             else:
@@ -159,13 +168,6 @@ class StateMachine:
                 self._go(t, State.APPROACH, "diver found")
             else:
                 self.search.tick(t)
-        elif s is State.APPROACH:
-            if self._stable_first and self.stability.is_stable(t):
-                self._go(t, State.CONCLUDE, "stable at the ideal position")
-            elif not seen:
-                self._go(t, State.SEARCH, "diver lost")
-            elif not self._stable_first and self.stability.is_stable(t):
-                self._go(t, State.CONCLUDE, "stable at the ideal position")
         return self.state
 
     def search_command(self, t: float) -> Command:
