@@ -42,10 +42,6 @@ _INFEASIBLE = 1e6
 _Prediction = tuple[float, float, float, float]
 """A track's predicted box: centre x, centre y, width, height [px]."""
 
-_ONE_PAIR = ((0, 0),)
-"""The assignment of a 1 x 1 cost matrix, one track and one box (or pair), taken directly:
-the costs here are finite by construction, so the solver's checks would find nothing."""
-
 
 @dataclass(slots=True)
 class Track:
@@ -216,7 +212,15 @@ class DiverTracker:
         cuts = [0] * len(boxes)
         if self._cut_gate and image_size is not None:
             cuts = [box_cuts(b, image_size[0], image_size[1], self._edge_margin) for b in boxes]
-        if tracks and boxes:
+        if len(tracks) == 1 and len(boxes) == 1:
+            # One track, one box: their pair is the whole assignment, if within the gates (the
+            # usual case, taken without a cost matrix and the solver's checks)
+            tr, b = tracks[0], boxes[0]
+            p = tr.predicted(t, self._horizon_s)
+            if self._box_cost(tr, p, b, t, cuts[0]) < _INFEASIBLE:
+                matched[tr.serial] = 0
+                self._match(tr, p, b, t, cuts[0])
+        elif tracks and boxes:
             horizon_s = self._horizon_s
             predictions: list[_Prediction] = []
             cost: list[list[float]] = []
@@ -225,8 +229,7 @@ class DiverTracker:
                 predictions.append(p)
                 cost.append([self._box_cost(tr, p, b, t, c)
                              for b, c in zip(boxes, cuts, strict=True)])
-            one = len(cost) == 1 and len(boxes) == 1
-            for i, j in _ONE_PAIR if one else linear_sum_assignment(cost):
+            for i, j in linear_sum_assignment(cost):
                 if cost[i][j] < _INFEASIBLE:
                     matched[tracks[i].serial] = j
                     self._match(tracks[i], predictions[i], boxes[j], t, cuts[j])
@@ -311,21 +314,32 @@ class DiverTracker:
         if not tracks or not midpoints:
             return {}
         horizon_s = self._horizon_s
+        given: dict[int, int] = {}
+        if len(tracks) == 1 and len(midpoints) == 1:  # one track, one pair: as for the boxes
+            tr = tracks[0]
+            if self._pose_cost(tr, tr.predicted(t, horizon_s), midpoints[0], t) < _INFEASIBLE:
+                given[tr.serial] = 0
+                self._give_shoulders(tr, t, midpoints[0], widths_px[0])
+            return given
         cost: list[list[float]] = []
         for tr in tracks:
             p = tr.predicted(t, horizon_s)
             cost.append([self._pose_cost(tr, p, m, t) for m in midpoints])
-        given: dict[int, int] = {}
-        one = len(cost) == 1 and len(midpoints) == 1
-        for i, j in _ONE_PAIR if one else linear_sum_assignment(cost):
+        for i, j in linear_sum_assignment(cost):
             if cost[i][j] < _INFEASIBLE:
                 tr = tracks[i]
                 given[tr.serial] = j
-                if t > tr.last_seen_s:  # tr.last_seen_s = max(tr.last_seen_s, t)
-                    tr.last_seen_s = t
-                tr.shoulder_width_px, tr.shoulders_s = widths_px[j], t
-                tr.shoulder_mid_px = midpoints[j]
+                self._give_shoulders(tr, t, midpoints[j], widths_px[j])
         return given
+
+    def _give_shoulders(
+        self, track: Track, t: float, midpoint: tuple[float, float], width_px: float
+    ) -> None:
+        """Give ``track`` the shoulders (``midpoint``, ``width_px`` [px]) seen at ``t`` [s]."""
+        if t > track.last_seen_s:  # track.last_seen_s = max(track.last_seen_s, t)
+            track.last_seen_s = t
+        track.shoulder_width_px, track.shoulders_s = width_px, t
+        track.shoulder_mid_px = midpoint
 
     def _pose_cost(
         self, track: Track, p: _Prediction, midpoint: tuple[float, float], t: float
