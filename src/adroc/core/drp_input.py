@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import math
 import numbers
-from collections.abc import Iterator
 
 from adroc._validate import as_real
 from adroc.config import DRPConfig
@@ -65,7 +64,11 @@ def _clean_box(
             rejections.add("box_not_a_box")
         return None
     raw = (box.x_min, box.y_min, box.x_max, box.y_max, box.confidence)
-    x0, y0, x1, y1, conf = map(as_real, raw)
+    plain = tuple(map(type, raw)) == _FIVE_FLOATS
+    if plain:  # as_real of a float, written out (five calls a box): itself if finite
+        x0, y0, x1, y1, conf = raw if all(map(math.isfinite, raw)) else (None,) * 5
+    else:
+        x0, y0, x1, y1, conf = map(as_real, raw)
     if x0 is None or y0 is None or x1 is None or y1 is None or conf is None:
         if rejections is not None:
             rejections.add("box_not_finite")
@@ -80,7 +83,7 @@ def _clean_box(
         return None
     track_id = track_id_of(box.track_id)
     if x0 >= 0.0 and y0 >= 0.0 and x1 <= w and y1 <= h:
-        if tuple(map(type, raw)) == _FIVE_FLOATS and track_id is box.track_id:
+        if plain and track_id is box.track_id:
             return box  # plain floats inside the image: nothing to clip or convert
         return BoundingBox(x0, y0, x1, y1, conf, box.label, track_id)
     cx0, cy0, cx1, cy1 = max(x0, 0.0), max(y0, 0.0), min(x1, float(w)), min(y1, float(h))
@@ -187,9 +190,16 @@ def _joint(kp: object, w: int, h: int, min_confidence: float) -> tuple[float, fl
     """A usable joint as plain floats (x, y, confidence), or None."""
     if not isinstance(kp, Keypoint):
         return None
-    x, y, c = as_real(kp.x_px), as_real(kp.y_px), as_real(kp.confidence)
-    if x is None or y is None or c is None:
-        return None
+    x, y, c = kp.x_px, kp.y_px, kp.confidence
+    if type(x) is float and type(y) is float and type(c) is float:
+        # as_real of a float, written out (three calls a joint): itself if finite
+        if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(c)):
+            return None
+    else:
+        fx, fy, fc = as_real(x), as_real(y), as_real(c)
+        if fx is None or fy is None or fc is None:
+            return None
+        x, y, c = fx, fy, fc
     if x == 0.0 and y == 0.0:  # the released pose node's "missing" marker
         return None
     if c < min_confidence:
@@ -201,10 +211,11 @@ def _joint(kp: object, w: int, h: int, min_confidence: float) -> tuple[float, fl
 
 def usable_shoulders(
     poses: object, w: int, h: int, min_confidence: float, rejections: RejectionCounter
-) -> Iterator[tuple[float, float, float, float, int | None]]:
-    """Each pose of one output whose two shoulders are usable, in order; the others counted.
+) -> list[tuple[float, float, float, float, int | None]]:
+    """Every pose of one output whose two shoulders are usable, in order; the others counted.
 
-    Each is (midpoint x, midpoint y, width [px], confidence, track id).
+    Each is (midpoint x, midpoint y, width [px], confidence, track id).  A list, not a
+    generator: one output holds a pose or two, and a generator's frame costs more.
     A joint is usable when finite, at least ``min_confidence``, inside the ``w`` x ``h``
     image and not at (0, 0); the pair's confidence is the lower of the two.
     """
@@ -212,7 +223,8 @@ def usable_shoulders(
         items: tuple[object, ...] = tuple(poses)  # type: ignore[arg-type]
     except TypeError:
         rejections.add("shoulders_not_a_sequence")
-        return
+        return []
+    usable: list[tuple[float, float, float, float, int | None]] = []
     for pose in items:
         if not isinstance(pose, Shoulders):
             rejections.add("shoulders_not_shoulders")
@@ -227,4 +239,6 @@ def usable_shoulders(
         if width <= 0.0:
             rejections.add("shoulders_coincident")
             continue
-        yield 0.5 * (lx + rx), 0.5 * (ly + ry), width, min(lc, rc), track_id_of(pose.track_id)
+        usable.append(
+            (0.5 * (lx + rx), 0.5 * (ly + ry), width, min(lc, rc), track_id_of(pose.track_id)))
+    return usable

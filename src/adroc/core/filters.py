@@ -26,6 +26,9 @@ from typing import Protocol
 from adroc.config import FilterConfig
 from adroc.types import DRP, Command, DRPSource, DRPUncertainty, RejectionCounter
 
+_BOX_PD, _POSE_PD = f"{DRPSource.BOX.value}_pd", f"{DRPSource.POSE.value}_pd"
+"""The kinds under which the box's and the pose's PD measurements are gated and counted."""
+
 
 class DRPFilter(Protocol):
     """Turns raw DRPs into filtered ones."""
@@ -127,6 +130,10 @@ class KalmanDRPFilter:
         self._gate2 = chi2_quantile(config.gate_probability, 2)
         self._nearer = config.pose_foreshortening == "nearer"
         self._foreshortened_above = 1.0 + config.foreshortening_margin
+        # The config is frozen: its variances are squared once, not on every tick.
+        self._target_variance = config.target_noise**2
+        self._target_accel_density = config.target_accel_noise**2
+        self._pd_accel_density = config.pd_accel_noise**2
         self.rejections = RejectionCounter()
         """Measurements gated as outliers, by kind, and restarts after a run of them."""
         self.x: Axis | None = None
@@ -136,7 +143,7 @@ class KalmanDRPFilter:
         self._last_obs_s = -math.inf
         self._box_s = -math.inf
         self._pose_s = -math.inf
-        self._runs = {"target": 0, "box_pd": 0, "pose_pd": 0}  # rejections in a row, by kind
+        self._runs = dict.fromkeys(("target", _BOX_PD, _POSE_PD), 0)  # rejections in a row
         self._pd_source = DRPSource.BOX
         self._last: DRP | None = None
 
@@ -170,7 +177,7 @@ class KalmanDRPFilter:
         if dt <= 0.0:
             return
         c = self.config
-        qt, qp = c.target_accel_noise**2, c.pd_accel_noise**2
+        qt, qp = self._target_accel_density, self._pd_accel_density
         self.x.predict(dt, qt, -c.yaw_per_command * command.yaw)
         self.y.predict(dt, qt, c.pitch_per_command * command.pitch)
         pd = self.pd.p
@@ -202,7 +209,7 @@ class KalmanDRPFilter:
         """Fuse the new parts of ``drp``: the target point, then each new PD."""
         assert self.x is not None and self.y is not None and self.pd is not None
         c = self.config
-        rt = c.target_noise**2
+        rt = self._target_variance
         yx, sx = self.x.innovation(drp.target_x_px / drp.image_width_px, rt)
         yy, sy = self.y.innovation(drp.target_y_px / drp.image_height_px, rt)
         if not self._gated(yx * yx / sx + yy * yy / sy, self._gate2, "target"):
@@ -212,12 +219,12 @@ class KalmanDRPFilter:
         if comps is None:  # a raw DRP without components: its PD, from its source
             pose = drp.pd_source is DRPSource.POSE
             self._fuse_pd(drp.pseudo_distance, c.pose_pd_noise if pose else c.box_pd_noise,
-                          drp.pd_source)
+                          drp.pd_source, _POSE_PD if pose else _BOX_PD)
             return
         if comps.box_pd is not None and comps.box_observed_at_s is not None \
                 and comps.box_observed_at_s > self._box_s:
             self._box_s = comps.box_observed_at_s
-            self._fuse_pd(comps.box_pd, c.box_pd_noise, DRPSource.BOX)
+            self._fuse_pd(comps.box_pd, c.box_pd_noise, DRPSource.BOX, _BOX_PD)
         if comps.pose_pd is not None and comps.pose_observed_at_s is not None \
                 and comps.pose_observed_at_s > self._pose_s:
             self._pose_s = comps.pose_observed_at_s
@@ -225,12 +232,13 @@ class KalmanDRPFilter:
                     and comps.box_pd > comps.pose_pd * self._foreshortened_above:
                 self.rejections.add("pose_pd_foreshortened")  # a turned diver's shoulders
                 return
-            self._fuse_pd(comps.pose_pd, c.pose_pd_noise, DRPSource.POSE)
+            self._fuse_pd(comps.pose_pd, c.pose_pd_noise, DRPSource.POSE, _POSE_PD)
 
-    def _fuse_pd(self, z: float, noise: float, source: DRPSource) -> None:
+    def _fuse_pd(self, z: float, noise: float, source: DRPSource, kind: str) -> None:
+        """Fuse the PD ``z`` from ``source`` (gated and counted as ``kind``)."""
         assert self.pd is not None
         y, s = self.pd.innovation(z, noise * noise)
-        if self._gated(y * y / s, self._gate1, f"{source.value}_pd"):
+        if self._gated(y * y / s, self._gate1, kind):
             return
         self.pd.correct(y, s)
         self._bound_pd_rate()

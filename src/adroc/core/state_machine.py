@@ -94,10 +94,11 @@ class StateMachine:
         input as the last one judged is not judged again.
         """
         self._last_drp = drp
-        if self.state is State.APPROACH and drp.observed_at_s != self._last_observed_s:
+        approach = self.state is State.APPROACH
+        if approach and drp.observed_at_s != self._last_observed_s:
             self._approach_observations += 1
         self._last_observed_s = drp.observed_at_s
-        if self.state is State.APPROACH or not self._clear_on_transition:
+        if approach or not self._clear_on_transition:
             if self._distinct and drp.observed_at_s == self._last_judged_s:
                 return
             self._last_judged_s = drp.observed_at_s
@@ -148,7 +149,16 @@ class StateMachine:
         if s is State.CONCLUDE:
             return s
         seen = self.visible(t)
-        if s is State.INIT:
+        # APPROACH, where the machine spends its ticks, is tested first (each State.X is a
+        # lookup through the enum's metaclass on Python 3.11)
+        if s is State.APPROACH:
+            if self._stable_first and self.stability.is_stable(t):
+                self._go(t, State.CONCLUDE, "stable at the ideal position")
+            elif not seen:
+                self._go(t, State.SEARCH, "diver lost")
+            elif not self._stable_first and self.stability.is_stable(t):
+                self._go(t, State.CONCLUDE, "stable at the ideal position")
+        elif s is State.INIT:
             if seen:
                 self._go(t, State.APPROACH, "diver visible at start")
             else:
@@ -158,13 +168,6 @@ class StateMachine:
                 self._go(t, State.APPROACH, "diver found")
             else:
                 self.search.tick(t)
-        elif s is State.APPROACH:
-            if self._stable_first and self.stability.is_stable(t):
-                self._go(t, State.CONCLUDE, "stable at the ideal position")
-            elif not seen:
-                self._go(t, State.SEARCH, "diver lost")
-            elif not self._stable_first and self.stability.is_stable(t):
-                self._go(t, State.CONCLUDE, "stable at the ideal position")
         return self.state
 
     def search_command(self, t: float) -> Command:
