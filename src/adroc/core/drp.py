@@ -76,6 +76,8 @@ class _BoxObservation:
     box: BoundingBox
     image_width_px: int
     image_height_px: int
+    track_id: int | None
+    """The box's track when tracking (the box itself is kept as delivered), else its own."""
 
 
 @dataclass(slots=True)
@@ -290,7 +292,7 @@ class DRPEstimator:
             if frame.boxes is not None:
                 box = self._select_box(frame.boxes, w, h)
                 if box is not None:
-                    box_obs = _BoxObservation(t, box, w, h)
+                    box_obs = _BoxObservation(t, box, w, h, box.track_id)
                 elif not self._hold_misses:
                     box_obs = None  # no diver in this output: forget the last box
             if frame.shoulders is not None:
@@ -334,7 +336,8 @@ class DRPEstimator:
         if self.targeting.target_id != before:
             self._box = self._pose = None  # the old target's, not this one's
         if box is not None:
-            self._box = _BoxObservation(t, box, out.image_width_px, out.image_height_px)
+            self._box = _BoxObservation(t, box, out.image_width_px, out.image_height_px,
+                                        self.targeting.target_id)
         elif not self._hold_misses:
             self._box = None  # the target is not in this output
 
@@ -379,7 +382,12 @@ class DRPEstimator:
         obs = self._box
         if obs is None or not is_fresh(obs.timestamp_s, t, self._timeout_s, self._inclusive):
             return None
-        return obs.box
+        box = obs.box
+        if box.track_id == obs.track_id:
+            return box
+        # tracking: the box as delivered, with its track's id (built only when asked for)
+        return BoundingBox(box.x_min, box.y_min, box.x_max, box.y_max, box.confidence,
+                           box.label, obs.track_id)
 
     def _select_box(self, boxes: object, w: int, h: int) -> BoundingBox | None:
         """The most confident valid diver box (assumption A3), or None; rejections counted."""
@@ -455,7 +463,7 @@ class DRPEstimator:
             tx, ty = box.box.center_px
             target_source = DRPSource.BOX
             observed = box.timestamp_s
-            track = box.box.track_id
+            track = box.track_id
         else:
             return None
         if self._truncate:  # whole pixels, towards zero, as int() in the released node

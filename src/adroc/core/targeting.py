@@ -107,7 +107,9 @@ class DiverTargeting:
         self, t: float, boxes: Sequence[BoundingBox], image_width_px: int,
         image_height_px: int | None = None,
     ) -> BoundingBox | None:
-        """Take one detector output at ``t``; the target's box in it (with its id), or None.
+        """Take one detector output at ``t``; the target's box in it, or None.
+
+        The box is returned as delivered; its track is :attr:`target_id`.
 
         The image's height, when given, tells which boxes its borders cut
         (``targeting.cut_track_gate``).
@@ -124,9 +126,7 @@ class DiverTargeting:
         target = self._target
         if target is None or target.serial not in matched:
             return None
-        box = boxes[matched[target.serial]]
-        return BoundingBox(box.x_min, box.y_min, box.x_max, box.y_max, box.confidence,
-                           box.label, target.track_id)
+        return boxes[matched[target.serial]]
 
     def on_poses(
         self, t: float, midpoints: Sequence[tuple[float, float]], widths_px: Sequence[float]
