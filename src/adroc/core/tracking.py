@@ -275,10 +275,7 @@ class DiverTracker:
                 if cost < best_cost:
                     best, best_cost = j, cost
             if best >= 0:
-                matched[tr.serial] = best
-                taken.add(best)
-                # (the velocity is corrected against the prediction that missed)
-                self._match(tr, tr.predicted(t, self._horizon_s), boxes[best], t, cuts[best])
+                self._rematch(tr, best, boxes, matched, taken, t, cuts)
 
     def _rematch_by_shoulders(
         self, t: float, boxes: Sequence[BoundingBox], matched: dict[int, int], cuts: list[int]
@@ -304,9 +301,17 @@ class DiverTracker:
                 if d < best_d:
                     best, best_d = j, d
             if best >= 0:
-                matched[tr.serial] = best
-                taken.add(best)
-                self._match(tr, tr.predicted(t, self._horizon_s), boxes[best], t, cuts[best])
+                self._rematch(tr, best, boxes, matched, taken, t, cuts)
+
+    def _rematch(self, track: Track, j: int, boxes: Sequence[BoundingBox],
+                 matched: dict[int, int], taken: set[int], t: float, cuts: list[int]) -> None:
+        """Give the box ``j`` to ``track``, left unmatched by the assignment.
+
+        Its velocity is corrected against the prediction that missed.
+        """
+        matched[track.serial] = j
+        taken.add(j)
+        self._match(track, track.predicted(t, self._horizon_s), boxes[j], t, cuts[j])
 
     def _match(
         self, track: Track, p: _Prediction, box: BoundingBox, t: float, cuts: int = 0
