@@ -280,6 +280,8 @@ def test_hold_max_surge_is_checked():
         StateMachineConfig(hold_max_surge=1.5)
     with pytest.raises(ConfigError, match="state_machine.hold_max_surge"):
         StateMachineConfig(hold_max_surge=math.inf)
+    with pytest.raises(ConfigError, match="state_machine.hold_max_surge"):
+        StateMachineConfig(hold_max_surge=0.0)  # 0 is "not set" in a ROS 2 parameter file
 
 
 def test_conclude_hold_still_zeroes_every_command_when_perception_goes_stale():

@@ -209,6 +209,8 @@ class StateMachineConfig:
     def __post_init__(self) -> None:
         check_fields(self, "state_machine")  # types and Literal choices
         if self.hold_max_surge is not None:
-            check_in_range(self.hold_max_surge, "state_machine.hold_max_surge", 0.0, 1.0)
+            # (0 excluded: a ROS 2 parameter file writes "not set" as 0)
+            check_in_range(self.hold_max_surge, "state_machine.hold_max_surge", 0.0, 1.0,
+                           low_open=True)
         check_in_range(self.rate_hz, "state_machine.rate_hz", 0.0, MAX_RATE_HZ, low_open=True)
         check_positive(self.visible_timeout_s, "state_machine.visible_timeout_s")
