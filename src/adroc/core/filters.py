@@ -134,6 +134,7 @@ class KalmanDRPFilter:
         self._target_variance = config.target_noise**2
         self._target_accel_density = config.target_accel_noise**2
         self._pd_accel_density = config.pd_accel_noise**2
+        self._max_pd_rate = config.max_pd_rate_per_s
         self.rejections = RejectionCounter()
         """Measurements gated as outliers, by kind, and restarts after a run of them."""
         self.x: Axis | None = None
@@ -187,7 +188,7 @@ class KalmanDRPFilter:
 
     def _bound_pd_rate(self) -> None:
         """Hold the PD's rate within ``max_pd_rate_per_s`` x PD^2 (when it is set)."""
-        bound = self.config.max_pd_rate_per_s
+        bound = self._max_pd_rate
         if bound is None:
             return
         assert self.pd is not None

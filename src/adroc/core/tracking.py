@@ -264,9 +264,7 @@ class DiverTracker:
         for tr in self.tracks:
             if not tr.confirmed or tr.serial in matched:
                 continue
-            b = tr.box
-            at_rest = (0.5 * (b.x_min + b.x_max), 0.5 * (b.y_min + b.y_max),
-                       b.x_max - b.x_min, b.y_max - b.y_min)
+            at_rest = tr.predicted(t, 0.0)  # no horizon: the last box where it was
             best, best_cost = -1, _INFEASIBLE
             for j, box in enumerate(boxes):
                 if j in taken:
