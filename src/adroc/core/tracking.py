@@ -38,6 +38,8 @@ from adroc.types import BoundingBox
 
 _INFEASIBLE = 1e6
 """Cost of a pair outside the gates: the assignment then maximises the feasible pairs first."""
+_WITHIN_GATES = 0.0
+"""What :meth:`DiverTracker._box_cost` may give a feasible pair when asked for the gates only."""
 
 _Prediction = tuple[float, float, float, float]
 """A track's predicted box: centre x, centre y, width, height [px]."""
@@ -173,9 +175,15 @@ class DiverTracker:
         return self._box_cost(track, track.predicted(t, self._horizon_s), box, t)
 
     def _box_cost(
-        self, track: Track, p: _Prediction, box: BoundingBox, t: float, cuts: int = 0
+        self, track: Track, p: _Prediction, box: BoundingBox, t: float, cuts: int = 0,
+        gates_only: bool = False,
     ) -> float:
-        """:meth:`box_cost` given the track's prediction ``p`` at ``t`` (and the box's ``cuts``)."""
+        """:meth:`box_cost` given the track's prediction ``p`` at ``t`` (and the box's ``cuts``).
+
+        With ``gates_only`` a pair within the gates may cost :data:`_WITHIN_GATES` instead
+        (below ``_INFEASIBLE`` as its cost is): where only feasibility counts, as for one
+        track and one box, the IoU is then not computed.
+        """
         if self._cut_gate and track.box_cuts in _SEVERAL_CUTS and not track.box_cuts & cuts:
             return _INFEASIBLE  # an image-filling diver's track: only a box cut the same way
         cx, cy, w, h = p
@@ -190,6 +198,8 @@ class DiverTracker:
         scale = 0.5 * (math.log(box_area) - math.log(area))  # the ratio itself may underflow
         if not distance <= gate or not abs(scale) <= self._log_gate_scale:
             return _INFEASIBLE
+        if gates_only and 1.0 + distance + abs(scale) < _INFEASIBLE:
+            return _WITHIN_GATES  # 1 - IoU is at most 1: the cost is below _INFEASIBLE
         return (1.0 - _iou(p, box, area, box_area)) + distance + abs(scale)
 
     def _gate_age_s(self, track: Track, t: float) -> float:
@@ -217,7 +227,7 @@ class DiverTracker:
             # usual case, taken without a cost matrix and the solver's checks)
             tr, b = tracks[0], boxes[0]
             p = tr.predicted(t, self._horizon_s)
-            if self._box_cost(tr, p, b, t, cuts[0]) < _INFEASIBLE:
+            if self._box_cost(tr, p, b, t, cuts[0], gates_only=True) < _INFEASIBLE:
                 matched[tr.serial] = 0
                 self._match(tr, p, b, t, cuts[0])
         elif tracks and boxes:
