@@ -183,15 +183,14 @@ class KalmanDRPFilter:
         self.y.predict(dt, qt, c.pitch_per_command * command.pitch)
         pd = self.pd.p
         self.pd.predict(dt, qp, c.surge_per_command * command.surge * pd * pd)
-        self._bound_pd_rate()
+        if self._max_pd_rate is not None:  # (tested here: a call that returns at once costs)
+            self._bound_pd_rate()
         self._t = t
 
     def _bound_pd_rate(self) -> None:
-        """Hold the PD's rate within ``max_pd_rate_per_s`` x PD^2 (when it is set)."""
+        """Hold the PD's rate within ``max_pd_rate_per_s`` x PD^2 (call only when it is set)."""
         bound = self._max_pd_rate
-        if bound is None:
-            return
-        assert self.pd is not None
+        assert self.pd is not None and bound is not None
         pd = self.pd.p
         limit = bound * pd * pd
         v = self.pd.v
@@ -210,12 +209,13 @@ class KalmanDRPFilter:
         """Fuse the new parts of ``drp``: the target point, then each new PD."""
         assert self.x is not None and self.y is not None and self.pd is not None
         c = self.config
-        rt = self._target_variance
-        yx, sx = self.x.innovation(drp.target_x_px / drp.image_width_px, rt)
-        yy, sy = self.y.innovation(drp.target_y_px / drp.image_height_px, rt)
+        x, y, rt = self.x, self.y, self._target_variance
+        # x.innovation(...) and y.innovation(...), written out (each method is a call)
+        yx, sx = drp.target_x_px / drp.image_width_px - x.p, x.p00 + rt
+        yy, sy = drp.target_y_px / drp.image_height_px - y.p, y.p00 + rt
         if not self._gated(yx * yx / sx + yy * yy / sy, self._gate2, "target"):
-            self.x.correct(yx, sx)
-            self.y.correct(yy, sy)
+            x.correct(yx, sx)
+            y.correct(yy, sy)
         comps = drp.components
         if comps is None:  # a raw DRP without components: its PD, from its source
             pose = drp.pd_source is DRPSource.POSE
@@ -237,12 +237,14 @@ class KalmanDRPFilter:
 
     def _fuse_pd(self, z: float, noise: float, source: DRPSource, kind: str) -> None:
         """Fuse the PD ``z`` from ``source`` (gated and counted as ``kind``)."""
-        assert self.pd is not None
-        y, s = self.pd.innovation(z, noise * noise)
+        pd = self.pd
+        assert pd is not None
+        y, s = z - pd.p, pd.p00 + noise * noise  # pd.innovation(z, noise * noise), written out
         if self._gated(y * y / s, self._gate1, kind):
             return
-        self.pd.correct(y, s)
-        self._bound_pd_rate()
+        pd.correct(y, s)
+        if self._max_pd_rate is not None:
+            self._bound_pd_rate()
         self._pd_source = source
 
     def update(self, drp: DRP | None, t: float, command: Command) -> DRP | None:
