@@ -64,8 +64,10 @@ class RateSchedule:
     def advance(self) -> float:
         """Consume the next slot; return its time [s] (call only when anchored)."""
         tick_s = self.due_s
-        self.k += 1
-        self.due_s = self.slot_s(self.k)
+        k = self.k = self.k + 1
+        t0 = self.t0_s
+        assert t0 is not None, "the schedule is not anchored"
+        self.due_s = t0 + k * self.period_s  # self.slot_s(k), written out (a method is a call)
         return tick_s
 
     def slot_s(self, k: int) -> float:
