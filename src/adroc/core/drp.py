@@ -329,30 +329,33 @@ class DRPEstimator:
 
     def _track_boxes(self, t: float, out: _Output) -> None:
         """Tracking mode: one detector output to the tracker; keep the target's box."""
-        assert self.targeting is not None
-        before = self.targeting.target_id
+        targeting = self.targeting
+        assert targeting is not None
+        before = targeting.target_id
         boxes: list[BoundingBox] = out.items  # type: ignore[assignment]
-        box = self.targeting.on_boxes(t, boxes, out.image_width_px, out.image_height_px)
-        if self.targeting.target_id != before:
+        box = targeting.on_boxes(t, boxes, out.image_width_px, out.image_height_px)
+        target_id = targeting.target_id
+        if target_id != before:
             self._box = self._pose = None  # the old target's, not this one's
         if box is not None:
             self._box = _BoxObservation(t, box, out.image_width_px, out.image_height_px,
-                                        self.targeting.target_id)
+                                        target_id)
         elif not self._hold_misses:
             self._box = None  # the target is not in this output
 
     def _track_poses(self, t: float, out: _Output) -> None:
         """Tracking mode: one pose output to the tracker; keep the target's shoulders."""
-        assert self.targeting is not None
-        before = self.targeting.target_id
+        targeting = self.targeting
+        assert targeting is not None
+        before = targeting.target_id
         poses: list[_PoseObservation] = out.items  # type: ignore[assignment]
         mids: list[tuple[float, float]] = []
         widths: list[float] = []
         for p in poses:
             mids.append((p.mid_x_px, p.mid_y_px))
             widths.append(p.width_px)
-        index = self.targeting.on_poses(t, mids, widths)
-        target_id = self.targeting.target_id
+        index = targeting.on_poses(t, mids, widths)
+        target_id = targeting.target_id
         if target_id != before:
             self._box = self._pose = None
         if index is not None:

@@ -81,6 +81,11 @@ class DiverTargeting:
         self._better_since_s: dict[int, float] = {}
         self._deposed: set[int] = set()
         self._chosen_s = 0.0
+        # The config is frozen: which re-choice runs is read once, not on every output.
+        rechoice = config.rechoice_margin > 0.0
+        self._rechoice_on_boxes = rechoice
+        self._scores_on_boxes = rechoice and config.rechoice_measure == "score"
+        self._shoulders_on_poses = rechoice and config.rechoice_measure == "shoulders"
 
     @property
     def target_id(self) -> int | None:
@@ -118,10 +123,9 @@ class DiverTargeting:
         size = None if image_height_px is None else (image_width_px, image_height_px)
         matched = self.tracker.update_boxes(t, boxes, size)
         self._settle(t)
-        if self._config.rechoice_margin > 0.0:
-            scored = self._config.rechoice_measure == "score"
+        if self._rechoice_on_boxes:
             confirmed = self.tracker.confirmed()  # (neither call below adds or drops a track)
-            self._record_scores(t, confirmed, matched if scored else {})
+            self._record_scores(t, confirmed, matched if self._scores_on_boxes else {})
             self._maybe_rechoose(t, confirmed)
         target = self._target
         if target is None or target.serial not in matched:
@@ -134,7 +138,7 @@ class DiverTargeting:
         """Take one pose output at ``t``; the index of the target's shoulders in it, or None."""
         given = self.tracker.update_poses(t, midpoints, widths_px)
         self._settle(t)
-        if self._config.rechoice_margin > 0.0 and self._config.rechoice_measure == "shoulders":
+        if self._shoulders_on_poses:
             scale = self._image_width_px * self._drp.pose_target_ratio
             for tr in self.tracker.tracks:
                 if tr.track_id is not None and tr.serial in given:  # confirmed, given a pair
