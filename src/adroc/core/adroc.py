@@ -29,7 +29,7 @@ import math
 from adroc.config import AdrocConfig
 from adroc.core.controller import ApproachController
 from adroc.core.degraded import SIDE_NAMES
-from adroc.core.drp import DRPEstimator, as_time
+from adroc.core.drp import MAX_ABS_TIME_S, DRPEstimator, as_time
 from adroc.core.filters import DRPFilter, make_drp_filter
 from adroc.core.pilot import PilotRelay
 from adroc.core.schedule import RateSchedule
@@ -238,7 +238,8 @@ class Adroc:
         :attr:`faults` and answered with a zero command.  A jump further than that,
         either way, is a clock fault (see the module docstring).
         """
-        now = as_time(t)
+        # as_time(t) for a float, written out (two calls a step): itself if within range
+        now = t if type(t) is float and -MAX_ABS_TIME_S <= t <= MAX_ABS_TIME_S else as_time(t)
         if now is None:
             self.faults.add("time_invalid")
             return Command.zero()

@@ -255,7 +255,10 @@ class DRPEstimator:
         With ``age_from = "arrival"`` the frame counts as observed at ``received_s``
         [s] (when it arrived) instead of its capture timestamp.
         """
-        t = as_real(frame.timestamp_s)  # checked even when ageing from arrival
+        stamp = frame.timestamp_s  # checked even when ageing from arrival
+        # as_real of a float in range, written out (a call a frame): itself
+        t = stamp if type(stamp) is float and -MAX_ABS_TIME_S <= stamp <= MAX_ABS_TIME_S \
+            else as_real(stamp)
         if t is None:
             self.rejections.add("frame_timestamp_not_finite")
             return False

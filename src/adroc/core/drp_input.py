@@ -81,7 +81,9 @@ def _clean_box(
         if rejections is not None:
             rejections.add("box_inverted_or_empty")
         return None
-    track_id = track_id_of(box.track_id)
+    track_id = box.track_id  # track_id_of(box.track_id), its common cases written out
+    if not (track_id is None or type(track_id) is int):
+        track_id = track_id_of(track_id)
     if x0 >= 0.0 and y0 >= 0.0 and x1 <= w and y1 <= h:
         if plain and track_id is box.track_id:
             return box  # plain floats inside the image: nothing to clip or convert
@@ -239,6 +241,8 @@ def usable_shoulders(
         if width <= 0.0:
             rejections.add("shoulders_coincident")
             continue
-        usable.append(
-            (0.5 * (lx + rx), 0.5 * (ly + ry), width, min(lc, rc), track_id_of(pose.track_id)))
+        track_id = pose.track_id  # track_id_of(pose.track_id), its common cases written out
+        if not (track_id is None or type(track_id) is int):
+            track_id = track_id_of(track_id)
+        usable.append((0.5 * (lx + rx), 0.5 * (ly + ry), width, min(lc, rc), track_id))
     return usable

@@ -284,7 +284,11 @@ class KalmanDRPFilter:
     def _emit(self, basis: DRP, t: float, predicted: bool) -> DRP:
         assert self.x is not None and self.y is not None and self.pd is not None
         w, h = basis.image_width_px, basis.image_height_px
-        unc = DRPUncertainty(self.x.std * w, self.y.std * h, self.pd.std)
+        # self.x.std * w, self.y.std * h and self.pd.std, written out (each property is a call)
+        x00, y00, pd00 = self.x.p00, self.y.p00, self.pd.p00
+        unc = DRPUncertainty(math.sqrt(0.0 if 0.0 > x00 else x00) * w,
+                             math.sqrt(0.0 if 0.0 > y00 else y00) * h,
+                             math.sqrt(0.0 if 0.0 > pd00 else pd00))
         return DRP(
             t, basis.observed_at_s, self.x.p * w, self.y.p * h, self.pd.p,
             basis.target_source, self._pd_source, w, h, basis.track_id,

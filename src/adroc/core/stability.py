@@ -91,11 +91,12 @@ class Refusals:
         self.config = config
         self._wait_s = config.frontal_wait_s
         self._first_turned_s: float | None = None
+        self._frontal = config.require_frontal  # (read once: a test that is off costs no call)
 
     def refuses(self, drp: DRP) -> bool:
         """Whether ``drp`` may not be judged."""
         c = self.config
-        if turned_diver(drp, c):
+        if self._frontal and turned_diver(drp, c):
             if self._wait_s is None:
                 return True
             if self._first_turned_s is None:
