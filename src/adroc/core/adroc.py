@@ -267,7 +267,7 @@ class Adroc:
                 s = ctl
             if pilot is not None and pilot.due_s < s.due_s:
                 s = pilot
-            if not s.reached(now):
+            if not now >= s.due_s - s.tolerance_s:  # s.reached(now), written out (a call a pass)
                 break
             tick_t = s.advance()
             if s is drp:

@@ -147,8 +147,8 @@ class PID:
             return 0.0
         if self._output_deadzone and abs(out) <= self._deadzone:
             return 0.0
-        limit = self.output_limit
-        return max(-limit, min(limit, out))
+        limit = self.output_limit  # max(-limit, min(limit, out)), without the two calls
+        return limit if out >= limit else (-limit if out <= -limit else out)
 
     def _released_derivative_step(self, de: float, dt: float) -> float:
         """The released PID's derivative estimate after an error change ``de`` over ``dt``."""
