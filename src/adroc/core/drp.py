@@ -465,7 +465,9 @@ class DRPEstimator:
             else:
                 tx, ty = pose.mid_x_px, pose.mid_y_px
                 target_source = DRPSource.POSE
-            observed = pose.timestamp_s if box is None else max(pose.timestamp_s, box.timestamp_s)
+            observed = pose.timestamp_s  # max(pose's, box's), without the call
+            if box is not None and box.timestamp_s > observed:
+                observed = box.timestamp_s
             track = pose.track_id
         elif box is not None and box_pd is not None:
             w, h = box.image_width_px, box.image_height_px

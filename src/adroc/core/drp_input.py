@@ -244,5 +244,6 @@ def usable_shoulders(
         track_id = pose.track_id  # track_id_of(pose.track_id), its common cases written out
         if not (track_id is None or type(track_id) is int):
             track_id = track_id_of(track_id)
-        usable.append((0.5 * (lx + rx), 0.5 * (ly + ry), width, min(lc, rc), track_id))
+        conf = rc if rc < lc else lc  # min(lc, rc), without the call
+        usable.append((0.5 * (lx + rx), 0.5 * (ly + ry), width, conf, track_id))
     return usable

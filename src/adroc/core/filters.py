@@ -196,14 +196,14 @@ class KalmanDRPFilter:
         v = self.pd.v
         self.pd.v = -limit if v < -limit else (limit if v > limit else v)
 
-    def _gated(self, d2: float, gate: float, kind: str) -> bool:
-        """Whether a measurement of squared Mahalanobis distance ``d2`` is an outlier."""
-        if d2 <= gate:
-            self._runs[kind] = 0
-            return False
+    def _gated_out(self, kind: str) -> None:
+        """Count a measurement of ``kind`` outside its gate (an outlier), one more in a row.
+
+        A measurement within its gate (squared Mahalanobis distance at most the gate) ends
+        the run instead: ``self._runs[kind] = 0``, written at each test (a call a measurement).
+        """
         self.rejections.add(f"{kind}_gated")
         self._runs[kind] += 1
-        return True
 
     def _measure(self, drp: DRP) -> None:
         """Fuse the new parts of ``drp``: the target point, then each new PD."""
@@ -213,9 +213,12 @@ class KalmanDRPFilter:
         # x.innovation(...) and y.innovation(...), written out (each method is a call)
         yx, sx = drp.target_x_px / drp.image_width_px - x.p, x.p00 + rt
         yy, sy = drp.target_y_px / drp.image_height_px - y.p, y.p00 + rt
-        if not self._gated(yx * yx / sx + yy * yy / sy, self._gate2, "target"):
+        if yx * yx / sx + yy * yy / sy <= self._gate2:
+            self._runs["target"] = 0
             x.correct(yx, sx)
             y.correct(yy, sy)
+        else:
+            self._gated_out("target")
         comps = drp.components
         if comps is None:  # a raw DRP without components: its PD, from its source
             pose = drp.pd_source is DRPSource.POSE
@@ -240,8 +243,10 @@ class KalmanDRPFilter:
         pd = self.pd
         assert pd is not None
         y, s = z - pd.p, pd.p00 + noise * noise  # pd.innovation(z, noise * noise), written out
-        if self._gated(y * y / s, self._gate1, kind):
+        if not y * y / s <= self._gate1:
+            self._gated_out(kind)
             return
+        self._runs[kind] = 0
         pd.correct(y, s)
         if self._max_pd_rate is not None:
             self._bound_pd_rate()

@@ -143,7 +143,10 @@ class DiverTargeting:
             for tr in self.tracker.tracks:
                 if tr.track_id is not None and tr.serial in given:  # confirmed, given a pair
                     pd = widths_px[given[tr.serial]] / scale
-                    self._history(tr.serial).append((t, pd))
+                    history = self._scores.get(tr.serial)  # self._history(...), written out
+                    if history is None:
+                        history = self._scores[tr.serial] = deque()
+                    history.append((t, pd))
         target = self._target
         return None if target is None else given.get(target.serial)
 

@@ -218,11 +218,12 @@ class DiverTracker:
         (``cut_track_gate``); without it none counts as cut.
         """
         tracks = self.tracks
+        n_tracks, n_boxes = len(tracks), len(boxes)
         matched: dict[int, int] = {}
-        cuts = [0] * len(boxes)
+        cuts = [0] * n_boxes
         if self._cut_gate and image_size is not None:
             cuts = [box_cuts(b, image_size[0], image_size[1], self._edge_margin) for b in boxes]
-        if len(tracks) == 1 and len(boxes) == 1:
+        if n_tracks == 1 and n_boxes == 1:
             # One track, one box: their pair is the whole assignment, if within the gates (the
             # usual case, taken without a cost matrix and the solver's checks)
             tr, b = tracks[0], boxes[0]
@@ -243,7 +244,7 @@ class DiverTracker:
                 if cost[i][j] < _INFEASIBLE:
                     matched[tracks[i].serial] = j
                     self._match(tracks[i], predictions[i], boxes[j], t, cuts[j])
-        if len(matched) == len(tracks) == len(boxes):
+        if len(matched) == n_tracks == n_boxes:
             return matched  # every track matched, every box taken: nothing to drop or start
         if self._config.rematch_at_rest and len(matched) < len(tracks):
             self._rematch_at_rest(t, boxes, matched, cuts)
