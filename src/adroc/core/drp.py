@@ -427,15 +427,10 @@ class DRPEstimator:
             self._apply_pending(t)
         box, pose = self._box, self._pose
         timeout_s, inclusive = self._timeout_s, self._inclusive
-        # is_fresh(obs.timestamp_s, t, timeout_s, inclusive) for each, written out (a call each)
-        if box is not None:
-            age = t - box.timestamp_s
-            if not (0.0 <= age <= timeout_s if inclusive else 0.0 <= age < timeout_s):
-                box = None  # too old (or from the future)
-        if pose is not None:
-            age = t - pose.timestamp_s
-            if not (0.0 <= age <= timeout_s if inclusive else 0.0 <= age < timeout_s):
-                pose = None
+        if box is not None and not is_fresh(box.timestamp_s, t, timeout_s, inclusive):
+            box = None  # too old (or from the future)
+        if pose is not None and not is_fresh(pose.timestamp_s, t, timeout_s, inclusive):
+            pose = None
         cfg = self._config
         box_pd: float | None = None
         calibrated = False
