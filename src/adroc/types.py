@@ -189,9 +189,13 @@ class Command:
     pitch: float = 0.0
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "surge", _unit(self.surge))
-        object.__setattr__(self, "yaw", _unit(self.yaw))
-        object.__setattr__(self, "pitch", _unit(self.pitch))
+        surge, yaw, pitch = self.surge, self.yaw, self.pitch
+        if (type(surge) is float and -1.0 <= surge <= 1.0 and type(yaw) is float
+                and -1.0 <= yaw <= 1.0 and type(pitch) is float and -1.0 <= pitch <= 1.0):
+            return  # finite floats in range already (the common case): _unit keeps each as it is
+        object.__setattr__(self, "surge", _unit(surge))
+        object.__setattr__(self, "yaw", _unit(yaw))
+        object.__setattr__(self, "pitch", _unit(pitch))
 
     @classmethod
     def zero(cls) -> Command:
