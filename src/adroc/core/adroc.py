@@ -354,7 +354,8 @@ class Adroc:
         elif self.state_machine.controller_active:  # APPROACH, or CONCLUDE with "hold"
             command = self.controller.command  # each axis already within the speed cap
             hold_max = self._hold_max_surge
-            if hold_max is not None and state is State.CONCLUDE and command.surge > hold_max:
+            # the state tested last: each State.X is a lookup through the enum's metaclass
+            if hold_max is not None and command.surge > hold_max and state is State.CONCLUDE:
                 command = Command(hold_max, command.yaw, command.pitch)
         elif state is State.SEARCH:
             command = self.state_machine.search_command(t).capped(self._cap)

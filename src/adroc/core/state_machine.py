@@ -146,12 +146,13 @@ class StateMachine:
     def tick(self, t: float) -> State:
         """Evaluate the transition conditions at time ``t`` [s]; return the state."""
         s = self.state
-        if s is State.CONCLUDE:
-            return s
-        seen = self.visible(t)
         # APPROACH, where the machine spends its ticks, is tested first (each State.X is a
         # lookup through the enum's metaclass on Python 3.11)
-        if s is State.APPROACH:
+        approach = s is State.APPROACH
+        if not approach and s is State.CONCLUDE:
+            return s
+        seen = self.visible(t)
+        if approach:
             if self._stable_first and self.stability.is_stable(t):
                 self._go(t, State.CONCLUDE, "stable at the ideal position")
             elif not seen:
