@@ -73,10 +73,12 @@ def turned_diver(drp: DRP, config: StabilityConfig) -> bool:
 
 def uncalibrated_box(drp: DRP, config: StabilityConfig) -> bool:
     """Whether ``require_calibrated_box`` forbids judging ``drp``: a PD from an uncalibrated box."""
-    if not config.require_calibrated_box or drp.pd_source is not DRPSource.BOX:
+    if not config.require_calibrated_box:
         return False
     comps = drp.components
-    return not (comps is not None and comps.box_calibrated)
+    if comps is not None and comps.box_calibrated:
+        return False  # (tested before the source: DRPSource.BOX is a lookup through the metaclass)
+    return drp.pd_source is DRPSource.BOX
 
 
 class Refusals:
