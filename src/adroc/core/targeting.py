@@ -230,6 +230,8 @@ class DiverTargeting:
         cfg, target = self._config, self._target
         if target is None:
             return
+        if not self._better_since_s and len(confirmed) == 1 and confirmed[0] is target:
+            return  # the target alone, the usual case: as below, without building the list
         challengers = [tr for tr in confirmed
                        if tr is not target and tr.serial not in self._deposed]
         if not challengers and not self._better_since_s:
