@@ -98,7 +98,7 @@ def _clean_box(
 
 def is_empty(items: object) -> bool:
     """Whether a detector or pose output holds nothing at all (``()`` or ``[]``)."""
-    return isinstance(items, tuple | list) and len(items) == 0
+    return isinstance(items, (tuple, list)) and len(items) == 0  # (a constant, not a new union)
 
 
 def track_id_of(value: object) -> int | None:

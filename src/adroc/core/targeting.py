@@ -124,7 +124,11 @@ class DiverTargeting:
         matched = self.tracker.update_boxes(t, boxes, size)
         self._settle(t)
         if self._rechoice_on_boxes:
-            confirmed = self.tracker.confirmed()  # (neither call below adds or drops a track)
+            # (neither call below adds or drops a track, so one confirmed track, the usual case,
+            # is the confirmed list as it stands: no copy is built)
+            tracks = self.tracker.tracks
+            confirmed = (tracks if len(tracks) == 1 and tracks[0].track_id is not None
+                         else self.tracker.confirmed())
             self._record_scores(t, confirmed, matched if self._scores_on_boxes else {})
             self._maybe_rechoose(t, confirmed)
         target = self._target
