@@ -516,7 +516,8 @@ class DRPEstimator:
         """
         cal = self.calibration
         assert cal is not None  # called only with a calibration
-        width_px = box.box.width_px
+        b = box.box
+        width_px = b.x_max - b.x_min  # b.width_px, computed here (a property is a call)
         if pose is not None:
             cal.offer(box.timestamp_s, width_px / box.image_width_px,
                       pose.timestamp_s, pose.width_px / pose.image_width_px)
