@@ -69,6 +69,10 @@ class DiverTargeting:
         self._drp = drp
         self.tracker = DiverTracker(config, drp.edge_margin_fraction)
         self._target: Track | None = None
+        self.target_id: int | None = None
+        """The target track's id, or None when there is no target (set with the target, in
+        :meth:`_change`: a target is a confirmed track, whose id never changes; an attribute,
+        not a property, since the estimator reads it around every output)."""
         self.changes: list[TargetChange] = []
         """Every change of target, oldest first."""
         self.switches = 0
@@ -86,11 +90,6 @@ class DiverTargeting:
         self._rechoice_on_boxes = rechoice
         self._scores_on_boxes = rechoice and config.rechoice_measure == "score"
         self._shoulders_on_poses = rechoice and config.rechoice_measure == "shoulders"
-
-    @property
-    def target_id(self) -> int | None:
-        """The target track's id, or None when there is no target."""
-        return None if self._target is None else self._target.track_id
 
     def reset(self, t: float) -> None:
         """Forget every track and the target (logged as ``"reset"`` at ``t`` when there was one)."""
@@ -268,7 +267,7 @@ class DiverTargeting:
     def _change(self, t: float, to: Track | None, reason: str) -> None:
         before = self.target_id
         self._target = to
-        after = self.target_id
+        after = self.target_id = None if to is None else to.track_id
         if before == after:
             return
         self._chosen_s = t
