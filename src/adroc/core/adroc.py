@@ -29,7 +29,7 @@ import math
 from adroc.config import AdrocConfig
 from adroc.core.controller import ApproachController
 from adroc.core.degraded import SIDE_NAMES
-from adroc.core.drp import DRPEstimator, as_time
+from adroc.core.drp import MAX_ABS_TIME_S, DRPEstimator, as_time
 from adroc.core.filters import DRPFilter, make_drp_filter
 from adroc.core.pilot import PilotRelay
 from adroc.core.schedule import RateSchedule
@@ -238,7 +238,8 @@ class Adroc:
         :attr:`faults` and answered with a zero command.  A jump further than that,
         either way, is a clock fault (see the module docstring).
         """
-        now = as_time(t)
+        # as_time(t) for a float, written out (two calls a step): itself if within range
+        now = t if type(t) is float and -MAX_ABS_TIME_S <= t <= MAX_ABS_TIME_S else as_time(t)
         if now is None:
             self.faults.add("time_invalid")
             return Command.zero()
@@ -266,7 +267,7 @@ class Adroc:
                 s = ctl
             if pilot is not None and pilot.due_s < s.due_s:
                 s = pilot
-            if not s.reached(now):
+            if not now >= s.due_s - s.tolerance_s:  # s.reached(now), written out (a call a pass)
                 break
             tick_t = s.advance()
             if s is drp:
@@ -353,7 +354,8 @@ class Adroc:
         elif self.state_machine.controller_active:  # APPROACH, or CONCLUDE with "hold"
             command = self.controller.command  # each axis already within the speed cap
             hold_max = self._hold_max_surge
-            if hold_max is not None and state is State.CONCLUDE and command.surge > hold_max:
+            # the state tested last: each State.X is a lookup through the enum's metaclass
+            if hold_max is not None and command.surge > hold_max and state is State.CONCLUDE:
                 command = Command(hold_max, command.yaw, command.pitch)
         elif state is State.SEARCH:
             command = self.state_machine.search_command(t).capped(self._cap)

@@ -255,7 +255,10 @@ class DRPEstimator:
         With ``age_from = "arrival"`` the frame counts as observed at ``received_s``
         [s] (when it arrived) instead of its capture timestamp.
         """
-        t = as_real(frame.timestamp_s)  # checked even when ageing from arrival
+        stamp = frame.timestamp_s  # checked even when ageing from arrival
+        # as_real of a float in range, written out (a call a frame): itself
+        t = stamp if type(stamp) is float and -MAX_ABS_TIME_S <= stamp <= MAX_ABS_TIME_S \
+            else as_real(stamp)
         if t is None:
             self.rejections.add("frame_timestamp_not_finite")
             return False
@@ -329,30 +332,33 @@ class DRPEstimator:
 
     def _track_boxes(self, t: float, out: _Output) -> None:
         """Tracking mode: one detector output to the tracker; keep the target's box."""
-        assert self.targeting is not None
-        before = self.targeting.target_id
+        targeting = self.targeting
+        assert targeting is not None
+        before = targeting.target_id
         boxes: list[BoundingBox] = out.items  # type: ignore[assignment]
-        box = self.targeting.on_boxes(t, boxes, out.image_width_px, out.image_height_px)
-        if self.targeting.target_id != before:
+        box = targeting.on_boxes(t, boxes, out.image_width_px, out.image_height_px)
+        target_id = targeting.target_id
+        if target_id != before:
             self._box = self._pose = None  # the old target's, not this one's
         if box is not None:
             self._box = _BoxObservation(t, box, out.image_width_px, out.image_height_px,
-                                        self.targeting.target_id)
+                                        target_id)
         elif not self._hold_misses:
             self._box = None  # the target is not in this output
 
     def _track_poses(self, t: float, out: _Output) -> None:
         """Tracking mode: one pose output to the tracker; keep the target's shoulders."""
-        assert self.targeting is not None
-        before = self.targeting.target_id
+        targeting = self.targeting
+        assert targeting is not None
+        before = targeting.target_id
         poses: list[_PoseObservation] = out.items  # type: ignore[assignment]
         mids: list[tuple[float, float]] = []
         widths: list[float] = []
         for p in poses:
             mids.append((p.mid_x_px, p.mid_y_px))
             widths.append(p.width_px)
-        index = self.targeting.on_poses(t, mids, widths)
-        target_id = self.targeting.target_id
+        index = targeting.on_poses(t, mids, widths)
+        target_id = targeting.target_id
         if target_id != before:
             self._box = self._pose = None
         if index is not None:
@@ -454,7 +460,9 @@ class DRPEstimator:
             else:
                 tx, ty = pose.mid_x_px, pose.mid_y_px
                 target_source = DRPSource.POSE
-            observed = pose.timestamp_s if box is None else max(pose.timestamp_s, box.timestamp_s)
+            observed = pose.timestamp_s  # max(pose's, box's), without the call
+            if box is not None and box.timestamp_s > observed:
+                observed = box.timestamp_s
             track = pose.track_id
         elif box is not None and box_pd is not None:
             w, h = box.image_width_px, box.image_height_px
@@ -508,7 +516,8 @@ class DRPEstimator:
         """
         cal = self.calibration
         assert cal is not None  # called only with a calibration
-        width_px = box.box.width_px
+        b = box.box
+        width_px = b.x_max - b.x_min  # b.width_px, computed here (a property is a call)
         if pose is not None:
             cal.offer(box.timestamp_s, width_px / box.image_width_px,
                       pose.timestamp_s, pose.width_px / pose.image_width_px)

@@ -183,39 +183,42 @@ class KalmanDRPFilter:
         self.y.predict(dt, qt, c.pitch_per_command * command.pitch)
         pd = self.pd.p
         self.pd.predict(dt, qp, c.surge_per_command * command.surge * pd * pd)
-        self._bound_pd_rate()
+        if self._max_pd_rate is not None:  # (tested here: a call that returns at once costs)
+            self._bound_pd_rate()
         self._t = t
 
     def _bound_pd_rate(self) -> None:
-        """Hold the PD's rate within ``max_pd_rate_per_s`` x PD^2 (when it is set)."""
+        """Hold the PD's rate within ``max_pd_rate_per_s`` x PD^2 (call only when it is set)."""
         bound = self._max_pd_rate
-        if bound is None:
-            return
-        assert self.pd is not None
+        assert self.pd is not None and bound is not None
         pd = self.pd.p
         limit = bound * pd * pd
         v = self.pd.v
         self.pd.v = -limit if v < -limit else (limit if v > limit else v)
 
-    def _gated(self, d2: float, gate: float, kind: str) -> bool:
-        """Whether a measurement of squared Mahalanobis distance ``d2`` is an outlier."""
-        if d2 <= gate:
-            self._runs[kind] = 0
-            return False
+    def _gated_out(self, kind: str) -> None:
+        """Count a measurement of ``kind`` outside its gate (an outlier), one more in a row.
+
+        A measurement within its gate (squared Mahalanobis distance at most the gate) ends
+        the run instead: ``self._runs[kind] = 0``, written at each test (a call a measurement).
+        """
         self.rejections.add(f"{kind}_gated")
         self._runs[kind] += 1
-        return True
 
     def _measure(self, drp: DRP) -> None:
         """Fuse the new parts of ``drp``: the target point, then each new PD."""
         assert self.x is not None and self.y is not None and self.pd is not None
         c = self.config
-        rt = self._target_variance
-        yx, sx = self.x.innovation(drp.target_x_px / drp.image_width_px, rt)
-        yy, sy = self.y.innovation(drp.target_y_px / drp.image_height_px, rt)
-        if not self._gated(yx * yx / sx + yy * yy / sy, self._gate2, "target"):
-            self.x.correct(yx, sx)
-            self.y.correct(yy, sy)
+        x, y, rt = self.x, self.y, self._target_variance
+        # x.innovation(...) and y.innovation(...), written out (each method is a call)
+        yx, sx = drp.target_x_px / drp.image_width_px - x.p, x.p00 + rt
+        yy, sy = drp.target_y_px / drp.image_height_px - y.p, y.p00 + rt
+        if yx * yx / sx + yy * yy / sy <= self._gate2:
+            self._runs["target"] = 0
+            x.correct(yx, sx)
+            y.correct(yy, sy)
+        else:
+            self._gated_out("target")
         comps = drp.components
         if comps is None:  # a raw DRP without components: its PD, from its source
             pose = drp.pd_source is DRPSource.POSE
@@ -237,12 +240,16 @@ class KalmanDRPFilter:
 
     def _fuse_pd(self, z: float, noise: float, source: DRPSource, kind: str) -> None:
         """Fuse the PD ``z`` from ``source`` (gated and counted as ``kind``)."""
-        assert self.pd is not None
-        y, s = self.pd.innovation(z, noise * noise)
-        if self._gated(y * y / s, self._gate1, kind):
+        pd = self.pd
+        assert pd is not None
+        y, s = z - pd.p, pd.p00 + noise * noise  # pd.innovation(z, noise * noise), written out
+        if not y * y / s <= self._gate1:
+            self._gated_out(kind)
             return
-        self.pd.correct(y, s)
-        self._bound_pd_rate()
+        self._runs[kind] = 0
+        pd.correct(y, s)
+        if self._max_pd_rate is not None:
+            self._bound_pd_rate()
         self._pd_source = source
 
     def update(self, drp: DRP | None, t: float, command: Command) -> DRP | None:
@@ -282,7 +289,11 @@ class KalmanDRPFilter:
     def _emit(self, basis: DRP, t: float, predicted: bool) -> DRP:
         assert self.x is not None and self.y is not None and self.pd is not None
         w, h = basis.image_width_px, basis.image_height_px
-        unc = DRPUncertainty(self.x.std * w, self.y.std * h, self.pd.std)
+        # self.x.std * w, self.y.std * h and self.pd.std, written out (each property is a call)
+        x00, y00, pd00 = self.x.p00, self.y.p00, self.pd.p00
+        unc = DRPUncertainty(math.sqrt(0.0 if 0.0 > x00 else x00) * w,
+                             math.sqrt(0.0 if 0.0 > y00 else y00) * h,
+                             math.sqrt(0.0 if 0.0 > pd00 else pd00))
         return DRP(
             t, basis.observed_at_s, self.x.p * w, self.y.p * h, self.pd.p,
             basis.target_source, self._pd_source, w, h, basis.track_id,

@@ -73,10 +73,12 @@ def turned_diver(drp: DRP, config: StabilityConfig) -> bool:
 
 def uncalibrated_box(drp: DRP, config: StabilityConfig) -> bool:
     """Whether ``require_calibrated_box`` forbids judging ``drp``: a PD from an uncalibrated box."""
-    if not config.require_calibrated_box or drp.pd_source is not DRPSource.BOX:
+    if not config.require_calibrated_box:
         return False
     comps = drp.components
-    return not (comps is not None and comps.box_calibrated)
+    if comps is not None and comps.box_calibrated:
+        return False  # (tested before the source: DRPSource.BOX is a lookup through the metaclass)
+    return drp.pd_source is DRPSource.BOX
 
 
 class Refusals:
@@ -91,11 +93,12 @@ class Refusals:
         self.config = config
         self._wait_s = config.frontal_wait_s
         self._first_turned_s: float | None = None
+        self._frontal = config.require_frontal  # (read once: a test that is off costs no call)
 
     def refuses(self, drp: DRP) -> bool:
         """Whether ``drp`` may not be judged."""
         c = self.config
-        if turned_diver(drp, c):
+        if self._frontal and turned_diver(drp, c):
             if self._wait_s is None:
                 return True
             if self._first_turned_s is None:

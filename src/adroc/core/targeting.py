@@ -69,6 +69,10 @@ class DiverTargeting:
         self._drp = drp
         self.tracker = DiverTracker(config, drp.edge_margin_fraction)
         self._target: Track | None = None
+        self.target_id: int | None = None
+        """The target track's id, or None when there is no target (set with the target, in
+        :meth:`_change`: a target is a confirmed track, whose id never changes; an attribute,
+        not a property, since the estimator reads it around every output)."""
         self.changes: list[TargetChange] = []
         """Every change of target, oldest first."""
         self.switches = 0
@@ -81,11 +85,11 @@ class DiverTargeting:
         self._better_since_s: dict[int, float] = {}
         self._deposed: set[int] = set()
         self._chosen_s = 0.0
-
-    @property
-    def target_id(self) -> int | None:
-        """The target track's id, or None when there is no target."""
-        return None if self._target is None else self._target.track_id
+        # The config is frozen: which re-choice runs is read once, not on every output.
+        rechoice = config.rechoice_margin > 0.0
+        self._rechoice_on_boxes = rechoice
+        self._scores_on_boxes = rechoice and config.rechoice_measure == "score"
+        self._shoulders_on_poses = rechoice and config.rechoice_measure == "shoulders"
 
     def reset(self, t: float) -> None:
         """Forget every track and the target (logged as ``"reset"`` at ``t`` when there was one)."""
@@ -118,10 +122,13 @@ class DiverTargeting:
         size = None if image_height_px is None else (image_width_px, image_height_px)
         matched = self.tracker.update_boxes(t, boxes, size)
         self._settle(t)
-        if self._config.rechoice_margin > 0.0:
-            scored = self._config.rechoice_measure == "score"
-            confirmed = self.tracker.confirmed()  # (neither call below adds or drops a track)
-            self._record_scores(t, confirmed, matched if scored else {})
+        if self._rechoice_on_boxes:
+            # (neither call below adds or drops a track, so one confirmed track, the usual case,
+            # is the confirmed list as it stands: no copy is built)
+            tracks = self.tracker.tracks
+            confirmed = (tracks if len(tracks) == 1 and tracks[0].track_id is not None
+                         else self.tracker.confirmed())
+            self._record_scores(t, confirmed, matched if self._scores_on_boxes else {})
             self._maybe_rechoose(t, confirmed)
         target = self._target
         if target is None or target.serial not in matched:
@@ -134,12 +141,15 @@ class DiverTargeting:
         """Take one pose output at ``t``; the index of the target's shoulders in it, or None."""
         given = self.tracker.update_poses(t, midpoints, widths_px)
         self._settle(t)
-        if self._config.rechoice_margin > 0.0 and self._config.rechoice_measure == "shoulders":
+        if self._shoulders_on_poses:
             scale = self._image_width_px * self._drp.pose_target_ratio
             for tr in self.tracker.tracks:
                 if tr.track_id is not None and tr.serial in given:  # confirmed, given a pair
                     pd = widths_px[given[tr.serial]] / scale
-                    self._history(tr.serial).append((t, pd))
+                    history = self._scores.get(tr.serial)  # self._history(...), written out
+                    if history is None:
+                        history = self._scores[tr.serial] = deque()
+                    history.append((t, pd))
         target = self._target
         return None if target is None else given.get(target.serial)
 
@@ -223,6 +233,8 @@ class DiverTargeting:
         cfg, target = self._config, self._target
         if target is None:
             return
+        if not self._better_since_s and len(confirmed) == 1 and confirmed[0] is target:
+            return  # the target alone, the usual case: as below, without building the list
         challengers = [tr for tr in confirmed
                        if tr is not target and tr.serial not in self._deposed]
         if not challengers and not self._better_since_s:
@@ -255,7 +267,7 @@ class DiverTargeting:
     def _change(self, t: float, to: Track | None, reason: str) -> None:
         before = self.target_id
         self._target = to
-        after = self.target_id
+        after = self.target_id = None if to is None else to.track_id
         if before == after:
             return
         self._chosen_s = t
