@@ -137,6 +137,66 @@ def test_a_run_of_outliers_restarts_the_filter_from_the_new_measurement() -> Non
     assert out is not None and out.target_x_px == pytest.approx(0.1 * W)
 
 
+def _both(t: float, box_pd: float, pose_pd: float) -> DRP:
+    """A DRP with a box and a pose PD; its own PD is the pose's (the estimator's choice)."""
+    comps = PDComponents(box_pd, t, pose_pd, t, box_calibrated=True)
+    return DRP(t, t, 0.5 * W, 0.5 * H, pose_pd, DRPSource.BOTH, DRPSource.POSE, W, H,
+               components=comps)
+
+
+def _run_drps(cfg: FilterConfig, drps: list[DRP]) -> tuple[KalmanDRPFilter, DRP]:
+    kf = KalmanDRPFilter(cfg)
+    out = None
+    for drp in drps:
+        out = kf.update(drp, drp.timestamp_s, Command.zero())
+    assert out is not None
+    return kf, out
+
+
+# The case traced on development seeds 4 and 5: near the diver a run of cut boxes reads
+# far too near (box PD 3.0, gated five times), and the DRP that ends the run carries an
+# outlying pose PD (0.3 where the diver's shoulders read 1.5).
+_CUT_BOXES = [_both(k * DT, 1.5, 1.5) for k in range(20)] + [
+    _both(k * DT, 3.0, 1.5) for k in range(20, 24)]
+_GUARDED = FilterConfig(kind="kalman", max_rejections=5, restart_far_margin=0.25)
+
+
+def test_without_the_guard_a_run_restarts_at_a_far_outlier_that_ends_it() -> None:
+    kf, out = _run_drps(FilterConfig(kind="kalman", max_rejections=5),
+                        [*_CUT_BOXES, _both(24 * DT, 3.0, 0.3)])
+    assert kf.rejections.counts["box_pd_gated"] == 5
+    assert kf.rejections.counts["filter_restarted"] == 1
+    assert out.pseudo_distance == pytest.approx(0.3)
+
+
+def test_the_guard_restarts_from_the_median_of_the_last_three_pds_instead() -> None:
+    kf, out = _run_drps(_GUARDED, [*_CUT_BOXES, _both(24 * DT, 3.0, 0.3)])
+    assert kf.rejections.counts["filter_restarted"] == 1
+    assert kf.rejections.counts["restart_pd_far"] == 1
+    assert out.pseudo_distance == pytest.approx(1.5)  # median of 1.5, 1.5, 0.3
+    assert out.pd_source is DRPSource.POSE
+
+
+@pytest.mark.parametrize("newest", [1.2, 2.4])  # within the margin, and nearer (a turn undone)
+def test_the_guard_keeps_a_newest_pd_that_is_not_far(newest: float) -> None:
+    kf, out = _run_drps(_GUARDED, [*_CUT_BOXES, _both(24 * DT, 3.0, newest)])
+    assert kf.rejections.counts["filter_restarted"] == 1
+    assert "restart_pd_far" not in kf.rejections.counts
+    assert out.pseudo_distance == pytest.approx(newest)
+
+
+def test_the_guard_looks_only_at_pds_since_the_last_start() -> None:
+    # A long gap restarts the filter; the PDs before it say nothing about the ones after:
+    # the first box after it is gated and restarts the filter at once (one rejection
+    # allowed), and the pose PD of 0.6 is kept though the last three before the gap read 1.5.
+    cfg = FilterConfig(kind="kalman", max_rejections=1, restart_far_margin=0.25)
+    before = [_both(k * DT, 1.5, 1.5) for k in range(10)]
+    after = [_both(10.0 + k * DT, 1.5, 0.6) for k in range(2)]
+    kf, out = _run_drps(cfg, before + after)
+    assert kf.rejections.counts == {"box_pd_gated": 1, "filter_restarted": 1}
+    assert out.pseudo_distance == pytest.approx(0.6)
+
+
 def test_prediction_bridges_a_dropout_and_stops_after_max_predict_s() -> None:
     kf = KalmanDRPFilter(CFG)
     for k in range(40):  # the target moves right at 0.2 image widths per second
@@ -232,6 +292,9 @@ def test_filter_config_rejects_bad_values() -> None:
         FilterConfig(max_pd_rate_per_s=0.0)
     with pytest.raises(ConfigError, match="filter.max_pd_rate_per_s"):
         FilterConfig(max_pd_rate_per_s=math.nan)
+    for margin in (0.0, 1.5, math.inf):
+        with pytest.raises(ConfigError, match="filter.restart_far_margin"):
+            FilterConfig(restart_far_margin=margin)
 
 
 # -- the PD's rate bound (max_pd_rate_per_s) ----------------------------------------------

@@ -299,5 +299,5 @@ def test_adroc_video_with_blazepose_and_a_darknet_box_shows_adroc_plus(tmp_path,
     assert int(rows[-1]["calibration_pairs"]) >= 10
     assert plus[0]["calibration"]["rejections"].keys() <= {"pair_gated", "pair_out_of_bounds"}
     assert set(plus[0]["filter_gated"]) <= {"target_gated", "box_pd_gated", "pose_pd_gated",
-                                            "filter_restarted"}
+                                            "filter_restarted", "restart_pd_far"}
     assert plus[0]["video"] is not None

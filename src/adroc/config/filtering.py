@@ -69,6 +69,16 @@ class FilterConfig:
     prediction away faster than the gate widens, so that every true PD is gated as an
     outlier while the PD runs on (traced on a development seed: PD 0.85 to -0.07 in
     0.5 s at a diver 1.1 m away, the vehicle surging at the speed cap)."""
+    restart_far_margin: float | None = None
+    """None: a restart after ``max_rejections`` rejections in a row takes the PD of the DRP
+    that ended the run (the default).  Set: it takes that PD unless it reads farther than
+    the median of the last three PDs from the same source by more than this fraction
+    (PD < (1 - margin) x median); then it takes the median.  A far outlier is the dangerous
+    one: it surges the vehicle at the diver while every true PD is gated against it.  Traced
+    on development seeds 4 and 5 (the pool): a run of cut boxes near the diver ended on a
+    pose PD of 0.25-0.40 where the diver's shoulders read 0.9-1.8, and the vehicle surged at
+    the speed cap to 0.12-0.34 m of the diver.  A near outlier is kept: a turned diver's
+    pose PD that jumps back up is the truth returning."""
     pose_foreshortening: PoseForeshortening = "fuse"
     """'fuse': every pose PD is fused (the default).  'nearer': a diver turned by theta
     shows shoulders foreshortened by cos(theta), so the pose PD reads too far and never
@@ -85,6 +95,9 @@ class FilterConfig:
             check_positive(getattr(self, name), f"filter.{name}")
         for name in ("yaw_per_command", "pitch_per_command", "surge_per_command"):
             check_in_range(getattr(self, name), f"filter.{name}", 0.0, 100.0)
+        if self.restart_far_margin is not None:
+            check_in_range(self.restart_far_margin, "filter.restart_far_margin", 0.0, 1.0,
+                           low_open=True)
         if self.max_pd_rate_per_s is not None:
             check_in_range(self.max_pd_rate_per_s, "filter.max_pd_rate_per_s", 0.0, 100.0,
                            low_open=True)

@@ -15,12 +15,16 @@ returns the DRP the state machine and the controller see (or None).
   reports its standard deviations on every DRP it emits.  With ``pose_foreshortening =
   "nearer"`` it does not fuse a pose PD that the same DRP's calibrated box PD exceeds by
   ``foreshortening_margin`` (a turned diver's foreshortened shoulders read too far).
+  After ``max_rejections`` rejections of one kind in a row it restarts from the DRP that
+  ended the run; with ``restart_far_margin`` set, not from a PD that reads much farther
+  than the median of its source's last three.
 """
 
 from __future__ import annotations
 
 import math
-from statistics import NormalDist
+from collections import deque
+from statistics import NormalDist, median
 from typing import Protocol
 
 from adroc.config import FilterConfig
@@ -28,6 +32,9 @@ from adroc.types import DRP, Command, DRPSource, DRPUncertainty, RejectionCounte
 
 _BOX_PD, _POSE_PD = f"{DRPSource.BOX.value}_pd", f"{DRPSource.POSE.value}_pd"
 """The kinds under which the box's and the pose's PD measurements are gated and counted."""
+_RESTART_PDS = 3
+"""``restart_far_margin`` compares a restart's PD with the median of this many last PDs of
+its source: one outlier among three does not move the median."""
 
 
 class DRPFilter(Protocol):
@@ -135,6 +142,10 @@ class KalmanDRPFilter:
         self._target_accel_density = config.target_accel_noise**2
         self._pd_accel_density = config.pd_accel_noise**2
         self._max_pd_rate = config.max_pd_rate_per_s
+        self._restart_far = config.restart_far_margin
+        self._recent_pds: dict[DRPSource, deque[float]] = {
+            DRPSource.BOX: deque(maxlen=_RESTART_PDS), DRPSource.POSE: deque(maxlen=_RESTART_PDS)}
+        """The last PDs from each source, fused or gated (kept when ``restart_far_margin`` is set)."""
         self.rejections = RejectionCounter()
         """Measurements gated as outliers, by kind, and restarts after a run of them."""
         self.x: Axis | None = None
@@ -153,7 +164,12 @@ class KalmanDRPFilter:
         self.x = self.y = self.pd = None
         self._t = self._last_obs_s = self._box_s = self._pose_s = -math.inf
         self._runs = dict.fromkeys(self._runs, 0)
+        self._forget_recent_pds()
         self._last = None
+
+    def _forget_recent_pds(self) -> None:
+        for pds in self._recent_pds.values():
+            pds.clear()
 
     # -- the steps ---------------------------------------------------------------------
     def _start(self, drp: DRP) -> None:
@@ -166,6 +182,7 @@ class KalmanDRPFilter:
         self.pd = Axis(drp.pseudo_distance, r * r, rv)
         self._pd_source = drp.pd_source
         self._runs = dict.fromkeys(self._runs, 0)
+        self._forget_recent_pds()
         comps = drp.components
         self._box_s = -math.inf if comps is None or comps.box_observed_at_s is None \
             else comps.box_observed_at_s
@@ -242,6 +259,8 @@ class KalmanDRPFilter:
         """Fuse the PD ``z`` from ``source`` (gated and counted as ``kind``)."""
         pd = self.pd
         assert pd is not None
+        if self._restart_far is not None:
+            self._recent_pds[source].append(z)
         y, s = z - pd.p, pd.p00 + noise * noise  # pd.innovation(z, noise * noise), written out
         if not y * y / s <= self._gate1:
             self._gated_out(kind)
@@ -277,14 +296,24 @@ class KalmanDRPFilter:
             assert drp is not None
             self._measure(drp)
             if max(self._runs.values()) >= self.config.max_rejections:
-                self.rejections.add("filter_restarted")
-                self._start(drp)
+                self._restart(drp)
             self._last_obs_s = drp.observed_at_s
             self._last = drp
             return self._emit(drp, t, predicted=False)
         if t - self._last_obs_s > self.config.max_predict_s or self._last is None:
             return None
         return self._emit(self._last, t, predicted=True)
+
+    def _restart(self, drp: DRP) -> None:
+        """Restart from ``drp`` after a run of rejections (guarded by ``restart_far_margin``)."""
+        self.rejections.add("filter_restarted")
+        recent = self._recent_pds[drp.pd_source]
+        guard = median(recent) if self._restart_far is not None and recent else None
+        self._start(drp)  # forgets the recent PDs
+        if guard is not None and drp.pseudo_distance < (1.0 - self._restart_far) * guard:
+            assert self.pd is not None and self._restart_far is not None
+            self.rejections.add("restart_pd_far")  # restarted from the median instead
+            self.pd.p = guard
 
     def _emit(self, basis: DRP, t: float, predicted: bool) -> DRP:
         assert self.x is not None and self.y is not None and self.pd is not None
