@@ -145,7 +145,7 @@ class KalmanDRPFilter:
         self._restart_far = config.restart_far_margin
         self._recent_pds: dict[DRPSource, deque[float]] = {
             DRPSource.BOX: deque(maxlen=_RESTART_PDS), DRPSource.POSE: deque(maxlen=_RESTART_PDS)}
-        """The last PDs from each source, fused or gated (kept when ``restart_far_margin`` is set)."""
+        """The last PDs of each source, fused or gated (kept when ``restart_far_margin`` is set)."""
         self.rejections = RejectionCounter()
         """Measurements gated as outliers, by kind, and restarts after a run of them."""
         self.x: Axis | None = None
@@ -307,11 +307,11 @@ class KalmanDRPFilter:
     def _restart(self, drp: DRP) -> None:
         """Restart from ``drp`` after a run of rejections (guarded by ``restart_far_margin``)."""
         self.rejections.add("filter_restarted")
-        recent = self._recent_pds[drp.pd_source]
-        guard = median(recent) if self._restart_far is not None and recent else None
+        far, recent = self._restart_far, self._recent_pds[drp.pd_source]
+        guard = median(recent) if far is not None and recent else None
         self._start(drp)  # forgets the recent PDs
-        if guard is not None and drp.pseudo_distance < (1.0 - self._restart_far) * guard:
-            assert self.pd is not None and self._restart_far is not None
+        if far is not None and guard is not None and drp.pseudo_distance < (1.0 - far) * guard:
+            assert self.pd is not None
             self.rejections.add("restart_pd_far")  # restarted from the median instead
             self.pd.p = guard
 
