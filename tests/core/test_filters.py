@@ -197,6 +197,18 @@ def test_the_guard_looks_only_at_pds_since_the_last_start() -> None:
     assert out.pseudo_distance == pytest.approx(0.6)
 
 
+def test_the_guard_takes_a_drp_of_another_pd_source_as_the_box_and_does_not_raise() -> None:
+    # A DRP whose PD source is neither the box nor the pose (a hand-made one, without
+    # components) is fused with the box's noise, and guarded with the box's recent PDs.
+    cfg = FilterConfig(kind="kalman", max_rejections=1, restart_far_margin=0.25)
+    drps = [DRP(k * DT, k * DT, 0.5 * W, 0.5 * H, 1.5 if k < 5 else 0.3, DRPSource.BOTH,
+                DRPSource.BOTH, W, H) for k in range(6)]
+    kf, out = _run_drps(cfg, drps)
+    assert kf.rejections.counts == {"box_pd_gated": 1, "filter_restarted": 1,
+                                    "restart_pd_far": 1}
+    assert out.pseudo_distance == pytest.approx(1.5)
+
+
 def test_prediction_bridges_a_dropout_and_stops_after_max_predict_s() -> None:
     kf = KalmanDRPFilter(CFG)
     for k in range(40):  # the target moves right at 0.2 image widths per second

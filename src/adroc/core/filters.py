@@ -143,9 +143,9 @@ class KalmanDRPFilter:
         self._pd_accel_density = config.pd_accel_noise**2
         self._max_pd_rate = config.max_pd_rate_per_s
         self._restart_far = config.restart_far_margin
-        self._recent_pds: dict[DRPSource, deque[float]] = {
-            DRPSource.BOX: deque(maxlen=_RESTART_PDS), DRPSource.POSE: deque(maxlen=_RESTART_PDS)}
-        """The last PDs of each source, fused or gated (kept when ``restart_far_margin`` is set)."""
+        self._recent_pds: dict[str, deque[float]] = {
+            _BOX_PD: deque(maxlen=_RESTART_PDS), _POSE_PD: deque(maxlen=_RESTART_PDS)}
+        """The last PDs of each kind, fused or gated (kept when ``restart_far_margin`` is set)."""
         self.rejections = RejectionCounter()
         """Measurements gated as outliers, by kind, and restarts after a run of them."""
         self.x: Axis | None = None
@@ -260,7 +260,7 @@ class KalmanDRPFilter:
         pd = self.pd
         assert pd is not None
         if self._restart_far is not None:
-            self._recent_pds[source].append(z)
+            self._recent_pds[kind].append(z)
         y, s = z - pd.p, pd.p00 + noise * noise  # pd.innovation(z, noise * noise), written out
         if not y * y / s <= self._gate1:
             self._gated_out(kind)
@@ -307,7 +307,9 @@ class KalmanDRPFilter:
     def _restart(self, drp: DRP) -> None:
         """Restart from ``drp`` after a run of rejections (guarded by ``restart_far_margin``)."""
         self.rejections.add("filter_restarted")
-        far, recent = self._restart_far, self._recent_pds[drp.pd_source]
+        # the PDs of the DRP's source, by the rule _start takes its noise by (not the pose: box)
+        kind = _POSE_PD if drp.pd_source is DRPSource.POSE else _BOX_PD
+        far, recent = self._restart_far, self._recent_pds[kind]
         guard = median(recent) if far is not None and recent else None
         self._start(drp)  # forgets the recent PDs
         if far is not None and guard is not None and drp.pseudo_distance < (1.0 - far) * guard:
