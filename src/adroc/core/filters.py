@@ -37,6 +37,11 @@ _RESTART_PDS = 3
 its source: one outlier among three does not move the median."""
 
 
+def _pd_kind(source: DRPSource) -> str:
+    """The gate kind of a PD from ``source``: the pose's, else the box's (as its noise is)."""
+    return _POSE_PD if source is DRPSource.POSE else _BOX_PD
+
+
 class DRPFilter(Protocol):
     """Turns raw DRPs into filtered ones."""
 
@@ -240,7 +245,7 @@ class KalmanDRPFilter:
         if comps is None:  # a raw DRP without components: its PD, from its source
             pose = drp.pd_source is DRPSource.POSE
             self._fuse_pd(drp.pseudo_distance, c.pose_pd_noise if pose else c.box_pd_noise,
-                          drp.pd_source, _POSE_PD if pose else _BOX_PD)
+                          drp.pd_source, _pd_kind(drp.pd_source))
             return
         if comps.box_pd is not None and comps.box_observed_at_s is not None \
                 and comps.box_observed_at_s > self._box_s:
@@ -307,9 +312,7 @@ class KalmanDRPFilter:
     def _restart(self, drp: DRP) -> None:
         """Restart from ``drp`` after a run of rejections (guarded by ``restart_far_margin``)."""
         self.rejections.add("filter_restarted")
-        # the PDs of the DRP's source, by the rule _start takes its noise by (not the pose: box)
-        kind = _POSE_PD if drp.pd_source is DRPSource.POSE else _BOX_PD
-        far, recent = self._restart_far, self._recent_pds[kind]
+        far, recent = self._restart_far, self._recent_pds[_pd_kind(drp.pd_source)]
         guard = median(recent) if far is not None and recent else None
         self._start(drp)  # forgets the recent PDs
         if far is not None and guard is not None and drp.pseudo_distance < (1.0 - far) * guard:
