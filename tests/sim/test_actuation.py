@@ -77,10 +77,12 @@ def test_steady_yaw_rate_under_stabilize_is_the_stick_rate_target():
 def test_a_yaw_rate_target_beyond_reach_settles_where_the_rate_loop_balances_drag():
     v = settle(Command(yaw=0.6), 20.0)
     # 240 us of stick: a 112.5 deg/s target LoCO cannot reach.  The heading target runs
-    # max_heading_error_deg ahead, so the rate demand is the target plus 4.5 x 30 deg, the
-    # integrator sits at its limit, and the steady rate r solves
+    # max_heading_error_deg ahead, so the rate demand is the target plus 6 x 20 deg (ArduSub's
+    # ATC_ANG_YAW_P times ArduPilot's yaw-error clamp), the integrator sits at its limit, and
+    # the steady rate r solves
     #   u = kp (demand - r) + imax,  arm (T_fwd(u) + T_rev(u)) = N_rr r^2.
-    demand = math.radians(200.0 / 360.0 * 45.0 * 4.5) + 4.5 * math.radians(30.0)
+    assert (P.angle_yaw_p, P.max_heading_error_deg) == (6.0, 20.0)
+    demand = math.radians(200.0 / 360.0 * 45.0 * 4.5) + 6.0 * math.radians(20.0)
 
     def excess(r: float) -> float:
         u = min(1.0, 0.18 * (demand - r) + 0.222)
@@ -93,6 +95,42 @@ def test_a_yaw_rate_target_beyond_reach_settles_where_the_rate_loop_balances_dra
     assert v.nu[5] == pytest.approx(lo, rel=0.01)
     full = math.sqrt(ARM_M * (23.14 + 18.14) / N_RR)  # both thrusters at full: not reached
     assert lo < full
+
+
+def turn_then_centre(params, turn_s: float = 3.0, after_s: float = 6.0):
+    """Yaw at 0.6 for ``turn_s``, then centre the stick for ``after_s``.
+
+    Returns the heading at release, the headings after it (one a step), and the chain's
+    heading target at the end.
+    """
+    v = Vehicle(LOCO, 0.02)
+    chain = ActuatedVehicle(v, params)
+    steps = round(turn_s / 0.02)
+    for k in range(steps):
+        chain.apply(Command(yaw=0.6), k * 0.02)
+        v.step()
+    released, after = float(v.eta[5]), []
+    for k in range(steps, steps + round(after_s / 0.02)):
+        chain.apply(Command.zero(), k * 0.02)
+        v.step()
+        after.append(float(v.eta[5]))
+    return released, after, chain.chain.heading_target_rad
+
+
+def test_stabilize_holds_the_heading_reached_250_ms_after_the_stick_centres():
+    # ArduSub (mode_stabilize.cpp): zero rate for 250 ms, the heading to hold following the
+    # vehicle, then hold that heading; the heading target that ran up to 20 deg ahead is dropped.
+    released, after, target = turn_then_centre(CONTINUOUS)
+    # The chain is called before each step: the held heading is the one after 12 steps.
+    assert target == pytest.approx(after[round(0.25 / 0.02) - 2], abs=1e-12)
+    assert 0.0 < math.degrees(target - released) < 10.0  # 0.58 rad/s for 0.25 s, braking
+    # Going back to the led heading target instead (heading_settle_s = 0): it stays about the
+    # clamp's 20 deg past the heading at release, and the vehicle turns on further.
+    b_released, b_after, b_target = turn_then_centre(
+        dataclasses.replace(CONTINUOUS, heading_settle_s=0.0))
+    assert b_released == released
+    assert math.degrees(b_target - b_released) > 15.0
+    assert max(b_after) - b_released > max(after) - released + math.radians(5.0)
 
 
 def test_a_yaw_stick_inside_the_rc_dead_zone_holds_the_heading():

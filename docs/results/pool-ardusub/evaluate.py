@@ -52,7 +52,7 @@ def cells_inside(summary: dict) -> int:
 
 
 def profile_with(changes: dict, path: Path) -> str:
-    text = (resources.files("adroc.sim") / "profiles" / "loco.toml").read_text("utf-8")
+    text = (resources.files("adroc.sim") / "profiles" / "vehicles" / "loco.toml").read_text("utf-8")
     data = tomllib.loads(text)
     lines = text.split("\n[actuation]")[0].rstrip("\n").split("\n")
     table = {**data["actuation"], **changes, "model": "ardusub"}

@@ -10,8 +10,11 @@ pilot node and the water (sources and assumptions in ``docs/sources.md#actuation
    MANUAL passes the sticks to the mixer, yaw scaled by ``ACRO_YAW_P / 4.5``.
    STABILIZE takes the yaw stick (after its RC dead zone) as a yaw-rate target
    of ``stick x 45 deg x ACRO_YAW_P`` per second, integrated into a heading
-   target that a P angle loop and a PI rate loop track; with the stick centred
-   it holds the heading.  Forward and throttle pass through.  Roll and pitch
+   target (kept within ``max_heading_error_deg`` of the heading) that a P angle
+   loop and a PI rate loop track.  When the stick returns to centre it commands
+   zero rate for ``heading_settle_s`` (250 ms) while the heading to hold follows
+   the vehicle, then holds the heading reached (ArduSub's guard against "bounce
+   back").  Forward and throttle pass through.  Roll and pitch
    holds need roll/pitch thrusters, which neither packaged frame has.
 3. **Mixer** (ArduSub's 6-DOF motor mix): each motor's output is its factors
    times the inputs, clipped to [-1, 1]; the factors are the profile's mixing
@@ -72,16 +75,21 @@ class ActuationParams:
     """ACRO_YAW_P: STABILIZE's yaw-rate gain [(deg/s) per 45 deg of stick]; MANUAL's yaw scale."""
     yaw_dead_zone_us: float = 40.0
     """RC yaw dead zone [us] (ArduSub's default for the yaw channel)."""
-    angle_yaw_p: float = 4.5
-    """Heading loop P gain [(rad/s)/rad]."""
+    angle_yaw_p: float = 6.0
+    """Heading loop P gain [(rad/s)/rad] (ArduSub's ATC_ANG_YAW_P default)."""
     rate_yaw_kp: float = 0.18
     """Yaw-rate loop P gain [output per rad/s]."""
     rate_yaw_ki: float = 0.018
     """Yaw-rate loop I gain [output per rad]."""
     rate_yaw_imax: float = 0.222
     """Yaw-rate loop integrator limit [output]."""
-    max_heading_error_deg: float = 30.0
-    """The heading target is kept within this of the heading, so it cannot run away [deg]."""
+    max_heading_error_deg: float = 20.0
+    """The heading target is kept within this of the heading, so it cannot run away [deg]
+    (ArduPilot: 120 deg/s^2 over ATC_ANG_YAW_P)."""
+    heading_settle_s: float = 0.25
+    """After the yaw stick returns to centre: zero rate for this long, the heading to hold
+    following the vehicle, then hold the heading reached [s] (ArduSub: 250 ms; 0: go back
+    to the heading target instead)."""
     latency_s: float = 0.0
     """Pilot input delay between ADROC and the autopilot [s] (in-process simulator only)."""
     link_rate_hz: float = 10.0
@@ -103,7 +111,8 @@ class ActuationParams:
         check_in_range(self.yaw_dead_zone_us, "actuation.yaw_dead_zone_us", 0.0, 200.0)
         for key in ("acro_yaw_p", "angle_yaw_p", "rate_yaw_kp"):
             check_positive(getattr(self, key), f"actuation.{key}")
-        for key in ("rate_yaw_ki", "rate_yaw_imax", "latency_s", "link_rate_hz", "link_phase_s"):
+        for key in ("rate_yaw_ki", "rate_yaw_imax", "latency_s", "link_rate_hz", "link_phase_s",
+                    "heading_settle_s"):
             check_non_negative(getattr(self, key), f"actuation.{key}")
         check_in_range(self.max_heading_error_deg, "actuation.max_heading_error_deg", 0.0, 180.0,
                        low_open=True)
@@ -173,6 +182,10 @@ class ArduSubChain:
         """Clear the integrator and the heading target."""
         self.integral = 0.0
         self.heading_target_rad: float | None = None
+        self.since_stick_s = math.inf
+        """Time since the yaw stick was last off centre [s]."""
+        self.hold_heading_rad: float | None = None
+        """The heading to hold once ``heading_settle_s`` has passed (None: none yet)."""
         self.yaw_out = 0.0
 
     def yaw_output(self, stick: float, mode: ArduSubMode, yaw_rad: float, r_rad_s: float) -> float:
@@ -186,6 +199,14 @@ class ArduSubChain:
                                    * p.acro_yaw_p)
         if self.heading_target_rad is None:
             self.heading_target_rad = yaw_rad
+        if target_rate != 0.0:
+            self.since_stick_s = 0.0
+        elif p.heading_settle_s > 0.0:
+            self.since_stick_s += self.dt_s
+            if self.since_stick_s <= p.heading_settle_s:
+                self.hold_heading_rad = yaw_rad  # the heading to hold follows the vehicle
+            elif self.hold_heading_rad is not None:
+                self.heading_target_rad = self.hold_heading_rad
         limit = math.radians(p.max_heading_error_deg)
         target = self.heading_target_rad + target_rate * self.dt_s
         error = math.remainder(target - yaw_rad, math.tau)
