@@ -13,6 +13,7 @@ declare -A RUNS=(
   [pool-released-code]="pool --preset released-code"
   [pool-released-code-x10]="pool --preset released-code --repeats 10 --no-figures"
   [pool-ardusub]="pool --preset paper --actuation ardusub --no-figures"
+  [pool-paper-ardusub-x10]="pool --preset paper --actuation ardusub --repeats 10 --no-figures"
   [pool-adroc-plus]="pool --preset adroc-plus"
   [pool-adroc-plus-x10]="pool --preset adroc-plus --repeats 10 --no-figures"
   [pool-adroc-plus-ardusub-x10]="pool --preset adroc-plus --actuation ardusub --repeats 10 --no-figures"
