@@ -307,6 +307,9 @@ def test_filter_config_rejects_bad_values() -> None:
     for margin in (0.0, 1.5, math.inf):
         with pytest.raises(ConfigError, match="filter.restart_far_margin"):
             FilterConfig(restart_far_margin=margin)
+    for runs in (0, -1, 1.5):
+        with pytest.raises(ConfigError, match="filter.max_near_rejections"):
+            FilterConfig(max_near_rejections=runs)  # type: ignore[arg-type]
 
 
 # -- the PD's rate bound (max_pd_rate_per_s) ----------------------------------------------
@@ -354,3 +357,60 @@ def test_the_rate_state_never_leaves_its_bound(steps: list[tuple[float, float]],
         f.update(raw(t, 0.5, 0.5, pd), t, Command(0.0, 0.0, 0.0))
         assert f.pd is not None
         assert abs(f.pd.v) <= bound * f.pd.p * f.pd.p * (1.0 + 1e-12)
+
+
+# -- restarting sooner on near PDs (max_near_rejections) ------------------------------------
+
+def test_a_run_of_near_pds_restarts_the_filter_before_max_rejections() -> None:
+    # The runaway above: after the gap every true PD (1.15) reads nearer than the falling
+    # prediction and is gated.  Two in a row restart the filter, at the second.
+    cfg = FilterConfig(kind="kalman", gate_probability=0.999, max_rejections=5,
+                       max_near_rejections=2)
+    f = KalmanDRPFilter(cfg)
+    out = []
+    for t, pd in _FALL_THEN_GAP:
+        drp = f.update(raw(t, 0.5, 0.5, pd), t, Command.zero())
+        assert drp is not None
+        out.append(drp)
+    assert f.rejections.counts["filter_restarted"] == 1
+    assert f.rejections.counts["pose_pd_gated"] == 2
+    assert [d.pseudo_distance for d in out[-3:]] == pytest.approx([1.15] * 3, abs=0.01)
+    assert all(d.pseudo_distance < 0.8 for d in _run(_PLUS_LIKE, _FALL_THEN_GAP)[-3:])
+
+
+def test_far_pds_gated_in_a_row_restart_only_after_max_rejections() -> None:
+    cfg = FilterConfig(kind="kalman", max_rejections=5, max_near_rejections=2)
+    drps = [raw(k * DT, 0.5, 0.5, 1.5) for k in range(20)]
+    drps += [raw(k * DT, 0.5, 0.5, 0.5) for k in range(20, 24)]  # far outliers
+    kf, out = _run_drps(cfg, drps)
+    assert kf.rejections.counts == {"pose_pd_gated": 4}
+    assert out.pseudo_distance == pytest.approx(1.5, abs=0.01)
+    kf, out = _run_drps(cfg, [*drps, raw(24 * DT, 0.5, 0.5, 0.5)])
+    assert kf.rejections.counts["filter_restarted"] == 1  # the fifth
+
+
+def test_an_accepted_pd_or_a_far_one_ends_a_run_of_near_pds() -> None:
+    cfg = FilterConfig(kind="kalman", max_rejections=5, max_near_rejections=2)
+    steady = [raw(k * DT, 0.5, 0.5, 1.0) for k in range(20)]
+    for middle in (1.0, 0.4):  # within the gate, and a far outlier
+        pds = [2.0, middle, 2.0, middle]  # four: fewer than max_rejections
+        drps = [raw((20 + k) * DT, 0.5, 0.5, pd) for k, pd in enumerate(pds)]
+        kf, out = _run_drps(cfg, [*steady, *drps])
+        assert "filter_restarted" not in kf.rejections.counts
+        assert out.pseudo_distance == pytest.approx(1.0, abs=0.05)
+    kf, out = _run_drps(cfg, [*steady, raw(20 * DT, 0.5, 0.5, 2.0), raw(21 * DT, 0.5, 0.5, 2.0)])
+    assert kf.rejections.counts["filter_restarted"] == 1
+    assert out.pseudo_distance == pytest.approx(2.0)
+
+
+def test_near_runs_are_counted_per_kind() -> None:
+    # Every other box PD reads near, the pose PDs agree with the estimate: the box's run of
+    # near PDs is broken each time.  Two near pose PDs in a row restart the filter.
+    cfg = FilterConfig(kind="kalman", max_rejections=5, max_near_rejections=2)
+    steady = [_both(k * DT, 1.0, 1.0) for k in range(20)]
+    near_box = [_both((20 + k) * DT, 2.5 if k % 2 == 0 else 1.0, 1.0) for k in range(6)]
+    kf, _ = _run_drps(cfg, [*steady, *near_box])
+    assert "filter_restarted" not in kf.rejections.counts  # the box's run is broken each time
+    kf, out = _run_drps(cfg, [*steady, _both(20 * DT, 1.0, 2.5), _both(21 * DT, 1.0, 2.5)])
+    assert kf.rejections.counts["filter_restarted"] == 1  # two near pose PDs in a row
+    assert out.pseudo_distance == pytest.approx(2.5)

@@ -79,6 +79,13 @@ class FilterConfig:
     pose PD of 0.25-0.40 where the diver's shoulders read 0.9-1.8, and the vehicle surged at
     the speed cap to 0.12-0.34 m of the diver.  A near outlier is kept: a turned diver's
     pose PD that jumps back up is the truth returning."""
+    max_near_rejections: int | None = None
+    """None: only ``max_rejections`` restarts the filter (the default).  Set: this many PDs
+    of one kind in a row gated as *nearer* than the estimate restart it too, from the DRP
+    that ended the run.  The dangerous run of outliers is the one a prediction runs away
+    from: the filter reads the diver far while every PD says near, and the controller
+    surges.  A far-side rejection or an accepted PD of that kind ends the run.  Measured on
+    the development seeds (docs/adroc-plus.md, "Restarting sooner on near PDs")."""
     pose_foreshortening: PoseForeshortening = "fuse"
     """'fuse': every pose PD is fused (the default).  'nearer': a diver turned by theta
     shows shoulders foreshortened by cos(theta), so the pose PD reads too far and never
@@ -105,6 +112,9 @@ class FilterConfig:
         if p == 1.0:
             raise ConfigError("filter.gate_probability must be < 1, got 1.0")
         check_int_in_range(self.max_rejections, "filter.max_rejections", 1, 10_000)
+        if self.max_near_rejections is not None:
+            check_int_in_range(self.max_near_rejections, "filter.max_near_rejections", 1,
+                               10_000)
         check_in_range(self.max_predict_s, "filter.max_predict_s", 0.0, 10.0)
         check_in_range(self.restart_after_s, "filter.restart_after_s", 0.0, 60.0, low_open=True)
         check_in_range(self.foreshortening_margin, "filter.foreshortening_margin", 0.0, 10.0)

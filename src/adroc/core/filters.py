@@ -17,7 +17,8 @@ returns the DRP the state machine and the controller see (or None).
   ``foreshortening_margin`` (a turned diver's foreshortened shoulders read too far).
   After ``max_rejections`` rejections of one kind in a row it restarts from the DRP that
   ended the run; with ``restart_far_margin`` set, not from a PD that reads much farther
-  than the median of its source's last three.
+  than the median of its source's last three; with ``max_near_rejections`` set, also after
+  that many PDs of one kind in a row gated as *nearer* than its estimate.
 """
 
 from __future__ import annotations
@@ -161,6 +162,8 @@ class KalmanDRPFilter:
         self._box_s = -math.inf
         self._pose_s = -math.inf
         self._runs = dict.fromkeys(("target", _BOX_PD, _POSE_PD), 0)  # rejections in a row
+        self._max_near = config.max_near_rejections
+        self._near_runs = dict.fromkeys((_BOX_PD, _POSE_PD), 0)  # ... of PDs nearer than it
         self._pd_source = DRPSource.BOX
         self._last: DRP | None = None
 
@@ -169,6 +172,7 @@ class KalmanDRPFilter:
         self.x = self.y = self.pd = None
         self._t = self._last_obs_s = self._box_s = self._pose_s = -math.inf
         self._runs = dict.fromkeys(self._runs, 0)
+        self._near_runs = dict.fromkeys(self._near_runs, 0)
         self._forget_recent_pds()
         self._last = None
 
@@ -187,6 +191,7 @@ class KalmanDRPFilter:
         self.pd = Axis(drp.pseudo_distance, r * r, rv)
         self._pd_source = drp.pd_source
         self._runs = dict.fromkeys(self._runs, 0)
+        self._near_runs = dict.fromkeys(self._near_runs, 0)
         self._forget_recent_pds()
         comps = drp.components
         self._box_s = -math.inf if comps is None or comps.box_observed_at_s is None \
@@ -269,8 +274,12 @@ class KalmanDRPFilter:
         y, s = z - pd.p, pd.p00 + noise * noise  # pd.innovation(z, noise * noise), written out
         if not y * y / s <= self._gate1:
             self._gated_out(kind)
+            if self._max_near is not None:  # y > 0: the PD says nearer than the estimate
+                self._near_runs[kind] = self._near_runs[kind] + 1 if y > 0.0 else 0
             return
         self._runs[kind] = 0
+        if self._max_near is not None:
+            self._near_runs[kind] = 0
         pd.correct(y, s)
         if self._max_pd_rate is not None:
             self._bound_pd_rate()
@@ -300,7 +309,9 @@ class KalmanDRPFilter:
         if new:
             assert drp is not None
             self._measure(drp)
-            if max(self._runs.values()) >= self.config.max_rejections:
+            if max(self._runs.values()) >= self.config.max_rejections or (
+                    self._max_near is not None
+                    and max(self._near_runs.values()) >= self._max_near):
                 self._restart(drp)
             self._last_obs_s = drp.observed_at_s
             self._last = drp
