@@ -230,6 +230,7 @@ adroc:
       restart_after_s: 1.0
       max_pd_rate_per_s: 0.0
       restart_far_margin: 0.0
+      max_near_rejections: 0
       pose_foreshortening: fuse
       foreshortening_margin: 0.15
     calibration:
