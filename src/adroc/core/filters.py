@@ -164,6 +164,7 @@ class KalmanDRPFilter:
         self._runs = dict.fromkeys(("target", _BOX_PD, _POSE_PD), 0)  # rejections in a row
         self._max_near = config.max_near_rejections
         self._near_runs = dict.fromkeys((_BOX_PD, _POSE_PD), 0)  # ... of PDs nearer than it
+        self._near_due = False  # a near run has reached max_near_rejections: restart
         self._pd_source = DRPSource.BOX
         self._last: DRP | None = None
 
@@ -173,6 +174,7 @@ class KalmanDRPFilter:
         self._t = self._last_obs_s = self._box_s = self._pose_s = -math.inf
         self._runs = dict.fromkeys(self._runs, 0)
         self._near_runs = dict.fromkeys(self._near_runs, 0)
+        self._near_due = False
         self._forget_recent_pds()
         self._last = None
 
@@ -192,6 +194,7 @@ class KalmanDRPFilter:
         self._pd_source = drp.pd_source
         self._runs = dict.fromkeys(self._runs, 0)
         self._near_runs = dict.fromkeys(self._near_runs, 0)
+        self._near_due = False
         self._forget_recent_pds()
         comps = drp.components
         self._box_s = -math.inf if comps is None or comps.box_observed_at_s is None \
@@ -274,8 +277,14 @@ class KalmanDRPFilter:
         y, s = z - pd.p, pd.p00 + noise * noise  # pd.innovation(z, noise * noise), written out
         if not y * y / s <= self._gate1:
             self._gated_out(kind)
-            if self._max_near is not None:  # y > 0: the PD says nearer than the estimate
-                self._near_runs[kind] = self._near_runs[kind] + 1 if y > 0.0 else 0
+            if self._max_near is not None:
+                if y > 0.0:  # the PD says nearer than the estimate
+                    n = self._near_runs[kind] + 1
+                    self._near_runs[kind] = n
+                    if n >= self._max_near:
+                        self._near_due = True
+                else:
+                    self._near_runs[kind] = 0
             return
         self._runs[kind] = 0
         if self._max_near is not None:
@@ -309,9 +318,7 @@ class KalmanDRPFilter:
         if new:
             assert drp is not None
             self._measure(drp)
-            if max(self._runs.values()) >= self.config.max_rejections or (
-                    self._max_near is not None
-                    and max(self._near_runs.values()) >= self._max_near):
+            if self._near_due or max(self._runs.values()) >= self.config.max_rejections:
                 self._restart(drp)
             self._last_obs_s = drp.observed_at_s
             self._last = drp
