@@ -133,6 +133,20 @@ def test_stabilize_holds_the_heading_reached_250_ms_after_the_stick_centres():
     assert max(b_after) - b_released > max(after) - released + math.radians(5.0)
 
 
+def test_stabilize_entered_after_manual_holds_the_heading_it_is_entered_at():
+    # A heading held in an earlier STABILIZE spell is forgotten in MANUAL: re-entered with
+    # the stick centred, STABILIZE holds the heading of the moment it is entered.
+    chain = ArduSubChain([t.mixing for t in LOCO.thrusters], P, 0.02)
+    chain.yaw_output(0.6, "stabilize", 0.0, 0.0)
+    for _ in range(20):  # stick centred: the heading at 0.0 becomes the one held
+        chain.yaw_output(0.0, "stabilize", 0.0, 0.0)
+    assert chain.heading_target_rad == 0.0
+    chain.yaw_output(0.3, "manual", 1.0, 0.0)  # turned by hand to 1 rad
+    for _ in range(20):
+        out = chain.yaw_output(0.0, "stabilize", 1.0, 0.0)
+    assert chain.heading_target_rad == 1.0 and abs(out) < 0.01  # (the rate integrator's rest)
+
+
 def test_a_yaw_stick_inside_the_rc_dead_zone_holds_the_heading():
     assert dead_zoned(40.0, 40.0) == 0.0 and dead_zoned(-41.0, 40.0) < 0.0
     v = settle(Command(yaw=0.1), 5.0)  # 40 us

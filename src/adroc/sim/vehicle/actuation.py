@@ -192,8 +192,9 @@ class ArduSubChain:
         """The yaw input to the mixer, in [-1, 1], for a normalised yaw stick."""
         p = self.params
         offset = rc_us(stick)
-        if mode == "manual":
-            self.heading_target_rad = None
+        if mode == "manual":  # STABILIZE, entered again, holds the heading it is entered at
+            self.heading_target_rad = self.hold_heading_rad = None
+            self.since_stick_s = math.inf
             return max(-1.0, min(1.0, offset / PWM_RANGE_US * p.acro_yaw_p / ACRO_YAW_P_DEFAULT))
         target_rate = math.radians(dead_zoned(offset, p.yaw_dead_zone_us) * STICK_ANGLE_DEG
                                    * p.acro_yaw_p)
