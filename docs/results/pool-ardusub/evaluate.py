@@ -39,6 +39,10 @@ ABLATIONS = {
     "curve exponent 1.5 (sensitivity)": {"curve_exponent": 1.5},
     "rate loop gains x2 (sensitivity)": {"rate_yaw_kp": 0.36, "rate_yaw_ki": 0.036,
                                          "rate_yaw_imax": 0.444},
+    "back to the heading target when the stick centres (the model before 2026-12-15)":
+        {"heading_settle_s": 0.0},
+    "that, and ArduCopter's angle P 4.5 with a 30 deg limit (the loop before 2026-12-15)":
+        {"heading_settle_s": 0.0, "angle_yaw_p": 4.5, "max_heading_error_deg": 30.0},
 }
 
 
