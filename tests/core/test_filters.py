@@ -414,3 +414,18 @@ def test_near_runs_are_counted_per_kind() -> None:
     kf, out = _run_drps(cfg, [*steady, _both(20 * DT, 1.0, 2.5), _both(21 * DT, 1.0, 2.5)])
     assert kf.rejections.counts["filter_restarted"] == 1  # two near pose PDs in a row
     assert out.pseudo_distance == pytest.approx(2.5)
+
+
+def test_at_conclude_a_run_of_near_pds_does_not_restart_the_filter() -> None:
+    # Holding station, a restart at a near PD only backs the vehicle off: the filter then
+    # waits for max_rejections, as without the key.
+    cfg = FilterConfig(kind="kalman", max_rejections=5, max_near_rejections=2)
+    steady = [raw(k * DT, 0.5, 0.5, 1.0) for k in range(20)]
+    near = [raw((20 + k) * DT, 0.5, 0.5, 2.0) for k in range(4)]
+    f = KalmanDRPFilter(cfg)
+    for drp in [*steady, *near]:
+        out = f.update(drp, drp.timestamp_s, Command.zero(), concluded=True)
+    assert "filter_restarted" not in f.rejections.counts
+    assert out is not None and out.pseudo_distance == pytest.approx(1.0, abs=0.05)
+    f.update(raw(24 * DT, 0.5, 0.5, 2.0), 24 * DT, Command.zero(), concluded=True)
+    assert f.rejections.counts["filter_restarted"] == 1  # the fifth, as max_rejections says

@@ -84,8 +84,9 @@ class FilterConfig:
     of one kind in a row gated as *nearer* than the estimate restart it too, from the DRP
     that ended the run.  The dangerous run of outliers is the one a prediction runs away
     from: the filter reads the diver far while every PD says near, and the controller
-    surges.  A far-side rejection or an accepted PD of that kind ends the run.  Measured on
-    the development seeds (docs/adroc-plus.md, "Restarting sooner on near PDs")."""
+    surges.  A far-side rejection or an accepted PD of that kind ends the run.  Only before
+    CONCLUDE: holding station, such a restart only backs the vehicle off.  Measured on the
+    development seeds (docs/adroc-plus.md, "Restarting sooner on near PDs")."""
     pose_foreshortening: PoseForeshortening = "fuse"
     """'fuse': every pose PD is fused (the default).  'nearer': a diver turned by theta
     shows shoulders foreshortened by cos(theta), so the pose PD reads too far and never

@@ -320,7 +320,8 @@ class Adroc:
             self._switches_seen = targeting.switches
             self.drp_filter.reset()
             self.controller.reset()
-        drp = self.drp_filter.update(raw, t, self._command)
+        drp = self.drp_filter.update(raw, t, self._command,
+                                     self.state_machine.state is State.CONCLUDE)
         if drp is None:
             return
         self.last_drp = drp

@@ -46,10 +46,12 @@ def _pd_kind(source: DRPSource) -> str:
 class DRPFilter(Protocol):
     """Turns raw DRPs into filtered ones."""
 
-    def update(self, drp: DRP | None, t: float, command: Command) -> DRP | None:
+    def update(self, drp: DRP | None, t: float, command: Command,
+               concluded: bool = False) -> DRP | None:
         """Take the raw DRP at DRP tick ``t`` [s] (None: nothing fresh), return the filtered one.
 
-        ``command`` is the command the vehicle was last given (the control input).
+        ``command`` is the command the vehicle was last given (the control input);
+        ``concluded``: the state machine has reached CONCLUDE.
         """
         ...
 
@@ -61,7 +63,8 @@ class DRPFilter(Protocol):
 class PassThrough:
     """No filtering: the paper's ADROC."""
 
-    def update(self, drp: DRP | None, t: float, command: Command) -> DRP | None:
+    def update(self, drp: DRP | None, t: float, command: Command,
+               concluded: bool = False) -> DRP | None:
         """Return ``drp`` unchanged."""
         return drp
 
@@ -294,8 +297,13 @@ class KalmanDRPFilter:
             self._bound_pd_rate()
         self._pd_source = source
 
-    def update(self, drp: DRP | None, t: float, command: Command) -> DRP | None:
+    def update(self, drp: DRP | None, t: float, command: Command,
+               concluded: bool = False) -> DRP | None:
         """Predict to ``t`` with ``command``, fuse ``drp`` if it is new; the filtered DRP.
+
+        ``concluded`` (the state machine has reached CONCLUDE) switches the restart after a
+        run of near PDs (``max_near_rejections``) off: holding station, a restart at a near
+        PD only backs the vehicle off the ideal distance.
 
         The first DRP, and one observed more than ``restart_after_s`` after the last,
         (re)starts the filter.  A raw DRP made from the same observations as the last
@@ -318,6 +326,8 @@ class KalmanDRPFilter:
         if new:
             assert drp is not None
             self._measure(drp)
+            if concluded:
+                self._near_due = False
             if self._near_due or max(self._runs.values()) >= self.config.max_rejections:
                 self._restart(drp)
             self._last_obs_s = drp.observed_at_s
