@@ -429,3 +429,22 @@ def test_at_conclude_a_run_of_near_pds_does_not_restart_the_filter() -> None:
     assert out is not None and out.pseudo_distance == pytest.approx(1.0, abs=0.05)
     f.update(raw(24 * DT, 0.5, 0.5, 2.0), 24 * DT, Command.zero(), concluded=True)
     assert f.rejections.counts["filter_restarted"] == 1  # the fifth, as max_rejections says
+
+
+def test_with_near_restart_needs_near_drp_a_near_box_run_beside_an_agreeing_pose_does_not_restart() -> None:
+    # The traced case: box PDs read near in runs, the pose PD (the DRP's own) agrees with the
+    # estimate.  Without the key the filter restarts at that same pose PD; with it, not.
+    steady = [_both(k * DT, 1.0, 1.0) for k in range(20)]
+    run = [_both((20 + k) * DT, 2.2, 1.0) for k in range(2)]
+    plain = FilterConfig(kind="kalman", max_rejections=5, max_near_rejections=2)
+    kf, _ = _run_drps(plain, [*steady, *run])
+    assert kf.rejections.counts["filter_restarted"] == 1
+    needs = FilterConfig(kind="kalman", max_rejections=5, max_near_rejections=2,
+                         near_restart_needs_near_drp=True)
+    kf, out = _run_drps(needs, [*steady, *run])
+    assert "filter_restarted" not in kf.rejections.counts
+    assert out.pseudo_distance == pytest.approx(1.0, abs=0.02)
+    # A DRP whose own PD reads near as well still restarts it.
+    kf, out = _run_drps(needs, [*steady, _both(20 * DT, 2.2, 2.2), _both(21 * DT, 2.2, 2.2)])
+    assert kf.rejections.counts["filter_restarted"] == 1
+    assert out.pseudo_distance == pytest.approx(2.2)

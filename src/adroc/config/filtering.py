@@ -87,6 +87,12 @@ class FilterConfig:
     surges.  A far-side rejection or an accepted PD of that kind ends the run.  Only before
     CONCLUDE: holding station, such a restart only backs the vehicle off.  Measured on the
     development seeds (docs/adroc-plus.md, "Restarting sooner on near PDs")."""
+    near_restart_needs_near_drp: bool = False
+    """With ``max_near_rejections``: restart on a near run only when the DRP restarted from
+    is itself nearer than the estimate by more than the gate (False: always).  A near run of
+    box PDs beside a pose PD that agrees with the estimate otherwise restarts the filter at
+    that same pose PD, again and again (traced: docs/adroc-plus.md, "Restarting sooner on
+    near PDs")."""
     pose_foreshortening: PoseForeshortening = "fuse"
     """'fuse': every pose PD is fused (the default).  'nearer': a diver turned by theta
     shows shoulders foreshortened by cos(theta), so the pose PD reads too far and never

@@ -168,6 +168,7 @@ class KalmanDRPFilter:
         self._max_near = config.max_near_rejections
         self._near_runs = dict.fromkeys((_BOX_PD, _POSE_PD), 0)  # ... of PDs nearer than it
         self._near_due = False  # a near run has reached max_near_rejections: restart
+        self._near_needs_near_drp = config.near_restart_needs_near_drp
         self._pd_source = DRPSource.BOX
         self._last: DRP | None = None
 
@@ -328,6 +329,9 @@ class KalmanDRPFilter:
             self._measure(drp)
             if concluded:
                 self._near_due = False
+            elif self._near_due and self._near_needs_near_drp and not self._near_drp(drp):
+                self._near_due = False  # the DRP restarted from would agree with the estimate
+                self._near_runs = dict.fromkeys(self._near_runs, 0)
             if self._near_due or max(self._runs.values()) >= self.config.max_rejections:
                 self._restart(drp)
             self._last_obs_s = drp.observed_at_s
@@ -336,6 +340,15 @@ class KalmanDRPFilter:
         if t - self._last_obs_s > self.config.max_predict_s or self._last is None:
             return None
         return self._emit(self._last, t, predicted=True)
+
+    def _near_drp(self, drp: DRP) -> bool:
+        """Whether ``drp``'s own PD is nearer than the estimate by more than the gate."""
+        pd = self.pd
+        assert pd is not None
+        noise = self.config.pose_pd_noise if drp.pd_source is DRPSource.POSE \
+            else self.config.box_pd_noise
+        y = drp.pseudo_distance - pd.p
+        return y > 0.0 and y * y / (pd.p00 + noise * noise) > self._gate1
 
     def _restart(self, drp: DRP) -> None:
         """Restart from ``drp`` after a run of rejections (guarded by ``restart_far_margin``)."""
