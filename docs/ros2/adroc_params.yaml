@@ -231,6 +231,7 @@ adroc:
       max_pd_rate_per_s: 0.0
       restart_far_margin: 0.0
       max_near_rejections: 0
+      near_restart_needs_near_drp: false
       pose_foreshortening: fuse
       foreshortening_margin: 0.15
     calibration:
