@@ -431,7 +431,7 @@ def test_at_conclude_a_run_of_near_pds_does_not_restart_the_filter() -> None:
     assert f.rejections.counts["filter_restarted"] == 1  # the fifth, as max_rejections says
 
 
-def test_with_near_restart_needs_near_drp_a_near_box_run_beside_an_agreeing_pose_does_not_restart() -> None:
+def test_needs_near_drp_no_restart_on_a_near_box_run_beside_an_agreeing_pose() -> None:
     # The traced case: box PDs read near in runs, the pose PD (the DRP's own) agrees with the
     # estimate.  Without the key the filter restarts at that same pose PD; with it, not.
     steady = [_both(k * DT, 1.0, 1.0) for k in range(20)]
