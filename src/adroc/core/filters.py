@@ -186,14 +186,18 @@ class KalmanDRPFilter:
         for pds in self._recent_pds.values():
             pds.clear()
 
+    def _pd_noise(self, source: DRPSource) -> float:
+        """The noise of a PD from ``source``: the pose's, else the box's (as ``_pd_kind``)."""
+        c = self.config
+        return c.pose_pd_noise if source is DRPSource.POSE else c.box_pd_noise
+
     # -- the steps ---------------------------------------------------------------------
     def _start(self, drp: DRP) -> None:
         c = self.config
         rv = c.initial_rate_std**2
         self.x = Axis(drp.target_x_px / drp.image_width_px, c.target_noise**2, rv)
         self.y = Axis(drp.target_y_px / drp.image_height_px, c.target_noise**2, rv)
-        pose = drp.pd_source is DRPSource.POSE
-        r = c.pose_pd_noise if pose else c.box_pd_noise
+        r = self._pd_noise(drp.pd_source)
         self.pd = Axis(drp.pseudo_distance, r * r, rv)
         self._pd_source = drp.pd_source
         self._runs = dict.fromkeys(self._runs, 0)
@@ -255,9 +259,8 @@ class KalmanDRPFilter:
             self._gated_out("target")
         comps = drp.components
         if comps is None:  # a raw DRP without components: its PD, from its source
-            pose = drp.pd_source is DRPSource.POSE
-            self._fuse_pd(drp.pseudo_distance, c.pose_pd_noise if pose else c.box_pd_noise,
-                          drp.pd_source, _pd_kind(drp.pd_source))
+            self._fuse_pd(drp.pseudo_distance, self._pd_noise(drp.pd_source), drp.pd_source,
+                          _pd_kind(drp.pd_source))
             return
         if comps.box_pd is not None and comps.box_observed_at_s is not None \
                 and comps.box_observed_at_s > self._box_s:
@@ -345,8 +348,7 @@ class KalmanDRPFilter:
         """Whether ``drp``'s own PD is nearer than the estimate by more than the gate."""
         pd = self.pd
         assert pd is not None
-        noise = self.config.pose_pd_noise if drp.pd_source is DRPSource.POSE \
-            else self.config.box_pd_noise
+        noise = self._pd_noise(drp.pd_source)
         y = drp.pseudo_distance - pd.p
         return y > 0.0 and y * y / (pd.p00 + noise * noise) > self._gate1
 
