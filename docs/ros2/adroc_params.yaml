@@ -101,6 +101,7 @@ adroc:
         weak_ratio: 0.17
         min_pulse: 0.1
         phase_timeout_s: 3.0
+      max_recede_per_s: 0.0
     state_machine:
       rate_hz: 10.0
       visible_timeout_s: 1.0

@@ -337,3 +337,48 @@ def test_the_proximity_guard_is_off_by_default_and_rejects_bad_values():
                          "reverse_command")):
         with pytest.raises(ConfigError, match=f"controller.proximity_guard.{key}"):
             ProximityGuardConfig(**kwargs)
+
+
+# -- the recede limit ---------------------------------------------------------------------------
+def _receding(pds, *, rate: float = 0.5, dt: float = 0.1):
+    """Surge commands of the paper's controller fed ``pds`` every ``dt``, with the limit."""
+    cfg = load_preset("paper").replace(**{"controller.max_recede_per_s": rate}).controller
+    c = ApproachController(cfg)
+    c.enable(True)
+    return [c.update(drp_at(dt * k, pd=pd), dt * k).surge for k, pd in enumerate(pds)], c
+
+
+def test_the_recede_limit_holds_a_pd_that_suddenly_reads_far_and_lets_it_go_at_its_rate():
+    from adroc.core.controller import RecedeLimit
+
+    r = RecedeLimit(0.5)
+    assert r.limit(1.5, 0.0) == 1.5
+    # 1/PD may grow by 0.5 a second: from 1/1.5, after 0.2 s at most 1/1.5 + 0.1.
+    assert r.limit(0.4, 0.2) == pytest.approx(1.0 / (1.0 / 1.5 + 0.1))
+    assert r.limit(0.4, 1.2) == pytest.approx(1.0 / (1.0 / 1.5 + 0.6))
+    assert r.limit(0.4, 4.0) == 0.4  # by now a real move away is possible: unchanged
+    assert r.limit(2.0, 4.1) == 2.0  # nearer: at once
+    assert r.limited == 2
+    assert math.isnan(r.limit(math.nan, 4.2))  # the controller resets on it
+    assert r.limit(0.0, 4.3) == pytest.approx(1.0 / (0.5 + 0.5 * 0.2))  # <= 0: far, limited
+    assert r.limit(0.3, 1.0) == 0.3  # a clock gone back: nothing to allow for
+
+
+def test_the_recede_limit_keeps_the_vehicle_from_charging_a_diver_who_suddenly_reads_far():
+    pds = [1.5] * 5 + [0.4] * 5  # near, then (side on) far for 0.5 s
+    free, _ = _receding(pds, rate=0.0)
+    held, c = _receding(pds)
+    assert free[-1] > 0.2  # the paper's controller surges at the far reading
+    assert all(s <= 0.0 for s in held)  # with the limit it never surges forward
+    assert c.recede_limited == 5 and _receding(pds, rate=0.0)[1].recede_limited == 0
+    assert c.config.max_recede_per_s == 0.5
+    approaching = [0.3, 0.5, 0.8, 1.0, 1.2]  # nearer readings are never held
+    assert _receding(approaching)[0] == _receding(approaching, rate=0.0)[0]
+
+
+def test_the_recede_limit_is_off_by_default_and_rejects_bad_values():
+    for name in ("paper", "released-code", "adroc-plus"):
+        assert load_preset(name).controller.max_recede_per_s == 0.0
+    for bad in (-0.1, math.nan, math.inf):
+        with pytest.raises(ConfigError, match="controller.max_recede_per_s"):
+            ControllerConfig(max_recede_per_s=bad)

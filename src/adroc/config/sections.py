@@ -193,6 +193,14 @@ class ControllerConfig:
     """Full reverse while any PD says the diver is much nearer than ideal."""
     degraded: DegradedConfig = field(default_factory=DegradedConfig)
     """Detect a failed rear thruster; then approach on the other in a zig-zag."""
+    max_recede_per_s: float = 0.0
+    """How fast the PD the controller acts on may say the diver moved away, in ideal
+    distances a second (its ``1 / PD`` grows at most this fast; a nearer reading is taken
+    at once).  A diver cannot recede faster than the vehicle backs off plus a swim, so a
+    PD that suddenly reads far (a diver seen side on, or very near) does not send the
+    vehicle forward at once.  Only the controller is limited: the state machine's
+    stability test reads the filter's PD.  Kept across the controller's resets (the
+    allowance grows with the time since).  0 (the default): off."""
 
     def __post_init__(self) -> None:
         check_fields(self, "controller")  # types and Literal choices
@@ -205,6 +213,7 @@ class ControllerConfig:
             )
         if self.min_samples < 1:
             raise ConfigError(f"controller.min_samples must be >= 1, got {self.min_samples!r}")
+        check_in_range(self.max_recede_per_s, "controller.max_recede_per_s", 0.0, 100.0)
 
 
 @dataclass(frozen=True)

@@ -30,9 +30,10 @@ class ApproachController:
     The ADROC+ behaviours (each off by default, :mod:`adroc.config.control`): a gain
     schedule over PD (``schedule``), a constant-deceleration surge profile on
     ``1/PD - 1`` (``surge_profile``), surge scaled down at large bearing errors
-    (``yaw_first``), a back-off when any PD says the diver is near (``proximity_guard``)
-    and, once a failed rear thruster is detected, a zig-zag on the other (``degraded``,
-    :mod:`adroc.core.degraded`).
+    (``yaw_first``), a back-off when any PD says the diver is near (``proximity_guard``),
+    a limit on how fast the PD it acts on may say the diver moved away
+    (``max_recede_per_s``, :class:`RecedeLimit`) and, once a failed rear thruster is
+    detected, a zig-zag on the other (``degraded``, :mod:`adroc.core.degraded`).
 
     Parameters
     ----------
@@ -64,6 +65,8 @@ class ApproachController:
         self.fault_detector = ThrusterFaultDetector(degraded) if degraded.enabled else None
         """The failed-thruster detector of ``degraded.enabled`` (else None)."""
         self._zigzag = ZigZag(degraded, cap)
+        self._recede = RecedeLimit(config.max_recede_per_s) if config.max_recede_per_s > 0.0 \
+            else None
         self.enabled = False
         self._raw = Command.zero()
         self._last_t: float | None = None
@@ -116,7 +119,9 @@ class ApproachController:
         dt = 0.0 if self._last_t is None else t - self._last_t
         self._last_t = t
         self._last_drp_t = drp.timestamp_s
-        e_fwd, e_yaw, e_pitch = drp.error_forward, drp.error_yaw, drp.error_pitch
+        pd = drp.pseudo_distance if self._recede is None \
+            else self._recede.limit(drp.pseudo_distance, t)
+        e_fwd, e_yaw, e_pitch = 1.0 - pd, drp.error_yaw, drp.error_pitch  # eqs. 2-4
         if not (math.isfinite(e_fwd) and math.isfinite(e_yaw) and math.isfinite(e_pitch)):
             self.reset()
             return self.command
@@ -125,14 +130,12 @@ class ApproachController:
             u_y = self.yaw.update(e_yaw, dt)
             u_p = self.pitch.update(e_pitch, dt)
         else:
-            pd = drp.pseudo_distance
             sch = self._schedule
             u_s = self.surge.update(e_fwd, dt, sch.scale("surge", pd))
             u_y = self.yaw.update(e_yaw, dt, sch.scale("yaw", pd))
             u_p = self.pitch.update(e_pitch, dt, sch.scale("pitch", pd))
         if self._profile is not None:
             prof = self._profile
-            pd = drp.pseudo_distance
             if prof.speed_gain > 0.0:
                 v_m_s = self._closing.update(prof, pd, dt)
                 pd = lead_pseudo_distance(prof, pd, v_m_s)
@@ -168,6 +171,11 @@ class ApproachController:
         return self._zigzag.command(side, error_yaw, healthy.surge, healthy.pitch, t)
 
     @property
+    def recede_limited(self) -> int:
+        """How many DRPs' PDs ``max_recede_per_s`` held nearer than they read (0 when off)."""
+        return 0 if self._recede is None else self._recede.limited
+
+    @property
     def raw_command(self) -> Command:
         """What the controller computes, whether enabled or not."""
         return self._raw
@@ -176,6 +184,37 @@ class ApproachController:
     def command(self) -> Command:
         """What the controller emits: the raw command while enabled, else zero."""
         return self._raw if self.enabled else Command.zero()
+
+
+class RecedeLimit:
+    """The PD the controller acts on, which may say the diver receded only so fast.
+
+    In ideal distances (``1 / PD``: 1 at the ideal distance, 2 twice as far), the output
+    grows by at most ``rate`` a second since the last output; a nearer reading is taken
+    at once, and one within the limit is returned unchanged.  A PD at or below 0 reads as
+    infinitely far.  NaN is returned as it is (the controller then resets), and a clock
+    that went back gives the reading unlimited (there is no time to allow for).
+    """
+
+    def __init__(self, rate: float) -> None:
+        self.rate = rate
+        self._last: tuple[float, float] | None = None  # (time [s], ideal distances)
+        self.limited = 0
+        """How many readings were held nearer than they said."""
+
+    def limit(self, pd: float, t: float) -> float:
+        """The PD at ``t`` [s] for the reading ``pd``: ``pd``, or nearer if it receded too fast."""
+        if math.isnan(pd):
+            return pd
+        d = 1.0 / pd if pd > 0.0 else math.inf
+        last = self._last
+        if last is not None and t >= last[0]:
+            allowed = last[1] + self.rate * (t - last[0])
+            if d > allowed:
+                d, pd = allowed, (1.0 / allowed if allowed > 0.0 else math.inf)
+                self.limited += 1
+        self._last = (t, d)
+        return pd
 
 
 def nearest_pseudo_distance(drp: DRP) -> float:
