@@ -120,3 +120,30 @@ def test_flying_the_degraded_mode_through_ardusub_is_warned_about():
     assert link_warnings(load_preset("paper")) == []
     off = load_preset("adroc-plus").replace(**{"controller.degraded.enabled": False})
     assert link_warnings(off) == []
+
+
+def _hold_five_pds(adroc) -> None:
+    """Near (PD 1.5) for 0.5 s, then suddenly far (0.4): the recede limit holds the last five."""
+    from adroc.types import DRP, DRPSource
+
+    adroc.controller.enable(True)
+    for k, pd in enumerate([1.5] * 5 + [0.4] * 5):
+        t = 0.1 * k
+        adroc.controller.update(DRP(t, t, 320.0, 240.0, pd, DRPSource.POSE, DRPSource.POSE,
+                                    640, 480), t)
+
+
+def test_the_summary_and_the_core_status_count_the_pds_the_recede_limit_held(worker):
+    pytest.importorskip("pymavlink")
+    from adroc.bridges.mavlink_inputs import core_summary
+    from adroc.core.adroc import Adroc
+
+    assert core_summary(Adroc(load_preset("adroc-plus")))["recede_limited"] == 0
+    limited = load_preset("adroc-plus").replace(**{"controller.max_recede_per_s": 0.5})
+    adroc = Adroc(limited)
+    _hold_five_pds(adroc)
+    assert core_summary(adroc)["recede_limited"] == 5
+    driver = CoreDriver(limited, 0.5)
+    assert _core_status(driver, worker)[2]["recede_limited"] == "0"
+    _hold_five_pds(driver.adroc)
+    assert _core_status(driver, worker)[2]["recede_limited"] == "5"

@@ -28,13 +28,18 @@ from adroc.types import State
 
 
 def core_summary(adroc: Adroc) -> dict[str, Any]:
-    """What the core decided, for the run's summary: its transitions and thruster-fault events."""
+    """What the core decided, for the run's summary.
+
+    Its transitions, thruster-fault events and how many PDs ``controller.max_recede_per_s``
+    held nearer than they read.
+    """
     return {
         "transitions": [{"time_s": round(t.time_s, 3), "from": t.from_state.value,
                          "to": t.to_state.value, "reason": t.reason}
                         for t in adroc.state_machine.transitions],
         "thruster_fault_events": [{"time_s": round(t, 3), "event": what}
                                   for t, what in adroc.thruster_fault_events],
+        "recede_limited": adroc.controller.recede_limited,
     }
 
 

@@ -35,6 +35,7 @@ def diagnostic_statuses(driver: CoreDriver, worker: PerceptionWorker, now_s: flo
         jumps = driver.time_jumps
         thruster_fault = adroc.thruster_fault
         fault_events = adroc.thruster_fault_events
+        recede_limited = adroc.controller.recede_limited
     age = "-" if last_image is None else f"{now_s - last_image:.3f}"
     watchdog_values = {"frame_age_s": age, "timeout_s": f"{driver.watchdog_timeout_s:g}",
                        "trips": str(trips)}
@@ -68,6 +69,7 @@ def diagnostic_statuses(driver: CoreDriver, worker: PerceptionWorker, now_s: flo
         "thruster_fault": thruster_fault or "none",
         "thruster_fault_events": "; ".join(f"{t:.3f} s {what}" for t, what in fault_events)
         or "none",
+        "recede_limited": str(recede_limited),
     }
     core_level = WARN if clock_rejections or jumps else OK
     message = f"state {mode}"
