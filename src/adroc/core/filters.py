@@ -349,8 +349,8 @@ class KalmanDRPFilter:
         pd = self.pd
         assert pd is not None
         noise = self._pd_noise(drp.pd_source)
-        y = drp.pseudo_distance - pd.p
-        return y > 0.0 and y * y / (pd.p00 + noise * noise) > self._gate1
+        y, s = pd.innovation(drp.pseudo_distance, noise * noise)
+        return y > 0.0 and y * y / s > self._gate1
 
     def _restart(self, drp: DRP) -> None:
         """Restart from ``drp`` after a run of rejections (guarded by ``restart_far_margin``)."""
