@@ -53,14 +53,24 @@ def test_the_thrust_curve_and_its_forward_reverse_asymmetry():
     assert esc_thrust_n(1.0, P) == pytest.approx(23.14)  # T100: 2.36 kgf
     assert esc_thrust_n(-1.0, P) == pytest.approx(-18.14)  # T100: 1.85 kgf
     s = (200.0 - 25.0) / 375.0
-    assert esc_thrust_n(0.5, P) == pytest.approx(23.14 * s**2)
-    linear = dataclasses.replace(P, curve_exponent=1.0)
+    assert esc_thrust_n(0.5, P) == pytest.approx(23.14 * s**1.25)  # LoCO's T100 fit
+    assert esc_thrust_n(-0.5, P) == pytest.approx(-18.14 * s**1.5)  # reverse: its own exponent
+    linear = dataclasses.replace(P, curve_exponent=1.0, reverse_curve_exponent=None)
     assert esc_thrust_n(0.5, linear) == pytest.approx(23.14 * s)
+    assert esc_thrust_n(-0.5, linear) == pytest.approx(-18.14 * s)  # None: the forward one
+
+
+def test_the_reverse_curve_exponent_is_validated_with_its_name():
+    for bad in (0.1, 5.0, math.nan, math.inf):
+        with pytest.raises(ConfigError, match="actuation.reverse_curve_exponent"):
+            actuation_params({**LOCO.actuation, "reverse_curve_exponent": bad})
+    with pytest.raises(ConfigError, match="actuation.reverse_curve_exponent"):
+        actuation_params({**LOCO.actuation, "reverse_curve_exponent": "steep"})
 
 
 def test_steady_surge_speed_under_stabilize_matches_the_force_balance():
     v = settle(Command(surge=0.4), 30.0)
-    thrust = 23.14 * ((160.0 - 25.0) / 375.0) ** 2  # each rear thruster
+    thrust = 23.14 * ((160.0 - 25.0) / 375.0) ** 1.25  # each rear thruster
     assert v.nu[0] == pytest.approx(math.sqrt(2 * thrust / X_UU), rel=1e-3)
     assert abs(v.nu[5]) < 1e-3  # heading held
 

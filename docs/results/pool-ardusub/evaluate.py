@@ -30,13 +30,17 @@ PAPER_TIME_S = {("by_pool", "clear"): 25, ("by_pool", "cloudy"): 28, ("by_distan
                 ("by_angle", "45"): 24, ("by_angle", "90"): 33}
 ABLATIONS = {
     "no deadband": {"esc_deadband_us": 0.0},
-    "linear curve, symmetric": {"curve_exponent": 1.0, "max_reverse_n": 23.14},
+    "linear curve, symmetric": {"curve_exponent": 1.0, "reverse_curve_exponent": 1.0,
+                                "max_reverse_n": 23.14},
     "MANUAL (no yaw-rate loop)": {"mode": "manual"},
     "pilot relays continuously (no 10 Hz link)": {"link_rate_hz": 0.0},
     "latency 0.1 s (sensitivity)": {"latency_s": 0.1},
     "latency 0.3 s (sensitivity)": {"latency_s": 0.3},
     "deadband 40 us (sensitivity)": {"esc_deadband_us": 40.0},
-    "curve exponent 1.5 (sensitivity)": {"curve_exponent": 1.5},
+    "curve exponents 1.0 (sensitivity)": {"curve_exponent": 1.0, "reverse_curve_exponent": 1.0},
+    "curve exponents 1.5 (sensitivity)": {"curve_exponent": 1.5, "reverse_curve_exponent": 1.5},
+    "square law, exponents 2 (sensitivity; the curve before 2026-12-15)":
+        {"curve_exponent": 2.0, "reverse_curve_exponent": 2.0},
     "rate loop gains x2 (sensitivity)": {"rate_yaw_kp": 0.36, "rate_yaw_ki": 0.036,
                                          "rate_yaw_imax": 0.444},
     "back to the heading target when the stick centres (the model before 2026-12-15)":

@@ -21,7 +21,8 @@ pilot node and the water (sources and assumptions in ``docs/sources.md#actuation
    columns (forward = surge, yaw, throttle = the vertical column).
 4. **ESC and thruster**: motor output -> ``1500 + 400 x out`` [us]; no thrust within
    ``esc_deadband_us`` of 1500; beyond it thrust grows as ``s ** curve_exponent`` of
-   the normalised offset ``s``, up to the thruster's forward or (smaller) reverse maximum.
+   the normalised offset ``s`` (``reverse_curve_exponent`` in reverse), up to the
+   thruster's forward or (smaller) reverse maximum.
 
 Timing: ADROC's commands (10 Hz) are relayed at the pilot's own ticks
 (``link_rate_hz``, LoCO's pilot: 10 Hz) after ``latency_s``; the autopilot holds
@@ -67,8 +68,10 @@ class ActuationParams:
     """Magnitude of the thrust at 1100 us [N]."""
     esc_deadband_us: float = 25.0
     """No thrust while |PWM - 1500| <= this [us]."""
-    curve_exponent: float = 2.0
-    """Thrust ~ (normalised PWM offset beyond the deadband) ** this."""
+    curve_exponent: float = 1.25
+    """Forward thrust ~ (normalised PWM offset beyond the deadband) ** this (T100: 1.25)."""
+    reverse_curve_exponent: float | None = None
+    """The same in reverse (None: ``curve_exponent``; T100: 1.5)."""
     mode: ArduSubMode = "stabilize"
     """Flight mode of the in-process simulator (a MAVLink vehicle takes its mode from the link)."""
     acro_yaw_p: float = 4.5
@@ -108,6 +111,9 @@ class ActuationParams:
         check_positive(self.max_reverse_n, "actuation.max_reverse_n")
         check_in_range(self.esc_deadband_us, "actuation.esc_deadband_us", 0.0, 200.0)
         check_in_range(self.curve_exponent, "actuation.curve_exponent", 0.5, 4.0)
+        if self.reverse_curve_exponent is not None:
+            check_in_range(self.reverse_curve_exponent, "actuation.reverse_curve_exponent",
+                           0.5, 4.0)
         check_in_range(self.yaw_dead_zone_us, "actuation.yaw_dead_zone_us", 0.0, 200.0)
         for key in ("acro_yaw_p", "angle_yaw_p", "rate_yaw_kp"):
             check_positive(getattr(self, key), f"actuation.{key}")
@@ -154,8 +160,10 @@ def esc_thrust_n(motor_out: float, p: ActuationParams) -> float:
     if magnitude <= 0.0:
         return 0.0
     s = magnitude / (PWM_RANGE_US - p.esc_deadband_us)
-    thrust: float = (p.max_forward_n if offset > 0.0 else -p.max_reverse_n) * s**p.curve_exponent
-    return thrust
+    if offset > 0.0:
+        return float(p.max_forward_n * s**p.curve_exponent)
+    exponent = p.curve_exponent if p.reverse_curve_exponent is None else p.reverse_curve_exponent
+    return float(-p.max_reverse_n * s**exponent)
 
 
 class ArduSubChain:
