@@ -147,3 +147,36 @@ def test_the_summary_and_the_core_status_count_the_pds_the_recede_limit_held(wor
     assert _core_status(driver, worker)[2]["recede_limited"] == "0"
     _hold_five_pds(driver.adroc)
     assert _core_status(driver, worker)[2]["recede_limited"] == "5"
+
+
+def _run_the_filter_past_zero(adroc) -> None:
+    """Fast-falling PDs teach the filter a rate of about -1.6 PD/s; a silent second then
+    carries its prediction past PD = 0 (tests/core/test_filters.py has the mechanism)."""
+    from adroc.types import DRP, DRPSource
+
+    f = adroc.drp_filter
+    for t, pd in [(0.0, 1.6), (0.08, 1.45), (0.16, 1.3), (0.24, 1.15), (0.32, 1.0), (0.40, 0.85)]:
+        f.update(DRP(t, t, 320.0, 240.0, pd, DRPSource.POSE, DRPSource.POSE, 640, 480), t,
+                 Command(0.0, 0.0, 0.0))
+    for k in range(1, 21):
+        f.update(None, 0.40 + 0.05 * k, Command(0.0, 0.0, 0.0))
+
+
+def test_the_summary_and_the_core_status_report_a_filter_that_ran_past_every_distance(worker):
+    pytest.importorskip("pymavlink")
+    from adroc.bridges.mavlink_inputs import core_summary
+    from adroc.core.adroc import Adroc
+
+    config = load_preset("adroc-plus").replace(**{"filter.max_predict_s": 2.0})
+    assert core_summary(Adroc(config))["filter_rejections"] == {}
+    assert core_summary(Adroc(load_preset("paper")))["filter_rejections"] == {}  # PassThrough
+    adroc = Adroc(config)
+    _run_the_filter_past_zero(adroc)
+    assert core_summary(adroc)["filter_rejections"]["pd_not_positive"] == 1
+    driver = CoreDriver(config, 0.5)
+    level, message, values = _core_status(driver, worker)
+    assert values["filter_rejections"] == "none" and "ran past" not in message
+    _run_the_filter_past_zero(driver.adroc)
+    level, message, values = _core_status(driver, worker)
+    assert "pd_not_positive: 1" in values["filter_rejections"]
+    assert level != OK and "ran past every distance (pd_not_positive: 1)" in message

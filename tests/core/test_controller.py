@@ -31,17 +31,29 @@ def test_commands_follow_the_errors_of_eqs_2_to_4():
 def test_speed_cap_applies_in_both_directions_on_every_axis():
     c = ApproachController(p_only(speed_cap=0.6, gain=10.0))
     c.enable(True)
-    far = c.update(drp_at(0.0, ex=0.5, ey=-0.5, pd=-10.0), 0.0)
+    far = c.update(drp_at(0.0, ex=0.5, ey=-0.5, pd=0.01), 0.0)
     assert (far.surge, far.yaw, far.pitch) == (0.6, 0.6, 0.6)
     c.reset()
     close = c.update(drp_at(1.0, ex=-0.5, ey=0.5, pd=10.0), 1.0)
     assert (close.surge, close.yaw, close.pitch) == (-0.6, -0.6, -0.6)
 
 
+@pytest.mark.parametrize("pd", [0.0, -0.17, -10.0, float("nan"), float("-inf")])
+def test_a_pd_that_is_no_distance_gives_zero_and_resets_the_pids(pd: float):
+    # PD = ideal distance / distance: <= 0 reads as a diver beyond every distance, and the
+    # P term on 1 - PD would surge at the cap towards a diver who may be near.
+    c = ApproachController(p_only())
+    c.enable(True)
+    assert c.update(drp_at(0.0, ex=0.1, pd=0.5), 0.0).surge > 0.0
+    cmd = c.update(drp_at(0.1, ex=0.1, pd=pd), 0.1)
+    assert cmd == Command.zero()
+    assert c.surge.samples == 0  # reset: the next DRP starts the PIDs afresh
+
+
 def test_an_integer_speed_cap_still_gives_float_axes():
     c = ApproachController(p_only(speed_cap=1, gain=10.0))
     c.enable(True)
-    cmd = c.update(drp_at(0.0, ex=0.5, ey=-0.5, pd=-10.0), 0.0)
+    cmd = c.update(drp_at(0.0, ex=0.5, ey=-0.5, pd=0.01), 0.0)
     assert repr(cmd) == "Command(surge=1.0, yaw=1.0, pitch=1.0)"
 
 

@@ -126,7 +126,7 @@ def test_the_controller_switches_to_the_zigzag_once_detected():
     e = 0.0
     for k in range(40):  # port failed: the bearing moves at 0.5 widths/s per unit of surge - yaw
         t = 0.1 * k
-        cmd = controller.update(drp_at(t, ex=e, pd=0.0), t)
+        cmd = controller.update(drp_at(t, ex=e, pd=0.01), t)
         e = min(e + 0.5 * (cmd.surge - cmd.yaw) * 0.1, 0.45)
     assert controller.fault_detector is not None
     assert controller.fault_detector.failed_side == PORT_FAILED

@@ -359,6 +359,64 @@ def test_the_rate_state_never_leaves_its_bound(steps: list[tuple[float, float]],
         assert abs(f.pd.v) <= bound * f.pd.p * f.pd.p * (1.0 + 1e-12)
 
 
+# -- the PD it emits is always positive ------------------------------------------------------
+
+# The same mechanism with a longer gap: the rate learnt from the fall (about -1.6 PD/s here)
+# carries the prediction past PD = 0, which no distance has (PD = ideal distance / distance).
+_FALL_THEN_LONG_GAP = [(0.0, 1.6), (0.08, 1.45), (0.16, 1.3), (0.24, 1.15), (0.32, 1.0),
+                       (0.40, 0.85)]
+_LONG_PREDICT = FilterConfig(kind="kalman", gate_probability=0.999, max_rejections=5,
+                             max_predict_s=2.0)
+
+
+def _runaway(cfg: FilterConfig) -> tuple[KalmanDRPFilter, float]:
+    """The filter after the fall, and the time of its last observation."""
+    f = KalmanDRPFilter(cfg)
+    for t, pd in _FALL_THEN_LONG_GAP:
+        assert f.update(raw(t, 0.5, 0.5, pd), t, Command(0.0, 0.0, 0.0)) is not None
+    assert f.pd is not None and f.pd.v < -1.0  # it has learnt the fall
+    return f, _FALL_THEN_LONG_GAP[-1][0]
+
+
+def test_a_prediction_that_runs_past_pd_zero_is_not_emitted_and_the_filter_starts_afresh():
+    f, t0 = _runaway(_LONG_PREDICT)
+    emitted, t = [], t0
+    while t < t0 + 1.5:
+        t += 0.05
+        drp = f.update(None, t, Command(0.0, 0.0, 0.0))
+        if drp is None:
+            break
+        emitted.append(drp.pseudo_distance)
+    assert emitted and all(pd > 0.0 for pd in emitted)  # it predicted, down towards zero...
+    assert t < t0 + 1.0 and f.pd is None  # ... then stopped, well before max_predict_s
+    assert f.rejections.counts["pd_not_positive"] == 1
+    nxt = f.update(raw(t + 0.05, 0.5, 0.5, 1.15), t + 0.05, Command(0.0, 0.0, 0.0))
+    assert nxt is not None and nxt.pseudo_distance == pytest.approx(1.15)  # a fresh start
+
+
+def test_a_measurement_on_the_tick_the_estimate_runs_past_zero_restarts_the_filter_from_it():
+    f, t0 = _runaway(FilterConfig(kind="kalman", gate_probability=0.999, max_rejections=50,
+                                  max_predict_s=0.1))
+    # Past max_predict_s the filter emits nothing but still predicts when a DRP comes.
+    t = t0 + 0.8  # the prediction at t: about 0.91 - 0.8 x 1.6 < 0
+    drp = f.update(raw(t, 0.5, 0.5, 1.15), t, Command(0.0, 0.0, 0.0))
+    assert drp is not None and drp.pseudo_distance == pytest.approx(1.15)
+    counts = f.rejections.counts
+    assert counts["pd_not_positive"] == 1 and counts["filter_restarted"] == 1
+
+
+@settings(max_examples=80, deadline=None)
+@given(st.lists(st.tuples(st.floats(0.01, 0.6), st.floats(0.05, 5.0), st.booleans()),
+                min_size=2, max_size=40))
+def test_no_emitted_pd_is_ever_zero_or_negative(steps: list[tuple[float, float, bool]]) -> None:
+    f = KalmanDRPFilter(_LONG_PREDICT)
+    t = 0.0
+    for dt, pd, seen in steps:
+        t += dt
+        drp = f.update(raw(t, 0.5, 0.5, pd) if seen else None, t, Command(0.3, 0.0, 0.0))
+        assert drp is None or drp.pseudo_distance > 0.0
+
+
 # -- restarting sooner on near PDs (max_near_rejections) ------------------------------------
 
 def test_a_run_of_near_pds_restarts_the_filter_before_max_rejections() -> None:

@@ -30,8 +30,9 @@ from adroc.types import State
 def core_summary(adroc: Adroc) -> dict[str, Any]:
     """What the core decided, for the run's summary.
 
-    Its transitions, thruster-fault events and how many PDs ``controller.max_recede_per_s``
-    held nearer than they read.
+    Its transitions, thruster-fault events, how many PDs ``controller.max_recede_per_s``
+    held nearer than they read, and what the DRP filter refused or restarted on, by reason
+    (``pd_not_positive``: its estimate ran past every distance).
     """
     return {
         "transitions": [{"time_s": round(t.time_s, 3), "from": t.from_state.value,
@@ -40,6 +41,7 @@ def core_summary(adroc: Adroc) -> dict[str, Any]:
         "thruster_fault_events": [{"time_s": round(t, 3), "event": what}
                                   for t, what in adroc.thruster_fault_events],
         "recede_limited": adroc.controller.recede_limited,
+        "filter_rejections": dict(sorted(adroc.drp_filter.rejections.counts.items())),
     }
 
 

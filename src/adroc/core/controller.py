@@ -105,7 +105,10 @@ class ApproachController:
 
         With ``update = "every_tick"`` the PIDs advance on every call with the newest
         DRP, new or not; else only on a new one.  A stale DRP gives zero, and resets
-        the PIDs unless ``reset_on_timeout`` is off.
+        the PIDs unless ``reset_on_timeout`` is off.  A DRP whose PD is not a positive
+        number, or whose errors are not finite, resets them and gives zero: a PD <= 0
+        would read as a diver beyond every distance, and the paper's P term would
+        surge at the cap.
         """
         if drp is None or not self._fresh(drp, t):
             if self._config.reset_on_timeout:
@@ -122,7 +125,8 @@ class ApproachController:
         pd = drp.pseudo_distance if self._recede is None \
             else self._recede.limit(drp.pseudo_distance, t)
         e_fwd, e_yaw, e_pitch = 1.0 - pd, drp.error_yaw, drp.error_pitch  # eqs. 2-4
-        if not (math.isfinite(e_fwd) and math.isfinite(e_yaw) and math.isfinite(e_pitch)):
+        if not (pd > 0.0 and math.isfinite(e_fwd) and math.isfinite(e_yaw)
+                and math.isfinite(e_pitch)):  # no distance has a PD <= 0: act on none
             self.reset()
             return self.command
         if self._schedule is None:

@@ -46,6 +46,9 @@ def _pd_kind(source: DRPSource) -> str:
 class DRPFilter(Protocol):
     """Turns raw DRPs into filtered ones."""
 
+    rejections: RejectionCounter
+    """What the filter refused or restarted on, by reason (empty when it refuses nothing)."""
+
     def update(self, drp: DRP | None, t: float, command: Command,
                concluded: bool = False) -> DRP | None:
         """Take the raw DRP at DRP tick ``t`` [s] (None: nothing fresh), return the filtered one.
@@ -62,6 +65,10 @@ class DRPFilter(Protocol):
 
 class PassThrough:
     """No filtering: the paper's ADROC."""
+
+    def __init__(self) -> None:
+        self.rejections = RejectionCounter()
+        """Always empty: the paper's ADROC refuses no DRP here."""
 
     def update(self, drp: DRP | None, t: float, command: Command,
                concluded: bool = False) -> DRP | None:
@@ -310,7 +317,10 @@ class KalmanDRPFilter:
         PD only backs the vehicle off the ideal distance.
 
         The first DRP, and one observed more than ``restart_after_s`` after the last,
-        (re)starts the filter.  A raw DRP made from the same observations as the last
+        (re)starts the filter.  The PD it emits is always positive: an estimate that
+        runs to PD <= 0 (a rate learnt from a few noisy PDs, predicted on) restarts from
+        a new DRP, or without one the filter forgets its state and emits nothing; both
+        are counted as ``pd_not_positive``.  A raw DRP made from the same observations as the last
         one adds nothing: the filter then emits its prediction (``predicted = True``),
         as it does when there is no raw DRP at all, until ``max_predict_s`` after the
         last observation; after that it emits nothing (None).
@@ -326,6 +336,8 @@ class KalmanDRPFilter:
             self._last = drp
             return self._emit(drp, t, predicted=False)
         self._predict(t, command)
+        pd = self.pd
+        assert pd is not None
         new = drp is not None and drp.observed_at_s > self._last_obs_s
         if new:
             assert drp is not None
@@ -335,11 +347,18 @@ class KalmanDRPFilter:
             elif self._near_due and self._near_needs_near_drp and not self._near_drp(drp):
                 self._near_due = False  # the DRP restarted from would agree with the estimate
                 self._near_runs = dict.fromkeys(self._near_runs, 0)
-            if self._near_due or max(self._runs.values()) >= self.config.max_rejections:
+            if not pd.p > 0.0:  # no distance has a PD <= 0: the estimate ran away
+                self.rejections.add("pd_not_positive")
+                self._restart(drp)
+            elif self._near_due or max(self._runs.values()) >= self.config.max_rejections:
                 self._restart(drp)
             self._last_obs_s = drp.observed_at_s
             self._last = drp
             return self._emit(drp, t, predicted=False)
+        if not pd.p > 0.0:  # a prediction ran past every distance: emit nothing, start afresh
+            self.rejections.add("pd_not_positive")
+            self.reset()
+            return None
         if t - self._last_obs_s > self.config.max_predict_s or self._last is None:
             return None
         return self._emit(self._last, t, predicted=True)

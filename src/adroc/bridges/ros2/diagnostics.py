@@ -36,6 +36,7 @@ def diagnostic_statuses(driver: CoreDriver, worker: PerceptionWorker, now_s: flo
         thruster_fault = adroc.thruster_fault
         fault_events = adroc.thruster_fault_events
         recede_limited = adroc.controller.recede_limited
+        filter_rejections = dict(adroc.drp_filter.rejections.counts)
     age = "-" if last_image is None else f"{now_s - last_image:.3f}"
     watchdog_values = {"frame_age_s": age, "timeout_s": f"{driver.watchdog_timeout_s:g}",
                        "trips": str(trips)}
@@ -70,9 +71,14 @@ def diagnostic_statuses(driver: CoreDriver, worker: PerceptionWorker, now_s: flo
         "thruster_fault_events": "; ".join(f"{t:.3f} s {what}" for t, what in fault_events)
         or "none",
         "recede_limited": str(recede_limited),
+        "filter_rejections": ", ".join(f"{k}: {v}" for k, v in sorted(filter_rejections.items()))
+        or "none",
     }
-    core_level = WARN if clock_rejections or jumps else OK
+    runaway = filter_rejections.get("pd_not_positive", 0)
+    core_level = WARN if clock_rejections or jumps or runaway else OK
     message = f"state {mode}"
+    if runaway:
+        message += f"; the DRP filter's PD ran past every distance (pd_not_positive: {runaway})"
     if thruster_fault is not None:  # the approach is a zig-zag on the other rear thruster
         core_level = ERROR
         message += f"; {thruster_fault} rear thruster taken as failed (controller.degraded)"
