@@ -108,6 +108,21 @@ def test_simulate_writes_summary_log_and_figures(tmp_path):
         assert (out / name).stat().st_size > 1000
 
 
+def test_the_simulate_summary_has_what_the_drp_filter_gated():
+    # The paper's pass-through gates nothing; adroc-plus's Kalman filter gates some outliers
+    # on the way in (counts by reason: the README's "Outputs").
+    from adroc.config import load_preset
+    from adroc.sim.closed_loop import run_adroc
+
+    scenario = Scenario(distance_m=6.0, angle_deg=45.0, shoulder_width_m=0.40)
+    paper = run_adroc(scenario, load_preset("paper"), seed=1, log=False)
+    plus = run_adroc(scenario, load_preset("adroc-plus"), seed=1, log=False)
+    assert paper.filter_rejections == {}
+    assert plus.filter_rejections and all(
+        isinstance(v, int) and v > 0 for v in plus.filter_rejections.values())
+    assert "pd_not_positive" not in plus.filter_rejections
+
+
 def test_a_bad_scenario_names_the_key():
     from adroc.errors import ConfigError
 

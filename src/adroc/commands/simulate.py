@@ -141,6 +141,7 @@ def run(args: argparse.Namespace) -> int:
         "thruster_fault_events": [{"time_s": t, "event": what}
                                   for t, what in result.thruster_fault_events],
         "rejected_inputs": result.rejections,
+        "filter_rejections": result.filter_rejections,
         "seed": args.seed,
         "preset": config.name,
         "scenario": {k: getattr(scenario, k) for k in scenario.__dataclass_fields__

@@ -17,7 +17,7 @@ the ArduSub actuation chain, itself Python, steps the world one step at a time.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import NDArray
@@ -95,6 +95,9 @@ class SimResult:
     thruster_fault_events: tuple[tuple[float, str], ...] = ()
     """The core's thruster-fault decisions (``controller.degraded``): (time after ADROC's
     start [s], ``"port failed"`` / ``"starboard failed"`` / ``"withdrawn"``)."""
+    filter_rejections: dict[str, int] = field(default_factory=dict)
+    """What the DRP filter gated or restarted on, by reason (empty for the paper's
+    pass-through; ``pd_not_positive``: its estimate ran past every distance)."""
 
     @property
     def outcome(self) -> TrialOutcome:
@@ -257,6 +260,7 @@ def run_adroc(
         min_distance_each_m=each_m,
         thruster_fault_events=tuple((at_s - t_start, what)
                                     for at_s, what in adroc.thruster_fault_events),
+        filter_rejections=dict(sorted(adroc.drp_filter.rejections.counts.items())),
     )
 
 
