@@ -45,3 +45,23 @@ def test_each_profile_uses_its_thrusters_fitted_exponents(vehicle: str, thruster
     assert p.curve_exponent == pytest.approx(fits[f"{thruster} forward"][0], abs=0.02)
     assert reverse == pytest.approx(fits[f"{thruster} reverse"][0], abs=0.02)
     assert p.esc_deadband_us == (25.0 if thruster == "T100" else 39.0)
+
+
+def test_a_users_table_is_fitted_half_by_half(tmp_path: Path):
+    fit = load_fit()
+    pwm = np.arange(1100, 1901, 20)
+    offset = pwm - 1500.0
+    s = np.clip((np.abs(offset) - 30.0) / 370.0, 0.0, None)
+    thrust = np.where(offset > 0, 4.0 * s**1.4, -3.0 * s**1.8)
+    table = tmp_path / "thrust.csv"
+    rows = "".join(f"{p},{t}\n" for p, t in zip(pwm, thrust, strict=True))
+    table.write_text("pwm_us,thrust_kgf\n" + rows)
+    fits = fit.fit_table(str(table), 30.0)
+    assert fits["forward"][0] == pytest.approx(1.4, abs=2e-3)
+    assert fits["reverse"][0] == pytest.approx(1.8, abs=2e-3)
+    for bad in ("", "pwm,thrust\n1500,0\n"):
+        table.write_text(bad)
+        with pytest.raises(SystemExit, match="thrust.csv"):
+            fit.fit_table(str(table), 30.0)
+    with pytest.raises(SystemExit, match="missing.csv"):
+        fit.fit_table(str(tmp_path / "missing.csv"), 30.0)

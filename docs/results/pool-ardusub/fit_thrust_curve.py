@@ -11,10 +11,16 @@ forward and reverse apart, each half normalised by its own maximum. Sources
   ``README.md``; sampled below at 60 thrusts per half.
 
 Run: ``python docs/results/pool-ardusub/fit_thrust_curve.py``. It prints the fitted
-exponents beside the vehicle profiles' ``[actuation]`` figures.
+exponents beside the vehicle profiles' ``[actuation]`` figures. For your own thrusters:
+``... fit_thrust_curve.py --table thrust.csv --deadband-us 25``, a CSV with a header and
+two columns, the PWM [us] and the thrust (any unit, signed: reverse negative), over the
+whole 1100..1900 us range; it prints the exponents to put in a copy of your vehicle's
+profile (``curve_exponent``, ``reverse_curve_exponent``, ``esc_deadband_us``).
 """
 
 from __future__ import annotations
+
+import warnings
 
 import numpy as np
 
@@ -69,8 +75,38 @@ def fits() -> dict[str, tuple[float, float]]:
     return out
 
 
+def fit_table(path: str, deadband_us: float) -> dict[str, tuple[float, float]]:
+    """Each half's (exponent, rms error) of a CSV table of PWM [us] and signed thrust."""
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # an empty file: said below, in one line
+            data = np.genfromtxt(path, delimiter=",", skip_header=1, usecols=(0, 1))
+    except (OSError, ValueError) as exc:
+        raise SystemExit(f"{path}: cannot read it as a CSV of two numbers a row: {exc}") from None
+    if data.ndim != 2 or len(data) < 4 or not np.all(np.isfinite(data)):
+        raise SystemExit(f"{path}: need a header and at least 4 rows of two numbers")
+    offset, thrust = data[:, 0] - 1500.0, data[:, 1]
+    out = {}
+    for name, half in (("forward", offset > deadband_us), ("reverse", offset < -deadband_us)):
+        if half.sum() < 2:
+            raise SystemExit(f"{path}: fewer than 2 {name} rows beyond the deadband")
+        out[name] = fit_exponent(offset[half], thrust[half], deadband_us)
+    return out
+
+
 def main() -> None:
-    """Print each fit beside the profile's figure."""
+    """Print each fit beside the profile's figure (or fit ``--table``)."""
+    import argparse
+
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--table", help="CSV: PWM [us], signed thrust (a header row first)")
+    ap.add_argument("--deadband-us", type=float, default=25.0,
+                    help="no thrust within this of 1500 us (default: 25)")
+    args = ap.parse_args()
+    if args.table:
+        for name, (exponent, error) in fit_table(args.table, args.deadband_us).items():
+            print(f"{name}: exponent {exponent:.3f} (rms {error:.4g} in the table's unit)")
+        return
     from adroc.sim.vehicle.actuation import actuation_params
     from adroc.sim.vehicle.profile import load_vehicle_profile
 
