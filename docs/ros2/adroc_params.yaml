@@ -142,6 +142,7 @@ adroc:
         expand_first_deg: 45.0
         expand_step_deg: 45.0
         handover_min_observations: 3
+        surge_while_turning: 0.0
       conclude_behaviour: stop
       hold_max_surge: 0.0
     perception:

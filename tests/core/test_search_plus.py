@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 
 import pytest
-from conftest import W, drp_at
+from conftest import W, drp_at, frame
 from model_plant import HFOV_DEG, Plant, run_closed_loop
 
 from adroc.config import SearchConfig, StateMachineConfig, load_preset
@@ -21,7 +21,7 @@ from adroc.core.search_plus import (
 )
 from adroc.core.state_machine import StateMachine
 from adroc.errors import ConfigError
-from adroc.types import State
+from adroc.types import Command, State
 
 LOCO = SearchConfig(hfov_deg=HFOV_DEG, detector_rate_hz=15.0, frames_in_view=30,
                     yaw_rate_full_rad_s=0.771, yaw_rate_exponent=0.5)
@@ -195,7 +195,46 @@ def test_adroc_hands_search_the_drp_it_holds_and_reacquires_a_diver_lost_to_port
 @pytest.mark.parametrize(("key", "value"), [("hfov_deg", 0.0), ("frames_in_view", 0),
                                             ("yaw_rate_full_rad_s", -1.0),
                                             ("expand_step_deg", 0.0),
-                                            ("handover_min_observations", 0)])
+                                            ("handover_min_observations", 0),
+                                            ("surge_while_turning", 1.5),
+                                            ("surge_while_turning", math.nan)])
 def test_bad_search_values_are_rejected_with_their_keys(key, value):
     with pytest.raises(ConfigError, match=f"state_machine.search.{key}"):
         SearchConfig(**{key: value})
+
+
+# -- surge while turning (state_machine.search.surge_while_turning) ---------------------------
+
+def _searching(**search) -> StateMachine:
+    sm = StateMachine(StateMachineConfig(search=SearchConfig(**search)))
+    sm.tick(0.0)  # no diver: SEARCH
+    assert sm.state is State.SEARCH
+    return sm
+
+
+def test_the_paper_searches_with_no_surge():
+    sm = _searching()
+    assert [sm.search_command(t).surge for t in (0.05, 0.5, 1.5)] == [0.0, 0.0, 0.0]
+
+
+def test_the_surge_goes_with_every_turning_command_and_never_with_a_still_one():
+    sm = _searching(surge_while_turning=-0.08)  # pulsed yaw: 1 s turning, 1.1 s still
+    turning, still = sm.search_command(0.5), sm.search_command(1.5)
+    assert (turning.surge, turning.yaw) == (-0.08, 0.2)
+    assert still == Command.zero()
+    sweep = _searching(behaviour="sweep", surge_while_turning=-0.08)
+    assert all(sweep.search_command(t).surge == -0.08 for t in (0.0, 1.0, 7.0))
+    sm.observe(drp_at(2.0, pd=0.5))
+    sm.tick(2.0)  # the diver found: APPROACH, where the controller commands the surge
+    assert sm.state is State.APPROACH and sm.search_command(2.0) == Command.zero()
+
+
+def test_the_surge_while_turning_is_capped_as_every_command_is():
+    cfg = load_preset("paper").replace(**{"state_machine.search.surge_while_turning": -0.9})
+    adroc = Adroc(cfg)
+    for k in range(6):  # frames with nobody in them: perception is fresh, no diver
+        t = 0.1 * k
+        adroc.observe(frame(t, boxes=[], poses=[]))
+        cmd = adroc.step(t)
+    assert adroc.state is State.SEARCH
+    assert cmd.surge == -cfg.controller.speed_cap and cmd.yaw == pytest.approx(0.2)

@@ -224,3 +224,16 @@ def test_ideal_actuation_is_the_default_and_ardusub_changes_the_run():
     assert runs[0].transitions == runs[1].transitions
     assert runs[0].end_time_s == runs[1].end_time_s
     assert runs[2].end_time_s != runs[0].end_time_s
+
+
+def test_turning_in_place_on_unequal_thrusters_creeps_forward_and_a_small_reverse_cancels_it():
+    # LoCO yaws on its two rear T100s, one forward and one reverse; reverse thrust is the
+    # weaker (1.85 against 2.36 kgf, and s^1.5 against s^1.25), so turning in place pushes it
+    # ahead. docs/sources.md#plus-control: about -0.08 of surge cancels it behind STABILIZE.
+    sweep = settle(Command(yaw=0.526), 20.0)
+    assert 0.3 < sweep.nu[0] < 0.4 and sweep.nu[5] > 0.5
+    cancelled = settle(Command(surge=-0.08, yaw=0.526), 20.0)
+    assert abs(cancelled.nu[0]) < 0.05 and cancelled.nu[5] > 0.5
+    equal = dataclasses.replace(CONTINUOUS, max_reverse_n=P.max_forward_n,
+                                reverse_curve_exponent=None)
+    assert abs(settle(Command(yaw=0.526), 20.0, equal).nu[0]) < 1e-9  # equal thrusters: none

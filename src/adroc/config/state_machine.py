@@ -149,6 +149,12 @@ class SearchConfig:
     """SEARCH is handed the last DRP only when the APPROACH before it saw at least this many
     distinct observations (a lone false positive must not choose the direction; the
     controller's ``min_samples`` in ``paper`` is 3 likewise)."""
+    surge_while_turning: float = 0.0
+    """The surge command while the search turns (its yaw is not 0); 0: none, as in the
+    paper.  A vehicle that yaws on two thrusters whose reverse thrust is weaker than their
+    forward thrust creeps forward as it turns in place: LoCO on T100s behind ArduSub's
+    STABILIZE at 0.30-0.35 m/s, which about -0.08 cancels (docs/sources.md#plus-control).
+    Capped by ``controller.speed_cap`` as every command is."""
 
     def __post_init__(self) -> None:
         # 'behaviour' is checked against the registry when the machine is built (ConfigError).
@@ -168,6 +174,8 @@ class SearchConfig:
                        180.0, low_open=True)
         check_int_in_range(self.handover_min_observations,
                            "state_machine.search.handover_min_observations", 1, 100_000)
+        check_in_range(self.surge_while_turning, "state_machine.search.surge_while_turning",
+                       -1.0, 1.0)
         for name in ("on_ticks", "off_ticks"):
             check_int_in_range(getattr(self, name), f"state_machine.search.{name}", 0, 10_000)
         if self.on_ticks + self.off_ticks == 0:

@@ -55,6 +55,7 @@ class StateMachine:
         self._last_judged_s: float | None = None
         self._hold_at_conclude = config.conclude_behaviour == "hold"
         self._handover_min = config.search.handover_min_observations
+        self._surge_while_turning = config.search.surge_while_turning
         self._approach_observations = 0
         self._last_observed_s: float | None = None
 
@@ -172,7 +173,14 @@ class StateMachine:
         return self.state
 
     def search_command(self, t: float) -> Command:
-        """The search behaviour's command at ``t`` (zero outside SEARCH)."""
+        """The search behaviour's command at ``t`` (zero outside SEARCH).
+
+        With ``search.surge_while_turning`` set, that surge goes with every command that
+        turns (against a vehicle's forward creep as it yaws in place).
+        """
         if self.state is not State.SEARCH:
             return Command.zero()
-        return self.search.command(t)
+        command = self.search.command(t)
+        if self._surge_while_turning != 0.0 and command.yaw != 0.0:
+            return Command(self._surge_while_turning, command.yaw, command.pitch)
+        return command
