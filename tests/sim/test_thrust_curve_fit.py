@@ -41,9 +41,8 @@ def test_each_profile_uses_its_thrusters_fitted_exponents(vehicle: str, thruster
     fits = load_fit().fits()
     p = actuation_params(load_vehicle_profile(vehicle).actuation)
     assert p.thruster == thruster
-    reverse = p.curve_exponent if p.reverse_curve_exponent is None else p.reverse_curve_exponent
     assert p.curve_exponent == pytest.approx(fits[f"{thruster} forward"][0], abs=0.02)
-    assert reverse == pytest.approx(fits[f"{thruster} reverse"][0], abs=0.02)
+    assert p.reverse_exponent == pytest.approx(fits[f"{thruster} reverse"][0], abs=0.02)
     assert p.esc_deadband_us == (25.0 if thruster == "T100" else 39.0)
 
 

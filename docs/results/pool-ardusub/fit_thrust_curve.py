@@ -66,8 +66,10 @@ def fits() -> dict[str, tuple[float, float]]:
     offset = T100_PWM_US - 1500.0
     for name, half in (("T100 forward", offset >= 0.0), ("T100 reverse", offset <= 0.0)):
         out[name] = fit_exponent(offset[half], T100_THRUST_KGF[half], T100_DEADBAND_US)
-    forward_max = 3.7514  # kgf where the forward fit reaches 1900 us
-    reverse_max = -2.9372  # kgf where the reverse fit reaches 1100 us
+    grid = np.linspace(-5.0, 5.0, 1_000_001)  # kgf, 1e-5 apart; the fits are monotonic here
+    pwm = t200_pwm_us(grid)
+    forward_max = float(grid[grid >= 0.0][np.argmin(np.abs(pwm[grid >= 0.0] - 1900.0))])
+    reverse_max = float(grid[grid <= 0.0][np.argmin(np.abs(pwm[grid <= 0.0] - 1100.0))])
     for name, top, deadband in (("T200 forward", forward_max, 40.0),
                                 ("T200 reverse", reverse_max, 39.0)):
         thrust = np.linspace(0.0, top, 60)[1:]
@@ -115,8 +117,7 @@ def main() -> None:
     for name, (exponent, error) in fits().items():
         vehicle = "loco" if name.startswith("T100") else "bluerov2"
         p = profiles[vehicle]
-        used = (p.reverse_curve_exponent if name.endswith("reverse")
-                and p.reverse_curve_exponent is not None else p.curve_exponent)
+        used = p.reverse_exponent if name.endswith("reverse") else p.curve_exponent
         print(f"{name}: exponent {exponent:.3f} (rms {error:.4f} kgf); "
               f"{vehicle}.toml uses {used:g}")
 

@@ -21,6 +21,11 @@ def _rate(runs: int, first: float | None, last: float | None) -> str:
     return f"{runs / (last - first):.2f}"
 
 
+def _counts(counts: dict[str, int]) -> str:
+    """Counts by reason as one value: ``"a: 1, b: 2"`` (sorted), or ``"none"``."""
+    return ", ".join(f"{k}: {v}" for k, v in sorted(counts.items())) or "none"
+
+
 def diagnostic_statuses(driver: CoreDriver, worker: PerceptionWorker, now_s: float
                         ) -> list[Status]:
     """The three statuses at node time ``now_s``."""
@@ -56,7 +61,7 @@ def diagnostic_statuses(driver: CoreDriver, worker: PerceptionWorker, now_s: flo
         "pose_runs": str(s.pose_runs),
         "detector_rate_hz": _rate(s.detector_runs, s.first_stamp_s, s.last_stamp_s),
         "pose_rate_hz": _rate(s.pose_runs, s.first_stamp_s, s.last_stamp_s),
-        "errors": ", ".join(f"{k}: {v}" for k, v in sorted(s.errors.items())) or "none",
+        "errors": _counts(s.errors),
     }
     level = WARN if s.frames_dropped or errors else OK
     message = f"{s.frames_dropped} dropped, {errors} failed" if level else "ok"
@@ -64,15 +69,14 @@ def diagnostic_statuses(driver: CoreDriver, worker: PerceptionWorker, now_s: flo
     drp_age = "-" if drp is None else f"{now_s - drp.timestamp_s:.3f}"
     core_values = {
         "state": mode, "drp_age_s": drp_age,
-        "rejections": ", ".join(f"{k}: {v}" for k, v in sorted(rejections.items())) or "none",
+        "rejections": _counts(rejections),
         "clock_rejections": str(clock_rejections), "watchdog_trips": str(trips),
         "stamp_jumps": str(jumps),
         "thruster_fault": thruster_fault or "none",
         "thruster_fault_events": "; ".join(f"{t:.3f} s {what}" for t, what in fault_events)
         or "none",
         "recede_limited": str(recede_limited),
-        "filter_rejections": ", ".join(f"{k}: {v}" for k, v in sorted(filter_rejections.items()))
-        or "none",
+        "filter_rejections": _counts(filter_rejections),
     }
     runaway = filter_rejections.get("pd_not_positive", 0)
     core_level = WARN if clock_rejections or jumps or runaway else OK

@@ -123,6 +123,12 @@ class ActuationParams:
         check_in_range(self.max_heading_error_deg, "actuation.max_heading_error_deg", 0.0, 180.0,
                        low_open=True)
 
+    @property
+    def reverse_exponent(self) -> float:
+        """The reverse curve's exponent: ``reverse_curve_exponent``, else ``curve_exponent``."""
+        return self.curve_exponent if self.reverse_curve_exponent is None \
+            else self.reverse_curve_exponent
+
 
 def actuation_params(table: Mapping[str, Any] | None) -> ActuationParams:
     """Validate a profile's ``[actuation]`` table (empty or None: the defaults)."""
@@ -162,8 +168,7 @@ def esc_thrust_n(motor_out: float, p: ActuationParams) -> float:
     s = magnitude / (PWM_RANGE_US - p.esc_deadband_us)
     if offset > 0.0:
         return float(p.max_forward_n * s**p.curve_exponent)
-    exponent = p.curve_exponent if p.reverse_curve_exponent is None else p.reverse_curve_exponent
-    return float(-p.max_reverse_n * s**exponent)
+    return float(-p.max_reverse_n * s**p.reverse_exponent)
 
 
 class ArduSubChain:
