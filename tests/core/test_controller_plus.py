@@ -376,6 +376,14 @@ def test_the_recede_limit_keeps_the_vehicle_from_charging_a_diver_who_suddenly_r
     assert _receding(approaching)[0] == _receding(approaching, rate=0.0)[0]
 
 
+@pytest.mark.parametrize("pd", [0.0, -0.2, math.nan, math.inf])
+def test_with_the_recede_limit_a_pd_that_is_no_distance_still_gives_zero_and_a_reset(pd):
+    # The PD is judged before the limit: the limit would otherwise turn it into a held,
+    # positive PD for the controller to act on.
+    surges, c = _receding([1.5] * 3 + [pd])
+    assert surges[-1] == 0.0 and c.surge.samples == 0 and c.recede_limited == 0
+
+
 def test_the_recede_limit_is_off_by_default_and_rejects_bad_values():
     for name in ("paper", "released-code", "adroc-plus"):
         assert load_preset(name).controller.max_recede_per_s == 0.0

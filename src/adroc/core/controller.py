@@ -122,13 +122,14 @@ class ApproachController:
         dt = 0.0 if self._last_t is None else t - self._last_t
         self._last_t = t
         self._last_drp_t = drp.timestamp_s
-        pd = drp.pseudo_distance if self._recede is None \
-            else self._recede.limit(drp.pseudo_distance, t)
-        e_fwd, e_yaw, e_pitch = 1.0 - pd, drp.error_yaw, drp.error_pitch  # eqs. 2-4
-        if not (pd > 0.0 and math.isfinite(e_fwd) and math.isfinite(e_yaw)
-                and math.isfinite(e_pitch)):  # no distance has a PD <= 0: act on none
-            self.reset()
+        pd = drp.pseudo_distance
+        e_yaw, e_pitch = drp.error_yaw, drp.error_pitch  # eqs. 3-4
+        if not (0.0 < pd < math.inf and math.isfinite(e_yaw) and math.isfinite(e_pitch)):
+            self.reset()  # no distance has a PD <= 0: act on none (judged before any limit)
             return self.command
+        if self._recede is not None:
+            pd = self._recede.limit(pd, t)
+        e_fwd = 1.0 - pd  # eq. 2, on the PD the limit allows
         if self._schedule is None:
             u_s = self.surge.update(e_fwd, dt)
             u_y = self.yaw.update(e_yaw, dt)
