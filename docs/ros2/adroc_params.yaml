@@ -251,6 +251,7 @@ adroc:
       head_quantile: 0.5
       head_min_ratio: 0.2
       head_max_ratio: 3.0
+      head_frontal_prior: 0.0
       head_min_shoulder_fraction: 0.0
       foreshortening_margin: 0.15
       foreshortening_pairs: 5

@@ -269,3 +269,48 @@ def test_a_new_approach_gets_a_new_frontal_wait_budget() -> None:
 def test_bad_frontal_wait_values_are_refused(kw: dict[str, object], match: str) -> None:
     with pytest.raises(ConfigError, match=match):
         StabilityConfig(**kw)  # type: ignore[arg-type]
+
+
+def test_the_frontal_prior_corrects_a_turned_diver_before_any_ratio_is_learnt() -> None:
+    plain, bounded = _head(), _head(head_frontal_prior=0.9)
+    turned = 0.1 * math.cos(math.radians(60.0))  # head height 0.09, shoulders halved
+    for fs in (plain, bounded):
+        fs.offer(0.0, 0.09, 0.0, turned)
+    assert plain.reference_ratio is None and plain.factor(0.0) == 1.0
+    assert bounded.frontal_ratio is None and bounded.reference_ratio == 0.9
+    assert bounded.factor(0.0) == pytest.approx(2.0)
+
+
+def test_a_ratio_learnt_above_the_prior_is_replaced_by_it() -> None:
+    plain, bounded = _head(), _head(head_frontal_prior=0.9)
+    for fs in (plain, bounded):  # a diver seen only ~41 degrees off their facing: k = 1.2
+        for k in range(10):
+            fs.offer(0.1 * k, 0.12, 0.1 * k, 0.1)
+        assert fs.frontal_ratio == pytest.approx(1.2)  # learnt from the turned views
+    assert plain.factor(0.9) == 1.0  # the turned ratio corrects nothing
+    assert bounded.reference_ratio == 0.9
+    assert bounded.factor(0.9) == pytest.approx(1.2 / 0.9)
+
+
+def test_a_ratio_learnt_under_the_prior_is_kept() -> None:
+    fs = _head(head_frontal_prior=0.9)
+    for k in range(10):  # a wide diver facing the camera: k0 = 0.7
+        fs.offer(0.1 * k, 0.07, 0.1 * k, 0.1)
+    assert fs.reference_ratio == pytest.approx(0.7)
+    fs.offer(1.0, 0.07, 1.0, 0.05)  # turned 60 degrees
+    assert fs.factor(1.0) == pytest.approx(2.0)
+    fs.reset()
+    assert fs.frontal_ratio is None and fs.reference_ratio == 0.9  # the prior outlives a reset
+
+
+def test_a_frontal_diver_under_the_prior_and_its_margin_is_never_corrected() -> None:
+    fs = _head(head_frontal_prior=0.9)  # foreshortening_margin 0.15: corrected above 1.035
+    for k in range(40):
+        fs.offer(0.1 * k, 0.1 * (1.03 if k % 2 else 0.95), 0.1 * k, 0.1)
+        assert fs.factor(0.1 * k) == 1.0
+
+
+@pytest.mark.parametrize("bad", [math.nan, math.inf, 0.1, 3.5, -1.0])
+def test_a_bad_frontal_prior_is_a_config_error_naming_the_key(bad: float) -> None:
+    with pytest.raises(ConfigError, match="calibration.head_frontal_prior"):
+        CalibrationConfig(online=True, head_foreshortening=True, head_frontal_prior=bad)

@@ -173,6 +173,16 @@ class CalibrationConfig:
     """Head/shoulder ratios outside [head_min_ratio, head_max_ratio] are rejected
     (Drillis & Contini: head height 0.182 of stature, about 0.8 of the shoulder width)."""
     head_max_ratio: float = 3.0
+    head_frontal_prior: float | None = None
+    """An upper bound on any diver's frontal head/shoulder ratio (unset: none).  Until this
+    diver's own ratio is learnt (``head_min_pairs``) the correction judges pairs against
+    it, and a learnt ratio above it is taken to come from a diver not yet seen facing the
+    camera, so the bound is used instead.  A bound, not an estimate: a wider diver (a lower
+    frontal ratio) seen turned is corrected only in part, so their PD reads nearer than
+    uncorrected but still too far.  A frontal diver is never corrected while their ratio
+    is under ``head_frontal_prior * (1 + foreshortening_margin)``.  0.95 (the example file
+    for ArduSub): the head height, 0.182 of stature, over the paper's narrowest shoulders,
+    33 cm, for a 1.72 m diver (docs/sources.md#plus-turn)."""
     head_min_shoulder_fraction: float = 0.0
     """The frontal head/shoulder ratio is learnt only from pairs whose shoulders span at
     least this fraction of the image width (0: every pair).  Far off, the box's corner
@@ -220,6 +230,14 @@ class CalibrationConfig:
                 f"calibration.head_max_ratio must be > head_min_ratio ({self.head_min_ratio}), "
                 f"got {self.head_max_ratio!r}"
             )
+        if self.head_frontal_prior is not None:
+            prior = check_finite(self.head_frontal_prior, "calibration.head_frontal_prior")
+            if not self.head_min_ratio <= prior <= self.head_max_ratio:
+                raise ConfigError(
+                    f"calibration.head_frontal_prior must be within [head_min_ratio, "
+                    f"head_max_ratio] ([{self.head_min_ratio}, {self.head_max_ratio}]), "
+                    f"got {self.head_frontal_prior!r}"
+                )
         check_in_range(self.foreshortening_margin, "calibration.foreshortening_margin",
                        0.0, 10.0)
         check_in_range(self.head_min_shoulder_fraction,

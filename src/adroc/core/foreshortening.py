@@ -19,6 +19,10 @@ the box's corner noise grows with its side).  When the median of the last
 more than ``foreshortening_margin``, the pose PD is multiplied by ``k / k0``, i.e. it
 becomes the PD the head height gives, for the poses stamped up to
 ``foreshortening_hold_s`` after the pair.
+
+A diver seen only off their facing teaches a turned ``k0``, and then the correction
+corrects little.  ``head_frontal_prior``, an upper bound on any diver's ``k0``, is used in
+place of a learnt ``k0`` above it, and before one is learnt.
 """
 
 from __future__ import annotations
@@ -68,12 +72,23 @@ class HeadForeshortening:
         """The learned frontal head/shoulder ratio ``k0``, or None until ``min_pairs``."""
         return self._ratio.value
 
+    @property
+    def reference_ratio(self) -> float | None:
+        """The ratio a pair is judged against: the learned ``k0``, at most ``head_frontal_prior``.
+
+        With the prior set, the prior until ``k0`` is learned; without it, None until then.
+        """
+        k0, prior = self._ratio.value, self.config.head_frontal_prior
+        if prior is None or (k0 is not None and k0 <= prior):
+            return k0
+        return prior
+
     def offer(self, box_s: float, head_fraction: float, pose_s: float,
               shoulder_fraction: float) -> None:
         """Offer the newest box and pose: head height and shoulder width, fractions of the image.
 
         A pair (stamped at most ``max_pair_dt_s`` apart, each used once) is first judged
-        against the frontal ratio learned so far (it sets the correction), then learned from.
+        against :attr:`reference_ratio` (it sets the correction), then learned from.
         """
         if not (abs(box_s - pose_s) <= self.config.max_pair_dt_s
                 and box_s > self._paired_box_s and pose_s > self._paired_pose_s):
@@ -82,7 +97,7 @@ class HeadForeshortening:
             self._paired_box_s, self._paired_pose_s = box_s, pose_s
             return
         k = head_fraction / shoulder_fraction
-        k0 = self._ratio.value
+        k0 = self.reference_ratio
         if pose_s - self._paired_pose_s > self.config.foreshortening_hold_s:
             self._recent.clear()  # the recent pairs are too old to say how the diver stands
         self._paired_box_s, self._paired_pose_s = box_s, pose_s
