@@ -3,8 +3,12 @@
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 
 from adroc.bench import fuzz
+from adroc.config import load_config
+
+EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 
 
 def test_the_quick_fuzz_run_finds_no_exception_and_no_command_out_of_the_cap():
@@ -32,3 +36,12 @@ def test_the_same_seed_gives_the_same_counts():
     b = fuzz.fuzz_preset("paper", 2_000, seed=3, progress=False)
     for key in ("rejected_frames", "rejected_or_faulted_steps", "frames_accepted", "steps"):
         assert a[key] == b[key]
+
+
+def test_the_ardusub_example_survives_the_same_hostile_run():
+    """Its keys (the recede limit, the surge while turning, the frontal-ratio bound) are off
+    in every fuzzed preset, so they meet the hostile inputs only here."""
+    config = load_config(EXAMPLES / "ardusub-loco.toml")
+    r = fuzz.fuzz_preset("ardusub-loco", 10_000, seed=7, progress=False, config=config)
+    assert r["exceptions"] == 0 and r["out_of_cap_commands"] == 0
+    assert r["frames_accepted"] > r["frames"] // 2

@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 
 from adroc.bench.report import Row, at_most
-from adroc.config import load_preset
+from adroc.config import AdrocConfig, load_preset
 from adroc.core.adroc import Adroc
 from adroc.types import BoundingBox, Keypoint, PerceptionFrame, Shoulders
 
@@ -102,9 +102,13 @@ class _Fuzzer:
         return HOSTILE_TIMES[int(rng.integers(len(HOSTILE_TIMES)))]
 
 
-def fuzz_preset(preset: str, frames: int, seed: int, progress: bool) -> dict[str, Any]:
-    """One hostile run of ``frames`` frames against ``preset``, drawn from ``seed``; its counts."""
-    config = load_preset(preset)
+def fuzz_preset(preset: str, frames: int, seed: int, progress: bool,
+                config: AdrocConfig | None = None) -> dict[str, Any]:
+    """One hostile run of ``frames`` frames against ``preset``, drawn from ``seed``; its counts.
+
+    ``config``, if given, is fuzzed instead of the preset (``preset`` then only names it).
+    """
+    config = load_preset(preset) if config is None else config
     cap = config.controller.speed_cap
     fuzzer = _Fuzzer(seed)
     adroc = Adroc(config)
