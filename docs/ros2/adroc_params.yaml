@@ -82,6 +82,7 @@ adroc:
         speed_gain: 0.0
         speed_tau_s: 0.3
         lead_s: 0.0
+        speed_model_accel_m_s2: 0.0
       yaw_first:
         enabled: false
         start: 0.1

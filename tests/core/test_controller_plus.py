@@ -18,7 +18,7 @@ from adroc.config.control import (
 from adroc.core.adroc import Adroc
 from adroc.core.controller import ApproachController, yaw_first_scale
 from adroc.core.pid import PID
-from adroc.core.surge_profile import surge_profile_command
+from adroc.core.surge_profile import ModelSpeed, surge_profile_command
 from adroc.errors import ConfigError
 from adroc.types import State
 
@@ -390,3 +390,86 @@ def test_the_recede_limit_is_off_by_default_and_rejects_bad_values():
     for bad in (-0.1, math.nan, math.inf):
         with pytest.raises(ConfigError, match="controller.max_recede_per_s"):
             ControllerConfig(max_recede_per_s=bad)
+
+
+# -- the closing speed predicted from the commands (speed_model_accel_m_s2) ---------------------
+MODEL = {"controller.surge_profile.enabled": True,
+         "controller.surge_profile.speed_gain": 1.0,
+         "controller.surge_profile.speed_model_accel_m_s2": 3.5}  # LoCO: 2 x 23.15 N / 13.2 kg
+
+
+def _model_speed_after(surge: float, seconds: float, v0: float = 0.0) -> float:
+    cfg = SurgeProfileConfig(enabled=True, speed_gain=1.0, speed_model_accel_m_s2=3.5)
+    model = ModelSpeed()
+    model.speed_m_s = v0
+    model.advance(cfg, surge, 0.0)
+    for k in range(1, int(round(seconds / 0.05)) + 1):
+        model.advance(cfg, surge, 0.05 * k)
+    return model.speed_m_s
+
+
+def test_the_model_speed_settles_at_the_steady_speed_the_profile_assumes():
+    # full_speed_m_s 1.5, speed_exponent 0.5: a command u holds 1.5 sqrt(u)
+    assert _model_speed_after(0.25, 5.0) == pytest.approx(0.75, rel=1e-3)
+    assert _model_speed_after(1.0, 5.0) == pytest.approx(1.5, rel=1e-3)
+    assert _model_speed_after(-0.25, 5.0) == pytest.approx(-0.75, rel=1e-3)
+
+
+def test_the_model_speed_coasts_down_on_drag_and_brakes_faster_in_reverse():
+    coast = _model_speed_after(0.0, 0.3, v0=0.6)
+    brake = _model_speed_after(-0.2, 0.3, v0=0.6)
+    assert 0.0 < brake < coast < 0.6
+    # quadratic drag alone: v(t) = v0 / (1 + v0 a t / full^2)
+    assert coast == pytest.approx(0.6 / (1.0 + 0.6 * 3.5 * 0.3 / 1.5 ** 2), rel=1e-2)
+
+
+@pytest.mark.parametrize("t", [math.nan, -1.0, 0.0])
+def test_a_clock_that_does_not_advance_only_re_anchors_the_model(t):
+    cfg = SurgeProfileConfig(enabled=True, speed_gain=1.0, speed_model_accel_m_s2=3.5)
+    model = ModelSpeed()
+    model.speed_m_s = 0.5
+    model.advance(cfg, 1.0, 0.0)
+    assert model.advance(cfg, 1.0, t) == 0.5
+
+
+def test_a_long_gap_is_taken_as_two_seconds_and_the_speed_stays_finite():
+    cfg = SurgeProfileConfig(enabled=True, speed_gain=1.0, speed_model_accel_m_s2=100.0)
+    model = ModelSpeed()
+    model.advance(cfg, 1.0, 0.0)
+    v = model.advance(cfg, 1.0, 1e9)
+    assert math.isfinite(v) and v == pytest.approx(1.5, rel=1e-3)
+
+
+def test_a_vehicle_the_model_knows_to_be_fast_brakes_in_reverse():
+    """Three seconds at the speed cap far out, then a PD 10 % beyond ideal: the profile alone
+    asks for its steady command (forward), the predicted speed (about 1.2 m/s against a
+    planned 0.3 m/s) for reverse thrust."""
+    def command_near(changes):
+        cfg = load_preset("paper").replace(**changes).controller
+        c = ApproachController(cfg)
+        c.enable(True)
+        for k in range(61):
+            c.update(drp_at(0.05 * k, pd=0.3), 0.05 * k)
+        return c.update(drp_at(3.1, pd=1.0 / 1.1), 3.1).surge
+
+    assert command_near({"controller.surge_profile.enabled": True}) > 0.0
+    assert command_near(MODEL) < -0.3
+
+
+def test_the_model_speed_approach_overshoots_little_on_the_model_plant():
+    """The model plant is the model (LoCO's drag and thrust), so this bounds the controller,
+    not the model: from 3, 6 and 9 m at most 0.1 m inside the ideal distance (measured:
+    0.06-0.07 m; the 0.1 s perception latency), against more than 0.25 m for the profile
+    alone (0.37-0.38 m)."""
+    for distance_m in (3.0, 6.0, 9.0):
+        alone = _approach(_paper(**{"controller.surge_profile.enabled": True}), distance_m)
+        model = _approach(_paper(**MODEL), distance_m)
+        ideal = model.ideal_distance_m
+        assert ideal - min(d for _, d, _ in model.log) <= 0.10, distance_m
+        assert ideal - min(d for _, d, _ in alone.log) > 0.25, distance_m
+
+
+@pytest.mark.parametrize("bad", [-0.1, math.nan, math.inf, 1e6])
+def test_a_bad_model_acceleration_is_a_config_error_naming_the_key(bad):
+    with pytest.raises(ConfigError, match="speed_model_accel_m_s2"):
+        SurgeProfileConfig(enabled=True, speed_model_accel_m_s2=bad)

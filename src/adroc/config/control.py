@@ -120,6 +120,15 @@ class SurgeProfileConfig:
     lead_s: float = 0.0
     """With ``speed_gain``: plan on the distance this far ahead at the measured speed [s]
     (perception latency plus a control period; 0: on the measured distance)."""
+    speed_model_accel_m_s2: float = 0.0
+    """> 0: the speed ``speed_gain`` feeds back is not measured from the PD's rate but
+    predicted from this controller's own surge commands, by a model of the vehicle:
+    ``dv/dt = a (s(u) - sign(v) (v / full_speed_m_s)^2)`` with ``s(u) = sign(u)
+    |u|^(2 speed_exponent)`` (the thrust whose steady speed the profile assumes) and
+    ``a`` this [m/s^2], full thrust over mass (LoCO: 2 x 23.15 N / 13.2 kg = 3.5;
+    docs/sources.md#plus-control).  The prediction has none of the PD's noise, so a vehicle
+    faster than planned brakes with reverse thrust without hunting; it knows nothing the
+    model lacks (a current, a failed thruster, an ESC's deadband).  0: measured."""
 
     def __post_init__(self) -> None:
         path = "controller.surge_profile"
@@ -133,6 +142,8 @@ class SurgeProfileConfig:
         check_in_range(self.speed_gain, f"{path}.speed_gain", 0.0, 100.0)
         check_positive(self.speed_tau_s, f"{path}.speed_tau_s")
         check_in_range(self.lead_s, f"{path}.lead_s", 0.0, 5.0)
+        check_in_range(self.speed_model_accel_m_s2, f"{path}.speed_model_accel_m_s2",
+                       0.0, 100.0)
 
 
 @dataclass(frozen=True)

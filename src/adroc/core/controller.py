@@ -10,6 +10,7 @@ from adroc.core.drp import is_fresh
 from adroc.core.pid import PID
 from adroc.core.surge_profile import (
     ClosingSpeed,
+    ModelSpeed,
     lead_pseudo_distance,
     speed_feedback,
     surge_profile_command,
@@ -58,6 +59,12 @@ class ApproachController:
         self._profile = config.surge_profile if config.surge_profile.enabled else None
         self._yaw_first = config.yaw_first if config.yaw_first.enabled else None
         self._closing = ClosingSpeed()
+        self._model = ModelSpeed() if self._profile is not None \
+            and self._profile.speed_gain > 0.0 and self._profile.speed_model_accel_m_s2 > 0.0 \
+            else None
+        """The predicted surge speed (``surge_profile.speed_model_accel_m_s2``), else None;
+        it runs on the commands emitted in every state, and no reset forgets it (the vehicle
+        does not stop because the controller forgot)."""
         guard = config.proximity_guard
         self._guard_pd = guard.max_pseudo_distance
         self._guard_reverse = guard.reverse_command * cap
@@ -110,6 +117,9 @@ class ApproachController:
         would read as a diver beyond every distance, and the paper's P term would
         surge at the cap.
         """
+        if self._model is not None:
+            assert self._profile is not None
+            self._model.advance(self._profile, self.command.surge, t)
         if drp is None or not self._fresh(drp, t):
             if self._config.reset_on_timeout:
                 self.reset()
@@ -142,7 +152,8 @@ class ApproachController:
         if self._profile is not None:
             prof = self._profile
             if prof.speed_gain > 0.0:
-                v_m_s = self._closing.update(prof, pd, dt)
+                v_m_s = self._closing.update(prof, pd, dt) if self._model is None \
+                    else self._model.speed_m_s
                 pd = lead_pseudo_distance(prof, pd, v_m_s)
                 u_s = surge_profile_command(prof, pd, self._cap)
                 u_s = speed_feedback(prof, u_s, v_m_s, self._cap)

@@ -4,7 +4,8 @@ With a pinhole camera PD = d_ideal / d, so ``e = 1/PD - 1 = (d - d_ideal) / d_id
 (docs/sources.md#plus-control).  The profile plans the closing speed that stops exactly
 at the ideal distance when braking at ``deceleration_m_s2``, and commands the surge whose
 steady speed that is; optionally it measures the closing speed from the rate of ``e``,
-plans a little ahead of perception's latency, and brakes actively when faster than planned.
+plans a little ahead of perception's latency, and brakes actively when faster than planned;
+or it predicts that speed from its own commands by a model of the vehicle (:class:`ModelSpeed`).
 """
 
 from __future__ import annotations
@@ -59,6 +60,41 @@ class ClosingSpeed:
             self.speed_m_s += alpha * (raw - self.speed_m_s)
         self._e = e
         return self.speed_m_s
+
+
+class ModelSpeed:
+    """The surge speed [m/s] a model of the vehicle predicts from the commands it was sent.
+
+    ``dv/dt = a (s(u) - sign(v) (v / full_speed_m_s)^2)``, ``s(u) = sign(u)
+    |u|^(2 speed_exponent)``, ``a = speed_model_accel_m_s2``: quadratic drag against the
+    thrust whose steady speed is the profile's.  Integrated in steps of at most
+    :attr:`STEP_S`; a gap longer than :attr:`MAX_GAP_S` (a stall, a clock fault) is taken
+    as that long, by when the model has long settled; a clock that does not advance (or
+    is not finite) only re-anchors it.
+    """
+
+    STEP_S = 0.01
+    MAX_GAP_S = 2.0
+
+    def __init__(self) -> None:
+        self.speed_m_s = 0.0
+        self._t: float | None = None
+
+    def advance(self, config: SurgeProfileConfig, surge: float, t: float) -> float:
+        """Advance to time ``t`` [s] with ``surge``, the command acting since the last call."""
+        last, self._t = self._t, t
+        if last is None or not (math.isfinite(t) and t > last and math.isfinite(surge)):
+            return self.speed_m_s
+        gap = min(t - last, self.MAX_GAP_S)
+        steps = max(1, math.ceil(gap / self.STEP_S - 1e-9))  # 0.05 s: 5 steps, not 6
+        h = gap / steps
+        a, full = config.speed_model_accel_m_s2, config.full_speed_m_s
+        thrust = math.copysign(abs(surge) ** (2.0 * config.speed_exponent), surge)
+        v = self.speed_m_s
+        for _ in range(steps):
+            v += h * a * (thrust - math.copysign((v / full) ** 2, v))
+        self.speed_m_s = v
+        return v
 
 
 def lead_pseudo_distance(config: SurgeProfileConfig, pseudo_distance: float,
