@@ -22,7 +22,7 @@ def test_each_example_loads_and_differs_from_the_paper_preset(path):
     assert load_config(path) != load_preset("paper")
 
 
-def test_the_ardusub_loco_example_is_adroc_plus_with_its_four_keys():
+def test_the_ardusub_loco_example_is_adroc_plus_with_its_five_changes():
     config = load_config(ROOT / "examples" / "ardusub-loco.toml")
     plus = load_preset("adroc-plus")
     assert config.name == "adroc-plus-ardusub-loco"
@@ -30,8 +30,12 @@ def test_the_ardusub_loco_example_is_adroc_plus_with_its_four_keys():
     assert config.controller.degraded.enabled is False
     assert config.state_machine.search.surge_while_turning == -0.08
     assert config.calibration.head_frontal_prior == 0.95
+    assert config.controller.surge_profile.speed_gain == 1.0
+    assert config.controller.surge_profile.speed_model_accel_m_s2 == 3.5
     assert config.replace(**{"controller.max_recede_per_s": plus.controller.max_recede_per_s,
                              "controller.degraded.enabled": True,
                              "state_machine.search.surge_while_turning": 0.0,
                              "calibration.head_frontal_prior": None,
+                             "controller.surge_profile.speed_gain": 0.0,
+                             "controller.surge_profile.speed_model_accel_m_s2": 0.0,
                              "name": plus.name, "description": plus.description}) == plus
