@@ -473,3 +473,8 @@ def test_the_model_speed_approach_overshoots_little_on_the_model_plant():
 def test_a_bad_model_acceleration_is_a_config_error_naming_the_key(bad):
     with pytest.raises(ConfigError, match="speed_model_accel_m_s2"):
         SurgeProfileConfig(enabled=True, speed_model_accel_m_s2=bad)
+
+
+def test_a_model_acceleration_without_a_speed_gain_is_a_config_error():
+    with pytest.raises(ConfigError, match="needs speed_gain"):
+        SurgeProfileConfig(enabled=True, speed_model_accel_m_s2=3.5)

@@ -144,6 +144,9 @@ class SurgeProfileConfig:
         check_in_range(self.lead_s, f"{path}.lead_s", 0.0, 5.0)
         check_in_range(self.speed_model_accel_m_s2, f"{path}.speed_model_accel_m_s2",
                        0.0, 100.0)
+        if self.speed_model_accel_m_s2 > 0.0 and self.speed_gain == 0.0:
+            raise ConfigError(f"{path}.speed_model_accel_m_s2 needs speed_gain > 0 (the "
+                              f"predicted speed is only used as the speed fed back)")
 
 
 @dataclass(frozen=True)
