@@ -32,6 +32,10 @@ declare -A RUNS=(
   [moving-adroc-plus-ardusub]="moving --preset adroc-plus --actuation ardusub"
   [faults-adroc-plus-ardusub]="faults --preset adroc-plus --actuation ardusub"
   [multi-diver-adroc-plus-ardusub]="multi-diver --preset adroc-plus --actuation ardusub"
+  [pool-ardusub-loco-x10]="pool --config examples/ardusub-loco.toml --actuation ardusub --repeats 10 --no-figures"
+  [moving-ardusub-loco]="moving --config examples/ardusub-loco.toml --actuation ardusub"
+  [faults-ardusub-loco]="faults --config examples/ardusub-loco.toml --actuation ardusub"
+  [multi-diver-ardusub-loco]="multi-diver --config examples/ardusub-loco.toml --actuation ardusub"
   [ablation-adroc-plus]="ablation --preset adroc-plus --repeats 10 --additions docs/results/configs/adroc-plus-additions.toml"
   [ablation-released-code]="ablation --preset released-code --seed 1"
 )
