@@ -36,6 +36,7 @@ declare -A RUNS=(
   [moving-ardusub-loco]="moving --config examples/ardusub-loco.toml --actuation ardusub"
   [faults-ardusub-loco]="faults --config examples/ardusub-loco.toml --actuation ardusub"
   [multi-diver-ardusub-loco]="multi-diver --config examples/ardusub-loco.toml --actuation ardusub"
+  [limits-ardusub-loco]="limits --config examples/ardusub-loco.toml --actuation ardusub"
   [ablation-adroc-plus]="ablation --preset adroc-plus --repeats 10 --additions docs/results/configs/adroc-plus-additions.toml"
   [ablation-released-code]="ablation --preset released-code --seed 1"
 )
