@@ -257,3 +257,7 @@ class RejectionCounter:
     def total(self) -> int:
         """Total rejections."""
         return sum(self.counts.values())
+
+    def by_reason(self) -> dict[str, int]:
+        """A copy of the counts, sorted by reason (for summaries and JSON)."""
+        return dict(sorted(self.counts.items()))

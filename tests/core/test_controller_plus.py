@@ -398,8 +398,11 @@ MODEL = {"controller.surge_profile.enabled": True,
          "controller.surge_profile.speed_model_accel_m_s2": 3.5}  # LoCO: 2 x 23.15 N / 13.2 kg
 
 
+MODEL_PROFILE = SurgeProfileConfig(enabled=True, speed_gain=1.0, speed_model_accel_m_s2=3.5)
+
+
 def _model_speed_after(surge: float, seconds: float, v0: float = 0.0) -> float:
-    cfg = SurgeProfileConfig(enabled=True, speed_gain=1.0, speed_model_accel_m_s2=3.5)
+    cfg = MODEL_PROFILE
     model = ModelSpeed()
     model.speed_m_s = v0
     model.advance(cfg, surge, 0.0)
@@ -425,7 +428,7 @@ def test_the_model_speed_coasts_down_on_drag_and_brakes_faster_in_reverse():
 
 @pytest.mark.parametrize("t", [math.nan, -1.0, 0.0])
 def test_a_clock_that_does_not_advance_only_re_anchors_the_model(t):
-    cfg = SurgeProfileConfig(enabled=True, speed_gain=1.0, speed_model_accel_m_s2=3.5)
+    cfg = MODEL_PROFILE
     model = ModelSpeed()
     model.speed_m_s = 0.5
     model.advance(cfg, 1.0, 0.0)

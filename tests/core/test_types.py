@@ -14,6 +14,7 @@ from adroc.types import (
     DRPSource,
     Keypoint,
     PerceptionFrame,
+    RejectionCounter,
     Shoulders,
     State,
     Transition,
@@ -65,3 +66,13 @@ def test_a_command_is_still_sanitised_on_construction():
     c = Command(2.0, math.nan, -math.inf)
     assert (c.surge, c.yaw, c.pitch) == (1.0, 0.0, 0.0)
     assert Command(pitch=-3.0).pitch == -1.0
+
+
+def test_a_rejection_counter_reports_its_counts_sorted_by_reason_as_a_copy():
+    counter = RejectionCounter()
+    for reason in ("b", "a", "b"):
+        counter.add(reason)
+    report = counter.by_reason()
+    assert list(report.items()) == [("a", 1), ("b", 2)]
+    report["a"] = 9
+    assert counter.counts["a"] == 1 and counter.total == 3

@@ -151,8 +151,8 @@ def fuzz_preset(preset: str, frames: int, seed: int, progress: bool,
         "max_step_ms": round(max_step_ns / 1e6, 3),
         "max_step_cpu_ms": round(max_step_cpu_ns / 1e6, 3),
         "max_observe_ms": round(max_observe_ns / 1e6, 3),
-        "rejected_frames": dict(sorted(adroc.estimator.rejections.counts.items())),
-        "rejected_or_faulted_steps": dict(sorted(adroc.faults.counts.items())),
+        "rejected_frames": adroc.estimator.rejections.by_reason(),
+        "rejected_or_faulted_steps": adroc.faults.by_reason(),
         "frames_accepted": adroc.estimator.frames_accepted,
     }
 

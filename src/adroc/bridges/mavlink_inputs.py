@@ -41,7 +41,7 @@ def core_summary(adroc: Adroc) -> dict[str, Any]:
         "thruster_fault_events": [{"time_s": round(t, 3), "event": what}
                                   for t, what in adroc.thruster_fault_events],
         "recede_limited": adroc.controller.recede_limited,
-        "filter_rejections": dict(sorted(adroc.drp_filter.rejections.counts.items())),
+        "filter_rejections": adroc.drp_filter.rejections.by_reason(),
     }
 
 

@@ -260,7 +260,7 @@ def run_adroc(
         min_distance_each_m=each_m,
         thruster_fault_events=tuple((at_s - t_start, what)
                                     for at_s, what in adroc.thruster_fault_events),
-        filter_rejections=dict(sorted(adroc.drp_filter.rejections.counts.items())),
+        filter_rejections=adroc.drp_filter.rejections.by_reason(),
     )
 
 
